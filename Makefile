@@ -1,0 +1,37 @@
+# dvs-rg: `make train` and `make test` set everything up on a fresh machine.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: install train test lint bench scenario clean
+
+# The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
+$(STAMP): setup.cfg pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+train: $(STAMP)
+	$(PY) -m dvs_rg.train +experiment=rg
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+bench: $(STAMP)
+	$(PY) -m benchmarks.env_overhead
+	$(PY) -m benchmarks.reset
+	$(PY) -m benchmarks.parallel
+
+scenario: $(STAMP)
+	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge
+
+clean:
+	rm -rf build outputs multirun .pytest_cache

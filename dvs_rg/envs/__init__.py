@@ -1,0 +1,1 @@
+"""Environments: the TorchRL ``MergeEnv`` (+ transforms, ParallelEnv) and the Gymnasium one."""

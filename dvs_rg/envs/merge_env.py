@@ -1,0 +1,203 @@
+"""The freeway merge as a TorchRL environment: raw lane readings in, lane limits out.
+
+``MergeEnv`` emits the raw readings; :func:`make_env` adds :class:`LaneNodeFeatures`, which
+builds the lane-node features V, the flat 44-vector and the constant adjacency E.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import partial
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase, ParallelEnv, TransformedEnv
+
+from dvs_rg.envs.episodes import DemandSchedule, clip_limits
+from dvs_rg.envs.transforms import LaneNodeFeatures
+from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.metrics import METRIC_NAMES
+from dvs_rg.sim.session import Readings, SumoSession
+
+
+class MergeEnv(EnvBase):
+    """One SUMO simulation of the merge; each step is one control interval.
+
+    Observation: ``lane_occupancy`` and ``lane_speed`` ``[lanes]`` (interval means), the
+    reward terms ``v_ma`` and ``npc_share``, ``time`` (s), and ``metrics`` (TST, AWT, BT,
+    NPC, delay, backlog, teleports, clipped actions) for the episode so far: at the final
+    step, the episode's. Action: one limit (m/s) per controlled lane in [v_min, v_max];
+    out-of-range values are clipped and counted. The window's end truncates the episode.
+    SUMO starts on the first reset, never in ``__init__``.
+    """
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        config: SimConfig | None = None,
+        demand_seeds: Sequence[int] | None = None,
+        demand_pool: int = 16,
+        seed: int = 0,
+        device: str = "cpu",
+    ) -> None:
+        super().__init__(device=device, batch_size=torch.Size([]))
+        self.config = config or SimConfig()
+        self.session = SumoSession(self.config)
+        self.layout = self.session.layout
+        self.schedule = DemandSchedule(demand_seeds, demand_pool, seed)
+        self.demand_seed: int | None = None
+        self._clipped = 0
+        self._make_specs()
+
+    def _make_specs(self) -> None:
+        c, lanes = self.config, self.layout.num_lanes
+        controlled = len(self.layout.controlled_lanes)
+        f32 = torch.float32
+        unit = partial(Bounded, 0.0, 1.0, dtype=f32, device=self.device)
+        self.observation_spec = Composite(
+            lane_occupancy=unit(shape=(lanes,)),
+            lane_speed=Bounded(
+                0.0, 2.0 * self.layout.road_speed_limit, shape=(lanes,), dtype=f32, device=self.device
+            ),
+            v_ma=unit(shape=(1,)),
+            npc_share=unit(shape=(1,)),
+            time=Unbounded(shape=(1,), dtype=torch.int64, device=self.device),
+            metrics=Composite(
+                {name: Unbounded(shape=(1,), dtype=f32, device=self.device) for name in METRIC_NAMES}
+            ),
+        )
+        self.action_spec = Bounded(c.v_min, c.v_max, shape=(controlled,), dtype=f32, device=self.device)
+        self.reward_spec = Unbounded(shape=(1,), dtype=f32, device=self.device)
+        flag = partial(Categorical, 2, shape=(1,), dtype=torch.bool, device=self.device)
+        self.done_spec = Composite(done=flag(), terminated=flag(), truncated=flag())
+
+    @property
+    def adjacency(self) -> torch.Tensor:
+        """The lane graph E (paper Eq. 17), constant for the scenario."""
+        return torch.as_tensor(self.layout.adjacency())
+
+    def _observation(self, readings: Readings, v_ma: float, npc_share: float) -> TensorDict:
+        metrics = self.session.metrics.as_dict()
+        metrics["clipped_actions"] = float(self._clipped)
+        f32, dev = torch.float32, self.device
+        return TensorDict(
+            {
+                "lane_occupancy": torch.as_tensor(readings.occupancy, dtype=f32, device=dev),
+                "lane_speed": torch.as_tensor(readings.speed, dtype=f32, device=dev),
+                "v_ma": torch.tensor([v_ma], dtype=f32, device=dev),
+                "npc_share": torch.tensor([npc_share], dtype=f32, device=dev),
+                "time": torch.tensor([self.session.time], dtype=torch.int64, device=dev),
+                "metrics": TensorDict(
+                    {k: torch.tensor([v], dtype=f32, device=dev) for k, v in metrics.items()}, []
+                ),
+            },
+            batch_size=[],
+            device=dev,
+        )
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        self.demand_seed = self.schedule.next_seed()
+        readings = self.session.reset(self.demand_seed)
+        self._clipped = 0
+        out = self._observation(readings, 0.0, 1.0)
+        out.update(self._done(False))
+        return out
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        c = self.config
+        limits, clipped = clip_limits(
+            tensordict.get("action").detach().cpu().numpy(),
+            c.v_min,
+            c.v_max,
+            len(self.layout.controlled_lanes),
+        )
+        self._clipped += clipped
+        result = self.session.advance(limits)
+        out = self._observation(result.readings, result.v_ma, result.npc_share)
+        out.set("reward", torch.tensor([result.reward], dtype=torch.float32, device=self.device))
+        out.update(self._done(result.done))
+        return out
+
+    def _done(self, done: bool) -> dict[str, torch.Tensor]:
+        flag = torch.tensor([done], dtype=torch.bool, device=self.device)
+        # the window's end is a time limit: truncated, not terminated (values bootstrap)
+        return {"done": flag, "truncated": flag.clone(), "terminated": torch.zeros_like(flag)}
+
+    def _set_seed(self, seed: int | None) -> None:
+        if seed is not None:
+            self.schedule.reseed(seed)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        self.session.close()
+        super().close(raise_if_closed=raise_if_closed)
+
+
+def make_base_env(
+    config: SimConfig | None = None,
+    demand_seeds: Sequence[int] | None = None,
+    demand_pool: int = 16,
+    seed: int = 0,
+) -> MergeEnv:
+    """A picklable factory (top-level) for :class:`MergeEnv`, as ParallelEnv workers need."""
+    return MergeEnv(config, demand_seeds=demand_seeds, demand_pool=demand_pool, seed=seed)
+
+
+def with_features(env: EnvBase, layout_env: MergeEnv | None = None) -> TransformedEnv:
+    """``env`` with :class:`LaneNodeFeatures` appended (computed in this process)."""
+    ref = layout_env if layout_env is not None else env
+    return TransformedEnv(env, LaneNodeFeatures(ref.layout.road_speed_limit, adjacency=ref.adjacency))
+
+
+def make_env(
+    config: SimConfig | None = None,
+    demand_seeds: Sequence[int] | None = None,
+    demand_pool: int = 16,
+    seed: int = 0,
+) -> TransformedEnv:
+    """One merge environment with lane-node features, seeded."""
+    base = make_base_env(config, demand_seeds, demand_pool, seed)
+    env = with_features(base)
+    env.set_seed(seed)
+    return env
+
+
+def make_parallel_env(
+    config: SimConfig | None = None,
+    num_workers: int = 2,
+    demand_seeds: Sequence[int] | None = None,
+    demand_pool: int = 16,
+    seed: int = 0,
+) -> TransformedEnv:
+    """``num_workers`` SUMO processes in a ParallelEnv; features are computed in the parent.
+
+    Worker i is seeded ``seed + i`` by torchrl, so each gets distinct, reproducible demand;
+    with ``demand_seeds`` the list is split between workers round-robin.
+    """
+    factories = []
+    for i in range(num_workers):
+        seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
+        factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
+    parallel = ParallelEnv(num_workers, factories, daemon=True)
+    env = TransformedEnv(parallel, LaneNodeFeatures(config_road_speed(config), adjacency=_adjacency(config)))
+    env.set_seed(seed)
+    return env
+
+
+def config_road_speed(config: SimConfig | None) -> float:
+    from dvs_rg.scenario.spec import get_scenario
+
+    return get_scenario((config or SimConfig()).scenario).road_speed_limit
+
+
+def _adjacency(config: SimConfig | None) -> torch.Tensor:
+    session = SumoSession(config or SimConfig())
+    return torch.as_tensor(session.layout.adjacency())
+
+
+def seed_everything(seed: int) -> None:
+    """Seed torch and numpy's global generators (SUMO and demand are seeded per env)."""
+    torch.manual_seed(seed)
+    np.random.seed(seed % (2**32))

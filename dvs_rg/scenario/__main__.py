@@ -1,0 +1,34 @@
+"""``python -m dvs_rg.scenario build --seed S --out DIR``: the scenario on disk."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from dvs_rg.errors import ConfigError
+from dvs_rg.scenario.export import write_scenario
+from dvs_rg.scenario.spec import SCENARIOS, get_scenario
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.scenario", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    build = sub.add_parser("build", help="write the network, the routes of one seed and a .sumocfg")
+    build.add_argument("--scenario", default="merge", help=f"one of {sorted(SCENARIOS)}")
+    build.add_argument("--seed", type=int, default=0, help="demand and SUMO seed (>= 0)")
+    build.add_argument("--out", type=Path, required=True, help="output folder")
+    args = parser.parse_args(argv)
+    try:
+        if args.seed < 0:
+            raise ConfigError(f"seed={args.seed} is not allowed: a whole number >= 0")
+        paths = write_scenario(get_scenario(args.scenario), args.seed, args.out)
+    except ConfigError as exc:
+        parser.error(str(exc))
+    for kind, path in paths.items():
+        print(f"{kind}: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""Demand: one route file per seed, with Poisson hourly volumes (SCENARIO.md)."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dvs_rg.files import atomic_write_text, cache_dir, content_hash
+from dvs_rg.scenario.spec import ScenarioSpec
+
+DEMAND_VERSION = "1"
+
+
+@dataclass(frozen=True)
+class Departure:
+    """One vehicle of the demand."""
+
+    time: float
+    origin: str
+    route: str
+
+
+def sample_departures(spec: ScenarioSpec, seed: int, end: float | None = None) -> list[Departure]:
+    """Departures of ``spec``'s demand for ``seed``, sorted by time, up to ``end`` seconds.
+
+    For each origin and hour the count is Poisson with the hourly volume as mean, the times
+    are uniform within the hour and each vehicle's route is drawn with the routes' shares.
+    """
+    rng = np.random.default_rng(seed)
+    departures: list[Departure] = []
+    for origin in spec.origins:
+        names = [r.name for r in origin.routes]
+        shares = np.array([r.share for r in origin.routes], dtype=float)
+        for hour, volume in enumerate(origin.hourly_volumes):
+            count = int(rng.poisson(volume))
+            times = np.round(hour * 3600.0 + rng.uniform(0.0, 3600.0, size=count), 2)
+            routes = rng.choice(len(names), size=count, p=shares / shares.sum())
+            departures += [
+                Departure(float(t), origin.name, names[r]) for t, r in zip(times, routes, strict=True)
+            ]
+    departures.sort(key=lambda d: (d.time, d.origin, d.route))
+    if end is not None:
+        departures = [d for d in departures if d.time < end]
+    return departures
+
+
+def route_xml(spec: ScenarioSpec, departures: list[Departure]) -> str:
+    """A SUMO route file: the scenario's vehicle types, its routes, then the vehicles."""
+    vtypes = ET.parse(spec.source("vtypes")).getroot()
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>', "<routes>"]
+    for element in vtypes:
+        lines.append("    " + ET.tostring(element, encoding="unicode").strip())
+    for origin in spec.origins:
+        for route in origin.routes:
+            lines.append(f'    <route id="{route.name}" edges="{" ".join(route.edges)}"/>')
+    for i, d in enumerate(departures):
+        lines.append(
+            f'    <vehicle id="{d.origin}.{i}" type="{spec.vehicle_type}" route="{d.route}" '
+            f'depart="{d.time:.2f}" departLane="random" departSpeed="max"/>'
+        )
+    lines.append("</routes>\n")
+    return "\n".join(lines)
+
+
+def build_demand(spec: ScenarioSpec, seed: int, out: Path | None = None) -> Path:
+    """Path of the route file for ``seed`` (cached by scenario, seed and generator version)."""
+    key = content_hash([spec.source("vtypes"), repr(spec.origins), str(seed), DEMAND_VERSION])
+    path = Path(out) if out is not None else cache_dir() / "demand" / key / f"{spec.name}.rou.xml"
+    if out is not None or not path.exists():
+        atomic_write_text(path, route_xml(spec, sample_departures(spec, seed)))
+    return path

@@ -1,0 +1,105 @@
+"""What a scenario is made of: its XML sources, its areas, its demand.
+
+A :class:`ScenarioSpec` is plain data; everything else (the network file, the route files,
+the lane layout) is derived from it. New scenarios are added to :data:`SCENARIOS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dvs_rg.errors import ConfigError
+
+#: The repository's ``sumo/`` folder, which holds one sub-folder of XML sources per scenario.
+SUMO_SOURCES = Path(__file__).resolve().parents[2] / "sumo"
+
+
+@dataclass(frozen=True)
+class Route:
+    """A route and the share of its origin's volume that takes it."""
+
+    name: str
+    edges: tuple[str, ...]
+    share: float
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Vehicles entering at one place: hourly mean volumes and the routes they take."""
+
+    name: str
+    hourly_volumes: tuple[float, ...]
+    routes: tuple[Route, ...]
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A scenario: sources, the state areas (name → edges), the controlled area, demand."""
+
+    name: str
+    source_dir: Path
+    #: Paper areas in state order, each with the edges whose lanes it holds.
+    areas: dict[str, tuple[str, ...]]
+    #: The area whose lanes get one speed limit each.
+    controlled_area: str
+    #: The area whose speeds make the efficiency reward (the bottleneck).
+    merge_area: str
+    #: Edges whose entering vehicles count as bottleneck throughput.
+    throughput_edges: tuple[str, ...]
+    origins: tuple[Origin, ...]
+    vehicle_type: str = "mix"
+    road_speed_limit: float = 33.33
+    files: dict[str, str] = field(
+        default_factory=lambda: {
+            "nodes": "merge.nod.xml",
+            "edges": "merge.edg.xml",
+            "connections": "merge.con.xml",
+            "types": "merge.typ.xml",
+            "vtypes": "merge.vtypes.xml",
+        }
+    )
+
+    @property
+    def hours(self) -> int:
+        return len(self.origins[0].hourly_volumes)
+
+    def source(self, kind: str) -> Path:
+        return self.source_dir / self.files[kind]
+
+
+MERGE = ScenarioSpec(
+    name="merge",
+    source_dir=SUMO_SOURCES / "merge",
+    areas={"MI": ("m4",), "DSA": ("m5",), "AA": ("m6",), "RI": ("rin3",), "MA": ("m7",)},
+    controlled_area="DSA",
+    merge_area="MA",
+    throughput_edges=("m8", "rout1"),
+    origins=(
+        Origin(
+            name="mainline",
+            hourly_volumes=(3999, 7236, 6429, 6702, 6406),
+            routes=(
+                Route("M2M", ("m2", "m3", "m4", "m5", "m6", "m7", "m8", "m9"), 0.75),
+                Route("M2Off", ("m2", "m3", "m4", "m5", "m6", "m7", "rout1", "rout2"), 0.25),
+            ),
+        ),
+        Origin(
+            name="onramp",
+            hourly_volumes=(480, 1153, 1129, 1176, 1095),
+            routes=(Route("On2M", ("rin2", "rin3", "m7", "m8", "m9"), 1.0),),
+        ),
+    ),
+)
+
+SCENARIOS: dict[str, ScenarioSpec] = {"merge": MERGE}
+
+
+def get_scenario(name: str) -> ScenarioSpec:
+    """The scenario called ``name``; a clear error lists the known ones."""
+    try:
+        return SCENARIOS[name]
+    except KeyError:
+        raise ConfigError(
+            f"scenario={name!r} is not allowed: known scenarios are {sorted(SCENARIOS)}"
+        ) from None

@@ -1,0 +1,1 @@
+"""The simulation: one libsumo session per process, reward terms and episode metrics."""

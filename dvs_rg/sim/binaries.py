@@ -1,0 +1,42 @@
+"""Locate SUMO's binaries and libsumo, with an error that says what to install."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from dvs_rg.errors import SumoNotFoundError
+
+_INSTALL = "pip install 'eclipse-sumo==1.28.*' 'libsumo==1.28.*' 'sumolib==1.28.*'"
+
+
+def sumo_binary(name: str) -> str:
+    """Path of the SUMO tool ``name`` (``sumo``, ``netconvert``, ...).
+
+    The eclipse-sumo wheel is preferred; a ``sumo`` on PATH is the fallback.
+    """
+    try:
+        import sumo  # the eclipse-sumo wheel
+
+        candidate = Path(sumo.SUMO_HOME) / "bin" / name
+        if candidate.exists():
+            return str(candidate)
+    except ImportError:
+        pass
+    found = shutil.which(name)
+    if found is None:
+        raise SumoNotFoundError(
+            f"the SUMO binary {name!r} was not found: install the eclipse-sumo package ({_INSTALL})"
+        )
+    return found
+
+
+def import_libsumo():
+    """The libsumo module, or an error naming the package to install."""
+    try:
+        import libsumo
+    except ImportError as exc:
+        raise SumoNotFoundError(
+            f"libsumo could not be imported ({exc}): install the libsumo package ({_INSTALL})"
+        ) from exc
+    return libsumo

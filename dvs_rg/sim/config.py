@@ -1,0 +1,88 @@
+"""Parameters of one simulation episode, checked before SUMO starts."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from dvs_rg.errors import check
+
+REWARD_FORMS = ("gated", "dense")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """What an episode simulates and how it is scored (defaults: SCENARIO.md, METRICS.md)."""
+
+    scenario: str = "merge"
+    #: The episode's window [window_begin, window_end) in simulation seconds.
+    window_begin: int = 3000
+    window_end: int = 5400
+    #: The network is filled from this time on, once per demand seed, then saved.
+    warmup_begin: int = 2700
+    #: Seconds per decision; must divide the window.
+    control_interval: int = 30
+    #: Bounds of the posted limits (m/s): 12.88-30.76 m/s is 46-111 km/h, 5-mph steps.
+    v_min: float = 12.88
+    v_max: float = 30.76
+    #: Reward: the merge-area speed below which the efficiency term is 0 (m/s).
+    v_c_min: float = 5.0
+    #: Reward: time-to-collision threshold (s) for a potential collision.
+    ttc_threshold: float = 3.0
+    #: "gated" (paper Eq. 5, the default and the one reported) or "dense" (no gate).
+    reward_form: str = "gated"
+    #: SUMO's --time-to-teleport; -1 disables teleporting (stuck vehicles stay).
+    time_to_teleport: int = -1
+    #: How far (m) ahead of a lane's front vehicle its leader is searched for TTC.
+    leader_lookahead: float = 250.0
+
+    def __post_init__(self) -> None:
+        from dvs_rg.scenario.spec import get_scenario
+
+        get_scenario(self.scenario)
+        check(self.window_begin >= 0, "window_begin", self.window_begin, "a time >= 0 s")
+        check(
+            self.window_end > self.window_begin,
+            "window_end",
+            self.window_end,
+            f"a time after window_begin={self.window_begin}",
+        )
+        check(
+            0 <= self.warmup_begin < self.window_begin,
+            "warmup_begin",
+            self.warmup_begin,
+            f"a time in [0, window_begin={self.window_begin}): vehicles must be on the road",
+        )
+        check(
+            isinstance(self.control_interval, int) and self.control_interval >= 1,
+            "control_interval",
+            self.control_interval,
+            "a whole number of seconds >= 1",
+        )
+        window = self.window_end - self.window_begin
+        check(
+            window % self.control_interval == 0,
+            "control_interval",
+            self.control_interval,
+            f"a divisor of the window length {window} s ({self.window_begin}-{self.window_end})",
+        )
+        for key in ("v_min", "v_max", "v_c_min", "ttc_threshold", "leader_lookahead"):
+            value = getattr(self, key)
+            check(math.isfinite(value) and value > 0, key, value, "a finite number > 0")
+        check(
+            self.v_min < self.v_max,
+            "v_min",
+            self.v_min,
+            f"a speed below v_max={self.v_max} (v_min < v_max)",
+        )
+        check(self.reward_form in REWARD_FORMS, "reward_form", self.reward_form, f"one of {REWARD_FORMS}")
+        check(
+            self.time_to_teleport == -1 or self.time_to_teleport > 0,
+            "time_to_teleport",
+            self.time_to_teleport,
+            "-1 (off) or a number of seconds > 0",
+        )
+
+    @property
+    def steps_per_episode(self) -> int:
+        return (self.window_end - self.window_begin) // self.control_interval

@@ -1,0 +1,297 @@
+"""One libsumo simulation per process: warm-up, cheap resets, control intervals.
+
+A :class:`SumoSession` owns the process's libsumo instance (libsumo runs one simulation per
+process; a second ``start`` silently replaces the first). It starts SUMO lazily, on the
+first :meth:`SumoSession.reset`, so that objects holding a session can be built and pickled
+freely. Reset restarts SUMO from a saved warm-up state (``--load-state``): about 15 ms and
+bit-identical episodes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dvs_rg.files import atomic_path, atomic_write_text, cache_dir, content_hash
+from dvs_rg.scenario.demand import build_demand
+from dvs_rg.scenario.layout import Layout, read_layout
+from dvs_rg.scenario.network import build_network
+from dvs_rg.scenario.spec import get_scenario
+from dvs_rg.sim.binaries import import_libsumo, sumo_binary
+from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
+from dvs_rg.sim.safety import lane_conflicts
+
+_ACTIVE: SumoSession | None = None
+
+
+def _raw(lib, domain: str, name: str):
+    """libsumo's compiled getter behind ``lib.<domain>.<name>``, skipping its Python wrapper.
+
+    The wrappers only forward their argument; calling the compiled function directly saves
+    about 0.4 µs a call, which is most of the per-vehicle cost. Falls back to the wrapper.
+    """
+    return getattr(getattr(lib, "_libsumo", None), f"{domain}_{name}", None) or getattr(
+        getattr(lib, domain), name
+    )
+
+
+HALTING_SPEED = 0.1  # m/s, SUMO's halting threshold and the metrics' "stopped"
+
+
+@dataclass(frozen=True)
+class Readings:
+    """Lane readings averaged over the last control interval, in state-lane order."""
+
+    occupancy: np.ndarray  # percent of the lane's length occupied, [num_lanes]
+    speed: np.ndarray  # mean speed (m/s); an empty lane reads its speed limit, [num_lanes]
+
+
+@dataclass(frozen=True)
+class IntervalResult:
+    """What one control interval produced."""
+
+    readings: Readings
+    reward: float
+    v_ma: float
+    npc_share: float
+    done: bool
+
+
+class SumoSession:
+    """The simulation of one scenario, episode after episode, in this process."""
+
+    def __init__(self, config: SimConfig) -> None:
+        self.config = config
+        self.spec = get_scenario(config.scenario)
+        self.net_file = build_network(self.spec)
+        self.layout: Layout = read_layout(self.spec, self.net_file)
+        self.metrics = EpisodeMetrics(config.window_end - config.window_begin)
+        self.time = config.window_begin
+        self._started = False
+        self._lib = None
+
+    # -- lifecycle -------------------------------------------------------------------------
+    def reset(self, seed: int) -> Readings:
+        """Start an episode on demand ``seed`` at the window's begin, vehicles on the road."""
+        global _ACTIVE
+        lib = self._lib = import_libsumo()
+        route_file = build_demand(self.spec, seed)
+        state_file, readings_file = self._warm_state(seed, route_file)
+        if _ACTIVE is not None and _ACTIVE is not self:
+            _ACTIVE._started = False
+        self._close_lib()
+        lib.start(self._command(route_file, seed) + ["--load-state", str(state_file)])
+        _ACTIVE = self
+        self._started = True
+        self.time = int(lib.simulation.getTime())
+        if self.time != self.config.window_begin:
+            raise RuntimeError(f"state {state_file} starts at {self.time}, not {self.config.window_begin}")
+        self._begin_episode()
+        saved = json.loads(readings_file.read_text())
+        return Readings(np.asarray(saved["occupancy"]), np.asarray(saved["speed"]))
+
+    def close(self) -> None:
+        """Close SUMO if this session runs it."""
+        if self._started:
+            self._close_lib()
+        self._started = False
+
+    def _close_lib(self) -> None:
+        global _ACTIVE
+        if self._lib is not None:
+            with contextlib.suppress(Exception):  # libsumo raises when no simulation is loaded
+                self._lib.close()
+        if _ACTIVE is self:
+            _ACTIVE = None
+
+    def _command(self, route_file: Path, seed: int) -> list[str]:
+        return [
+            sumo_binary("sumo"),
+            "--net-file", str(self.net_file),
+            "--route-files", str(route_file),
+            "--step-length", "1",
+            "--seed", str(seed),
+            "--time-to-teleport", str(self.config.time_to_teleport),
+            "--no-step-log", "true",
+            "--no-warnings", "true",
+            "--duration-log.disable", "true",
+        ]  # fmt: skip
+
+    def _warm_state(self, seed: int, route_file: Path) -> tuple[Path, Path]:
+        """The saved state at window begin for ``seed`` (warmed up once, then cached)."""
+        c = self.config
+        key = content_hash(
+            [self.net_file.parent.name, route_file.parent.name, str(seed), str(c.warmup_begin),
+             str(c.window_begin), str(c.control_interval), str(c.time_to_teleport), "state-v1"]
+        )  # fmt: skip
+        folder = cache_dir() / "states" / key
+        state_file, readings_file = folder / "state.xml", folder / "readings.json"
+        if readings_file.exists() and state_file.exists():
+            return state_file, readings_file
+        lib = self._lib
+        self._close_lib()
+        lib.start(
+            self._command(route_file, seed) + ["--begin", str(c.warmup_begin), "--save-state.rng", "true"]
+        )
+        occupancy = np.zeros(self.layout.num_lanes)
+        speed = np.zeros(self.layout.num_lanes)
+        average_from = c.window_begin - c.control_interval
+        while lib.simulation.getTime() < c.window_begin:
+            lib.simulationStep()
+            if lib.simulation.getTime() > average_from:
+                occ, spd = self._lane_readings()
+                occupancy += occ
+                speed += spd
+        seconds = min(c.control_interval, c.window_begin - c.warmup_begin)
+        with atomic_path(state_file) as tmp:
+            lib.simulation.saveState(str(tmp))
+        lib.close()
+        atomic_write_text(
+            readings_file,
+            json.dumps({"occupancy": (occupancy / seconds).tolist(), "speed": (speed / seconds).tolist()}),
+        )
+        return state_file, readings_file
+
+    # -- one episode -----------------------------------------------------------------------
+    def _begin_episode(self) -> None:
+        lib = self._lib
+        layout = self.layout
+        self.metrics = EpisodeMetrics(self.config.window_end - self.config.window_begin)
+        self.metrics.vehicles_seen = lib.vehicle.getIDCount()
+        self._all_edges = lib.edge.getIDList()
+        self._bt_seen: set[str] = set()
+        for edge in layout.throughput_edges:
+            self._bt_seen.update(lib.edge.getLastStepVehicleIDs(edge))
+        self._tracked: dict[str, list[float]] = {}  # departed in window: [depart delay, time loss]
+        self._lengths: dict[str, float] = {}
+        self._min_gaps: dict[str, float] = {}
+        self._ma = layout.merge_indices
+        self._controlled = layout.controlled_lanes
+
+    def _require_started(self) -> None:
+        if not self._started:
+            raise RuntimeError(
+                "the SUMO session is not running: call reset() first (libsumo runs one "
+                "simulation per process; another session in this process may have replaced it)"
+            )
+
+    def advance(self, limits: np.ndarray) -> IntervalResult:
+        """Post ``limits`` (m/s, one per controlled lane, already in range) for one interval."""
+        self._require_started()
+        lib = self._lib
+        c = self.config
+        if self.time >= c.window_end:
+            raise RuntimeError(f"the episode ended at {c.window_end} s: call reset()")
+        for lane, limit in zip(self._controlled, limits, strict=True):
+            lib.lane.setMaxSpeed(lane, float(limit))
+        interval = IntervalReward()
+        n = self.layout.num_lanes
+        occupancy = np.zeros(n)
+        speed = np.zeros(n)
+        gated = c.reward_form == "gated"
+        v_road = self.layout.road_speed_limit
+        for _ in range(c.control_interval):
+            lib.simulationStep()
+            occ, spd = self._lane_readings()
+            occupancy += occ
+            speed += spd
+            vehicles, conflicts = self._conflicts()
+            interval.add(
+                merge_efficiency([spd[i] for i in self._ma], c.v_c_min, v_road, gated),
+                safe_share(vehicles, conflicts),
+            )
+            self._account_second(conflicts)
+        self.time = int(lib.simulation.getTime())
+        done = self.time >= c.window_end
+        if done:
+            self._end_episode()
+        return IntervalResult(
+            Readings(occupancy / c.control_interval, speed / c.control_interval),
+            interval.reward,
+            interval.v_ma,
+            interval.npc_share,
+            done,
+        )
+
+    def _lane_readings(self) -> tuple[np.ndarray, np.ndarray]:
+        lane = self._lib.lane
+        occupancy, mean_speed = lane.getLastStepOccupancy, lane.getLastStepMeanSpeed
+        ids = self.layout.lane_ids
+        return np.array([occupancy(i) for i in ids]), np.array([mean_speed(i) for i in ids])
+
+    def _conflicts(self) -> tuple[int, int]:
+        """Vehicles on the state lanes and how many have TTC below the threshold.
+
+        libsumo lists a lane's vehicles back to front, so the last one is the front vehicle,
+        whose leader (beyond the lane) comes from ``getLeader``.
+        """
+        lib = self._lib
+        veh = lib.vehicle
+        lane_vehicles = _raw(lib, "lane", "getLastStepVehicleIDs")
+        position, speed = _raw(lib, "vehicle", "getLanePosition"), _raw(lib, "vehicle", "getSpeed")
+        get_leader = veh.getLeader
+        lengths, min_gaps = self._lengths, self._min_gaps
+        threshold, lookahead = self.config.ttc_threshold, self.config.leader_lookahead
+        vehicles = conflicts = 0
+        for lane_id in self.layout.lane_ids:
+            ids = lane_vehicles(lane_id)
+            if not ids:
+                continue
+            vehicles += len(ids)
+            for v in ids:
+                if v not in lengths:
+                    lengths[v] = veh.getLength(v)
+                    min_gaps[v] = veh.getMinGap(v)
+            front = ids[-1]
+            leader = get_leader(front, lookahead)
+            front_leader = None
+            if leader is not None and leader[0]:
+                # getLeader's distance excludes the follower's minGap
+                front_leader = (leader[1] + min_gaps[front], speed(leader[0]))
+            conflicts += lane_conflicts(
+                [position(v) for v in ids],
+                [speed(v) for v in ids],
+                [lengths[v] for v in ids],
+                threshold,
+                front_leader,
+            )
+        return vehicles, conflicts
+
+    def _account_second(self, conflicts: int) -> None:
+        lib = self._lib
+        sim = lib.simulation
+        halting = sum(lib.edge.getLastStepHaltingNumber(e) for e in self._all_edges)
+        departed = sim.getDepartedIDList()
+        for v in departed:
+            self._tracked[v] = [lib.vehicle.getDepartDelay(v), 0.0]
+        entered = 0
+        for edge in self.layout.throughput_edges:
+            for v in lib.edge.getLastStepVehicleIDs(edge):
+                if v not in self._bt_seen:
+                    self._bt_seen.add(v)
+                    entered += 1
+        for edge in self.layout.exit_edges:
+            for v in lib.edge.getLastStepVehicleIDs(edge):
+                record = self._tracked.get(v)
+                if record is not None:
+                    record[1] = lib.vehicle.getTimeLoss(v)
+        for v in sim.getArrivedIDList():
+            record = self._tracked.pop(v, None)
+            if record is not None:
+                self.metrics.add_delay(record[1], record[0])
+            self._lengths.pop(v, None)
+            self._min_gaps.pop(v, None)
+        self.metrics.teleports += sim.getStartingTeleportNumber()
+        self.metrics.add_second(halting, conflicts, len(departed), entered)
+
+    def _end_episode(self) -> None:
+        lib = self._lib
+        for v, (depart_delay, _) in self._tracked.items():
+            self.metrics.add_delay(lib.vehicle.getTimeLoss(v), depart_delay)
+        self._tracked.clear()
+        self.metrics.backlog = len(lib.simulation.getPendingVehicles())
