@@ -17,7 +17,7 @@ import torch
 
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
-from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
 
 ENV_ID = "dvs_rg/Merge-v0"
@@ -35,7 +35,7 @@ class MergeGymEnv(gym.Env):
         demand_pool: int = 16,
         **overrides: Any,
     ) -> None:
-        self.config = config or SimConfig(**overrides)
+        self.config = config or sim_config(**overrides)
         self.session = SumoSession(self.config)
         self.layout = self.session.layout
         self.schedule = DemandSchedule(demand_seeds, demand_pool)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-from dvs_rg.errors import check
+from dvs_rg.errors import ConfigError, check
 
 REWARD_FORMS = ("gated", "dense")
 
@@ -18,7 +18,8 @@ class SimConfig:
     #: The episode's window [window_begin, window_end) in simulation seconds.
     window_begin: int = 3000
     window_end: int = 5400
-    #: The network is filled from this time on, once per demand seed, then saved.
+    #: The network is filled from this time on, once per demand seed, and saved one
+    #: control interval before the window.
     warmup_begin: int = 2700
     #: Seconds per decision; must divide the window.
     control_interval: int = 30
@@ -39,6 +40,15 @@ class SimConfig:
     def __post_init__(self) -> None:
         from dvs_rg.scenario.spec import get_scenario
 
+        for f in fields(self):
+            value = getattr(self, f.name)
+            kind = {"int": int, "float": (int, float), "str": str}[f.type]
+            check(
+                isinstance(value, kind) and not isinstance(value, bool),
+                f.name,
+                value,
+                f"a value of type {f.type}",
+            )
         get_scenario(self.scenario)
         check(self.window_begin >= 0, "window_begin", self.window_begin, "a time >= 0 s")
         check(
@@ -46,12 +56,6 @@ class SimConfig:
             "window_end",
             self.window_end,
             f"a time after window_begin={self.window_begin}",
-        )
-        check(
-            0 <= self.warmup_begin < self.window_begin,
-            "warmup_begin",
-            self.warmup_begin,
-            f"a time in [0, window_begin={self.window_begin}): vehicles must be on the road",
         )
         check(
             isinstance(self.control_interval, int) and self.control_interval >= 1,
@@ -65,6 +69,13 @@ class SimConfig:
             "control_interval",
             self.control_interval,
             f"a divisor of the window length {window} s ({self.window_begin}-{self.window_end})",
+        )
+        lead_in = self.window_begin - self.control_interval
+        check(
+            0 <= self.warmup_begin <= lead_in,
+            "warmup_begin",
+            self.warmup_begin,
+            f"a time in [0, window_begin - control_interval = {lead_in}]: vehicles must be on the road",
         )
         for key in ("v_min", "v_max", "v_c_min", "ttc_threshold", "leader_lookahead"):
             value = getattr(self, key)
@@ -86,3 +97,12 @@ class SimConfig:
     @property
     def steps_per_episode(self) -> int:
         return (self.window_end - self.window_begin) // self.control_interval
+
+
+def sim_config(**values: object) -> SimConfig:
+    """A :class:`SimConfig` from keyword values; an unknown key is named with the allowed ones."""
+    allowed = sorted(f.name for f in fields(SimConfig))
+    for key in values:
+        if key not in allowed:
+            raise ConfigError(f"unknown simulation parameter {key!r}: allowed keys are {allowed}")
+    return SimConfig(**values)

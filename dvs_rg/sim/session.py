@@ -10,13 +10,13 @@ bit-identical episodes.
 from __future__ import annotations
 
 import contextlib
-import json
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from dvs_rg.files import atomic_path, atomic_write_text, cache_dir, content_hash
+from dvs_rg.files import atomic_path, cache_dir, content_hash
 from dvs_rg.scenario.demand import build_demand
 from dvs_rg.scenario.layout import Layout, read_layout
 from dvs_rg.scenario.network import build_network
@@ -77,23 +77,35 @@ class SumoSession:
 
     # -- lifecycle -------------------------------------------------------------------------
     def reset(self, seed: int) -> Readings:
-        """Start an episode on demand ``seed`` at the window's begin, vehicles on the road."""
+        """Start an episode on demand ``seed`` at the window's begin, vehicles on the road.
+
+        Loads the warm-up state saved one control interval before the window, then simulates
+        that interval without control so that the first observation is an interval mean too.
+        """
         global _ACTIVE
         lib = self._lib = import_libsumo()
         route_file = build_demand(self.spec, seed)
-        state_file, readings_file = self._warm_state(seed, route_file)
+        state_file = self._warm_state(seed, route_file)
         if _ACTIVE is not None and _ACTIVE is not self:
             _ACTIVE._started = False
         self._close_lib()
         lib.start(self._command(route_file, seed) + ["--load-state", str(state_file)])
         _ACTIVE = self
         self._started = True
+        c = self.config
+        lead_in = c.window_begin - c.control_interval
+        if int(lib.simulation.getTime()) != lead_in:
+            raise RuntimeError(f"state {state_file} starts at {lib.simulation.getTime()}, not {lead_in}")
+        occupancy = np.zeros(self.layout.num_lanes)
+        speed = np.zeros(self.layout.num_lanes)
+        for _ in range(c.control_interval):
+            lib.simulationStep()
+            occ, spd = self._lane_readings()
+            occupancy += occ
+            speed += spd
         self.time = int(lib.simulation.getTime())
-        if self.time != self.config.window_begin:
-            raise RuntimeError(f"state {state_file} starts at {self.time}, not {self.config.window_begin}")
         self._begin_episode()
-        saved = json.loads(readings_file.read_text())
-        return Readings(np.asarray(saved["occupancy"]), np.asarray(saved["speed"]))
+        return Readings(occupancy / c.control_interval, speed / c.control_interval)
 
     def close(self) -> None:
         """Close SUMO if this session runs it."""
@@ -122,40 +134,34 @@ class SumoSession:
             "--duration-log.disable", "true",
         ]  # fmt: skip
 
-    def _warm_state(self, seed: int, route_file: Path) -> tuple[Path, Path]:
-        """The saved state at window begin for ``seed`` (warmed up once, then cached)."""
+    def _warm_state(self, seed: int, route_file: Path) -> Path:
+        """The state one interval before the window for ``seed``: warmed up once, then cached.
+
+        The warm-up runs in a fresh ``sumo`` process: libsumo carries its random number
+        generators' draw counts from one simulation to the next within a process, so a state
+        saved in-process would depend on what the process ran before.
+        """
         c = self.config
+        lead_in = c.window_begin - c.control_interval
         key = content_hash(
             [self.net_file.parent.name, route_file.parent.name, str(seed), str(c.warmup_begin),
-             str(c.window_begin), str(c.control_interval), str(c.time_to_teleport), "state-v1"]
+             str(lead_in), str(c.time_to_teleport), "state-v2"]
         )  # fmt: skip
-        folder = cache_dir() / "states" / key
-        state_file, readings_file = folder / "state.xml", folder / "readings.json"
-        if readings_file.exists() and state_file.exists():
-            return state_file, readings_file
-        lib = self._lib
-        self._close_lib()
-        lib.start(
-            self._command(route_file, seed) + ["--begin", str(c.warmup_begin), "--save-state.rng", "true"]
-        )
-        occupancy = np.zeros(self.layout.num_lanes)
-        speed = np.zeros(self.layout.num_lanes)
-        average_from = c.window_begin - c.control_interval
-        while lib.simulation.getTime() < c.window_begin:
-            lib.simulationStep()
-            if lib.simulation.getTime() > average_from:
-                occ, spd = self._lane_readings()
-                occupancy += occ
-                speed += spd
-        seconds = min(c.control_interval, c.window_begin - c.warmup_begin)
-        with atomic_path(state_file) as tmp:
-            lib.simulation.saveState(str(tmp))
-        lib.close()
-        atomic_write_text(
-            readings_file,
-            json.dumps({"occupancy": (occupancy / seconds).tolist(), "speed": (speed / seconds).tolist()}),
-        )
-        return state_file, readings_file
+        state_file = cache_dir() / "states" / key / "state.xml"
+        if state_file.exists():
+            return state_file
+        with atomic_path(state_file, suffix=".xml") as tmp:
+            cmd = self._command(route_file, seed) + [
+                "--begin", str(c.warmup_begin),
+                "--end", str(lead_in + 1),  # a save time must lie before the end
+                "--save-state.times", str(lead_in),
+                "--save-state.files", str(tmp),
+                "--save-state.rng", "true",
+            ]  # fmt: skip
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0 or not tmp.stat().st_size:
+                raise RuntimeError(f"the SUMO warm-up failed ({' '.join(cmd)}):\n{proc.stderr}")
+        return state_file
 
     # -- one episode -----------------------------------------------------------------------
     def _begin_episode(self) -> None:

@@ -1,0 +1,28 @@
+"""Shared fixtures: a cache folder for built networks and warm-up states, short windows."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+# Set before any dvs_rg import so that ParallelEnv workers (spawned) inherit it.
+os.environ.setdefault("DVS_RG_CACHE", str(Path(__file__).resolve().parents[1] / ".cache" / "dvs-rg-test"))
+
+from dvs_rg.scenario.network import build_network  # noqa: E402
+from dvs_rg.scenario.spec import MERGE  # noqa: E402
+from dvs_rg.sim.config import SimConfig  # noqa: E402
+
+#: A short window keeps SUMO tests fast: 4 decisions of 30 s, warmed up from 2700 s.
+SHORT = SimConfig(window_begin=3000, window_end=3120)
+
+
+@pytest.fixture(scope="session")
+def net_file() -> Path:
+    return build_network(MERGE)
+
+
+@pytest.fixture
+def short_config() -> SimConfig:
+    return SHORT
