@@ -73,3 +73,34 @@ def test_advancing_past_the_window_is_an_error(session):
     _episode(session, 12, np.full(5, 30.0))
     with pytest.raises(RuntimeError, match="call reset"):
         session.advance(np.full(5, 30.0))
+
+
+def test_in_process_conflict_count_matches_the_reference_ttc(session):
+    """The inlined hot path counts exactly what :func:`lane_conflicts` counts."""
+    from dvs_rg.sim.safety import lane_conflicts
+
+    session.reset(16)
+    lib = session._lib
+    checked = 0
+    for _ in range(300):
+        lib.simulationStep()
+        expected = 0
+        for lane in session.layout.lane_ids:
+            ids = lib.lane.getLastStepVehicleIDs(lane)
+            if not ids:
+                continue
+            leader = lib.vehicle.getLeader(ids[-1], session.config.leader_lookahead)
+            front = None
+            if leader is not None and leader[0]:
+                front = (leader[1] + lib.vehicle.getMinGap(ids[-1]), lib.vehicle.getSpeed(leader[0]))
+            expected += lane_conflicts(
+                [lib.vehicle.getLanePosition(v) for v in ids],
+                [lib.vehicle.getSpeed(v) for v in ids],
+                [lib.vehicle.getLength(v) for v in ids],
+                session.config.ttc_threshold,
+                front,
+            )
+        vehicles, conflicts = session._conflicts()
+        assert conflicts == expected
+        checked += conflicts
+    assert checked > 0 and vehicles > 0

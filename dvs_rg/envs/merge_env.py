@@ -13,9 +13,10 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase, ParallelEnv, TransformedEnv
+from torchrl.envs import EnvBase, TransformedEnv
 
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
+from dvs_rg.envs.parallel import SumoParallelEnv
 from dvs_rg.envs.transforms import LaneNodeFeatures
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import METRIC_NAMES
@@ -171,7 +172,7 @@ def make_parallel_env(
     demand_pool: int = 16,
     seed: int = 0,
 ) -> TransformedEnv:
-    """``num_workers`` SUMO processes in a ParallelEnv; features are computed in the parent.
+    """``num_workers`` SUMO processes in a :class:`SumoParallelEnv`; features in the parent.
 
     Worker i is seeded ``seed + i`` by torchrl, so each gets distinct, reproducible demand;
     with ``demand_seeds`` the list is split between workers round-robin.
@@ -180,7 +181,7 @@ def make_parallel_env(
     for i in range(num_workers):
         seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
         factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
-    parallel = ParallelEnv(num_workers, factories, daemon=True)
+    parallel = SumoParallelEnv(num_workers, factories, daemon=True)
     env = TransformedEnv(parallel, LaneNodeFeatures(config_road_speed(config), adjacency=_adjacency(config)))
     env.set_seed(seed)
     return env

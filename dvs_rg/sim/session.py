@@ -24,7 +24,6 @@ from dvs_rg.scenario.spec import get_scenario
 from dvs_rg.sim.binaries import import_libsumo, sumo_binary
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
-from dvs_rg.sim.safety import lane_conflicts
 
 _ACTIVE: SumoSession | None = None
 
@@ -84,18 +83,17 @@ class SumoSession:
         """
         global _ACTIVE
         lib = self._lib = import_libsumo()
-        route_file = build_demand(self.spec, seed)
-        state_file = self._warm_state(seed, route_file)
+        command = self.episode_command(seed)
         if _ACTIVE is not None and _ACTIVE is not self:
             _ACTIVE._started = False
         self._close_lib()
-        lib.start(self._command(route_file, seed) + ["--load-state", str(state_file)])
+        lib.start(command)
         _ACTIVE = self
         self._started = True
         c = self.config
         lead_in = c.window_begin - c.control_interval
         if int(lib.simulation.getTime()) != lead_in:
-            raise RuntimeError(f"state {state_file} starts at {lib.simulation.getTime()}, not {lead_in}")
+            raise RuntimeError(f"{command[-1]} starts at {lib.simulation.getTime()}, not {lead_in}")
         occupancy = np.zeros(self.layout.num_lanes)
         speed = np.zeros(self.layout.num_lanes)
         for _ in range(c.control_interval):
@@ -120,6 +118,15 @@ class SumoSession:
                 self._lib.close()
         if _ACTIVE is self:
             _ACTIVE = None
+
+    def episode_command(self, seed: int) -> list[str]:
+        """The SUMO command line of an episode on ``seed``: its warm-up state loaded.
+
+        Builds the demand and the warm-up state first if they are not cached.
+        """
+        route_file = build_demand(self.spec, seed)
+        state_file = self._warm_state(seed, route_file)
+        return self._command(route_file, seed) + ["--load-state", str(state_file)]
 
     def _command(self, route_file: Path, seed: int) -> list[str]:
         return [
@@ -225,22 +232,23 @@ class SumoSession:
         )
 
     def _lane_readings(self) -> tuple[np.ndarray, np.ndarray]:
-        lane = self._lib.lane
-        occupancy, mean_speed = lane.getLastStepOccupancy, lane.getLastStepMeanSpeed
+        occupancy = _raw(self._lib, "lane", "getLastStepOccupancy")
+        mean_speed = _raw(self._lib, "lane", "getLastStepMeanSpeed")
         ids = self.layout.lane_ids
         return np.array([occupancy(i) for i in ids]), np.array([mean_speed(i) for i in ids])
 
     def _conflicts(self) -> tuple[int, int]:
         """Vehicles on the state lanes and how many have TTC below the threshold.
 
-        libsumo lists a lane's vehicles back to front, so the last one is the front vehicle,
-        whose leader (beyond the lane) comes from ``getLeader``.
+        The hot path of every simulated second, so :func:`lane_conflicts` is inlined here
+        (one pass, one speed call a vehicle and positions only for closing pairs; ``test_session`` checks the
+        two agree). libsumo lists a lane's vehicles back to front; the front vehicle's leader
+        beyond the lane comes from ``getLeader``, whose distance excludes its minGap.
         """
         lib = self._lib
-        veh = lib.vehicle
         lane_vehicles = _raw(lib, "lane", "getLastStepVehicleIDs")
         position, speed = _raw(lib, "vehicle", "getLanePosition"), _raw(lib, "vehicle", "getSpeed")
-        get_leader = veh.getLeader
+        get_leader = _raw(lib, "vehicle", "getLeader")
         lengths, min_gaps = self._lengths, self._min_gaps
         threshold, lookahead = self.config.ttc_threshold, self.config.leader_lookahead
         vehicles = conflicts = 0
@@ -249,29 +257,39 @@ class SumoSession:
             if not ids:
                 continue
             vehicles += len(ids)
-            for v in ids:
-                if v not in lengths:
-                    lengths[v] = veh.getLength(v)
-                    min_gaps[v] = veh.getMinGap(v)
-            front = ids[-1]
-            leader = get_leader(front, lookahead)
-            front_leader = None
-            if leader is not None and leader[0]:
-                # getLeader's distance excludes the follower's minGap
-                front_leader = (leader[1] + min_gaps[front], speed(leader[0]))
-            conflicts += lane_conflicts(
-                [position(v) for v in ids],
-                [speed(v) for v in ids],
-                [lengths[v] for v in ids],
-                threshold,
-                front_leader,
-            )
+            # positions are read only for closing pairs: most pairs are not closing in
+            follower = ids[0]
+            s_f, p_f = speed(follower), None
+            for v in ids[1:]:
+                s, p = speed(v), None
+                closing = s_f - s
+                if closing > 0.0:
+                    if p_f is None:
+                        p_f = position(follower)
+                    p = position(v)
+                    length = lengths.get(v)
+                    if length is None:
+                        length = lengths[v] = lib.vehicle.getLength(v)
+                    if p - length - p_f < threshold * closing:
+                        conflicts += 1
+                follower, s_f, p_f = v, s, p
+            leader, distance = get_leader(ids[-1], lookahead)
+            if leader:
+                closing = s_f - speed(leader)
+                if closing > 0.0:
+                    front = ids[-1]
+                    gap = min_gaps.get(front)
+                    if gap is None:
+                        gap = min_gaps[front] = lib.vehicle.getMinGap(front)
+                    if distance + gap < threshold * closing:
+                        conflicts += 1
         return vehicles, conflicts
 
     def _account_second(self, conflicts: int) -> None:
         lib = self._lib
         sim = lib.simulation
-        halting = sum(lib.edge.getLastStepHaltingNumber(e) for e in self._all_edges)
+        halting_number = _raw(lib, "edge", "getLastStepHaltingNumber")
+        halting = sum([halting_number(e) for e in self._all_edges])
         departed = sim.getDepartedIDList()
         for v in departed:
             self._tracked[v] = [lib.vehicle.getDepartDelay(v), 0.0]

@@ -1,0 +1,1 @@
+"""Speed benchmarks: each prints its figures and writes them to ``benchmarks/results/``."""

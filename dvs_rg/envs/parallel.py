@@ -1,0 +1,49 @@
+"""Batched SUMO workers: a ParallelEnv that does not spin a core while SUMO runs."""
+
+from __future__ import annotations
+
+import time
+
+from torchrl.envs import ParallelEnv
+
+
+class SumoParallelEnv(ParallelEnv):
+    """torchrl's ParallelEnv, waiting for its workers by polling with short sleeps.
+
+    torchrl's parent process spin-polls the workers' shared-memory done flags, which is
+    right for microsecond steps but takes a whole core: on a 2-core machine it leaves one
+    core for two SUMO workers (measured: 0.78x one worker). A control interval takes tens
+    of milliseconds, so sleeping ``poll_interval`` between polls costs under 1 %.
+    A dead worker is detected within ``liveness_every`` polls.
+    """
+
+    poll_interval: float = 0.0005
+    liveness_every: int = 20
+
+    def _wait_for_workers(self, workers_range) -> None:
+        if not self._use_buffers:
+            return super()._wait_for_workers(workers_range)
+        flags, index = self._shm_done_flags, self._worker_indices
+        timeout = self.BATCHED_PIPE_TIMEOUT
+        start = time.monotonic()
+        polls = 0
+        while True:
+            if all(flags[index[i]] for i in workers_range):
+                for i in workers_range:
+                    flags[index[i]] = 0
+                return None
+            time.sleep(self.poll_interval)
+            polls += 1
+            if polls % self.liveness_every:
+                continue
+            if time.monotonic() - start > timeout:
+                raise RuntimeError(
+                    f"Failed to run all workers within the {timeout} sec time limit "
+                    "(BATCHED_PIPE_TIMEOUT)."
+                )
+            for i in workers_range:
+                if not flags[index[i]] and not self._workers[i].is_alive():
+                    try:
+                        self._shutdown_workers()
+                    finally:
+                        raise RuntimeError(f"Cannot proceed, worker {i} dead.")
