@@ -182,7 +182,9 @@ def make_parallel_env(
         seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
         factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
-    env = TransformedEnv(parallel, LaneNodeFeatures(config_road_speed(config), adjacency=_adjacency(config)))
+    env = TransformedEnv(
+        parallel, LaneNodeFeatures(config_road_speed(config), adjacency=lane_adjacency(config))
+    )
     env.set_seed(seed)
     return env
 
@@ -193,7 +195,8 @@ def config_road_speed(config: SimConfig | None) -> float:
     return get_scenario((config or SimConfig()).scenario).road_speed_limit
 
 
-def _adjacency(config: SimConfig | None) -> torch.Tensor:
+def lane_adjacency(config: SimConfig | None) -> torch.Tensor:
+    """The lane graph E of the scenario of ``config``."""
     session = SumoSession(config or SimConfig())
     return torch.as_tensor(session.layout.adjacency())
 

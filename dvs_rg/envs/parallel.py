@@ -38,8 +38,7 @@ class SumoParallelEnv(ParallelEnv):
                 continue
             if time.monotonic() - start > timeout:
                 raise RuntimeError(
-                    f"Failed to run all workers within the {timeout} sec time limit "
-                    "(BATCHED_PIPE_TIMEOUT)."
+                    f"Failed to run all workers within the {timeout} sec time limit (BATCHED_PIPE_TIMEOUT)."
                 )
             for i in workers_range:
                 if not flags[index[i]] and not self._workers[i].is_alive():

@@ -62,3 +62,24 @@ class LaneNodeFeatures(Transform):
                 shape=(*batch, lanes, lanes), dtype=torch.float32, device=device
             )
         return observation_spec
+
+
+class SharedLimit(Transform):
+    """One speed limit for every controlled lane (VS-PPO): the policy's ``[1]`` action is
+    broadcast to the environment's ``[lanes]``."""
+
+    def __init__(self, lanes: int) -> None:
+        super().__init__(in_keys_inv=["action"], out_keys_inv=["action"])
+        self.lanes = lanes
+
+    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
+        return action.expand(*action.shape[:-1], self.lanes)
+
+    def transform_action_spec(self, action_spec: Bounded) -> Bounded:
+        return Bounded(
+            action_spec.space.low[..., :1],
+            action_spec.space.high[..., :1],
+            shape=(*action_spec.shape[:-1], 1),
+            dtype=action_spec.dtype,
+            device=action_spec.device,
+        )

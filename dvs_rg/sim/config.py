@@ -10,7 +10,7 @@ from dvs_rg.errors import ConfigError, check
 REWARD_FORMS = ("gated", "dense")
 
 
-@dataclass(frozen=True)
+@dataclass
 class SimConfig:
     """What an episode simulates and how it is scored (defaults: SCENARIO.md, METRICS.md)."""
 

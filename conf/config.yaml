@@ -1,0 +1,22 @@
+# dvs-rg training: python -m dvs_rg.train +experiment=rg
+defaults:
+  - train_schema
+  - env: merge
+  - algo: ppo
+  - model: graph
+  - logger: tensorboard
+  - _self_
+
+seed: 0
+smoke: false
+resume: null
+out_dir: ${hydra:runtime.output_dir}
+
+hydra:
+  run:
+    dir: outputs/${experiment}/seed${seed}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${experiment}_seed${seed}
+  job:
+    chdir: false

@@ -1,0 +1,1 @@
+"""Learning algorithms behind one small surface: build from config, collect, update."""

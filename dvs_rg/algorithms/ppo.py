@@ -1,0 +1,109 @@
+"""PPO for the merge: networks sized from the env's specs, GAE, minibatch epochs, λ rule."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+from torchrl.envs import EnvBase
+from torchrl.objectives.value import GAE
+
+from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.errors import check
+from dvs_rg.models.graph import GraphStateEncoder
+from dvs_rg.models.heads import GraphMLP, mlp
+from dvs_rg.models.policy import make_actor_critic
+from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss
+
+STATES = ("graph", "flat")
+
+
+def build_actor_critic(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor):
+    """Actor and critic for ``env``; ``model.state`` picks the graph or the flat state."""
+    check(model.state in STATES, "model.state", model.state, f"one of {STATES}")
+    action_spec = env.full_action_spec_unbatched["action"]
+    act_dim = action_spec.shape[-1]
+    if model.state == "graph":
+
+        def encoder() -> GraphStateEncoder:
+            return GraphStateEncoder(
+                adjacency,
+                2,
+                model.embed_dim,
+                self_loops=model.self_loops,
+                normalize=model.normalize_adjacency,
+            )
+
+        actor_encoder = encoder()
+        critic_encoder = actor_encoder if model.share_encoder else encoder()
+        actor_net: nn.Module = GraphMLP(actor_encoder, model.hidden, 2 * act_dim)
+        critic_net: nn.Module = GraphMLP(critic_encoder, model.hidden, 1)
+        in_key = "lane_nodes"
+    else:
+        features = env.observation_spec_unbatched["observation"].shape[-1]
+        actor_net = mlp(features, 2 * act_dim, model.hidden)
+        critic_net = mlp(features, 1, model.hidden)
+        in_key = "observation"
+    return make_actor_critic(actor_net, critic_net, in_key, action_spec)
+
+
+@dataclass
+class PPO:
+    """Loss, advantage estimator and optimiser of one PPO run."""
+
+    loss: AdaptiveKLClipPPOLoss
+    advantage: GAE
+    optimizer: torch.optim.Optimizer
+    config: AlgoConfig
+
+    @classmethod
+    def build(cls, actor, critic, config: AlgoConfig) -> PPO:
+        loss = AdaptiveKLClipPPOLoss(
+            actor,
+            critic,
+            clip_epsilon=config.clip_epsilon,
+            use_kl=config.use_kl,
+            kl_coef=config.kl_coef if config.use_kl else 0.0,
+            kl_target=config.kl_target,
+            beta_low=config.beta_low,
+            beta_high=config.beta_high,
+            alpha=config.alpha,
+            entropy_coeff=config.entropy_coeff,
+            critic_coeff=config.critic_coeff,
+            normalize_advantage=config.normalize_advantage,
+        )
+        advantage = GAE(gamma=config.gamma, lmbda=config.gae_lambda, value_network=critic, average_gae=False)
+        optimizer = torch.optim.Adam(loss.parameters(), lr=config.lr)
+        return cls(loss, advantage, optimizer, config)
+
+    def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
+        """Minibatch epochs on one iteration's batch; λ adapts once from the mean KL."""
+        c = self.config
+        with torch.no_grad():
+            self.advantage(batch)
+        flat = batch.reshape(-1)
+        n = flat.shape[0]
+        sums: dict[str, float] = {}
+        count = 0
+        for _ in range(c.epochs):
+            order = torch.randperm(n, generator=generator)
+            for start in range(0, n, c.minibatch_size):
+                mb = flat[order[start : start + c.minibatch_size]]
+                out = self.loss(mb)
+                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                self.optimizer.zero_grad()
+                total.backward()
+                grad = nn.utils.clip_grad_norm_(self.loss.parameters(), c.max_grad_norm)
+                self.optimizer.step()
+                for key, value in out.items():
+                    sums[key] = sums.get(key, 0.0) + float(value.detach())
+                sums["grad_norm"] = sums.get("grad_norm", 0.0) + float(grad)
+                count += 1
+        stats = {k: v / count for k, v in sums.items()}
+        with torch.no_grad():
+            final = self.loss(flat)  # KL of the updated policy against the collecting one
+        stats["kl_iteration"] = float(final.get("kl", final["kl_approx"]))
+        stats["kl_coef"] = self.loss.update_kl_coef(stats["kl_iteration"]) if c.use_kl else 0.0
+        return stats

@@ -1,0 +1,81 @@
+"""Tiny-budget training in a subprocess: TensorBoard events, checkpoints, exact resume."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from dvs_rg.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _train(tmp_path: Path, name: str, *overrides: str) -> Path:
+    out = tmp_path / name
+    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true",
+           f"hydra.run.dir={out}", *overrides]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=os.environ.copy())
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return out
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory) -> Path:
+    return _train(tmp_path_factory.mktemp("train"), "full")
+
+
+def test_training_writes_tensorboard_events_checkpoint_and_history(full_run):
+    events = EventAccumulator(str(full_run / "tensorboard"))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    for tag in ["charts/return", "charts/awt", "charts/v_ma", "charts/npc_share", "losses/loss_objective",
+                "losses/kl", "losses/kl_coef", "losses/clip_fraction", "losses/entropy",
+                "losses/explained_variance", "timing/steps_per_s", "eval/return", "eval/awt",
+                "eval_no_control/awt"]:  # fmt: skip
+        assert tag in tags, tag
+    state = load_checkpoint(full_run)
+    assert state["iteration"] == 2 and state["config"]["experiment"] == "rg"
+    history = json.loads((full_run / "history.json").read_text())
+    assert [r["iteration"] for r in history] == [0, 1, 2]
+    assert "eval" in history[-1]
+
+
+def test_resume_gives_the_same_result_as_an_uninterrupted_run(full_run, tmp_path):
+    half = _train(tmp_path, "half", "algo.iterations=1")
+    assert load_checkpoint(half)["iteration"] == 1
+    _train(tmp_path, "resumed", "algo.iterations=2", f"resume={half}")
+    resumed, full = load_checkpoint(half), load_checkpoint(full_run)
+    assert resumed["iteration"] == 2
+    for key in ("actor", "critic"):
+        for name, tensor in full[key].items():
+            torch.testing.assert_close(resumed[key][name], tensor, rtol=0, atol=0, msg=name)
+    assert _learning(resumed["history"]) == _learning(full["history"])
+    assert resumed["history"][-1]["eval"] == full["history"][-1]["eval"]
+
+
+def _learning(history: list[dict]) -> list[dict]:
+    """What training did each iteration (the stopped run also evaluated where it stopped)."""
+    keep = ("iteration", "frames", "train", "losses", "eval_no_control")
+    return [{k: r[k] for k in keep if k in r} for r in history]
+
+
+def test_truncated_and_foreign_checkpoints_get_clear_errors(tmp_path):
+    good = save_checkpoint(tmp_path / "checkpoint.pt", {"iteration": 3})
+    assert load_checkpoint(good)["iteration"] == 3
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(good.read_bytes()[:100])
+    with pytest.raises(CheckpointError, match="truncated or corrupt"):
+        load_checkpoint(truncated)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"weights": torch.zeros(2)}, foreign)
+    with pytest.raises(CheckpointError, match="not a dvs-rg checkpoint"):
+        load_checkpoint(foreign)
+    with pytest.raises(CheckpointError, match="no checkpoint there"):
+        load_checkpoint(tmp_path / "missing")
