@@ -29,6 +29,7 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.env_overhead
 	$(PY) -m benchmarks.reset
 	$(PY) -m benchmarks.parallel
+	$(PY) -m benchmarks.train_iteration
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -52,6 +52,7 @@ class AlgoConfig:
     epochs: int = 10
     minibatch_size: int = 40
     lr: float = 3e-4
+    critic_lr: float = 1e-3
     max_grad_norm: float = 0.5
     gamma: float = 0.99
     gae_lambda: float = 0.95
@@ -65,6 +66,10 @@ class AlgoConfig:
     entropy_coeff: float = 0.0
     critic_coeff: float = 0.5
     normalize_advantage: bool = True
+    #: The critic learns on (r - reward_loc) / reward_scale: rewards lie in a narrow band
+    #: around 0.65, whose undiscounted level the critic would otherwise spend its updates on.
+    reward_loc: float = 0.65
+    reward_scale: float = 0.05
 
 
 @dataclass

@@ -205,10 +205,13 @@ class Run:
         train.update({k: float(final[k].mean()) for k in METRICS})
         train["v_ma"] = float(batch["next", "v_ma"].mean())
         train["npc_share"] = float(batch["next", "npc_share"].mean())
+        sumo_s = float(batch["next", "sumo_wall_s"][done].sum()) / self.cfg.env.num_workers
         timing = {
             "collect_s": collect_s,
             "update_s": update_s,
             "steps_per_s": batch.numel() / (collect_s + update_s),
+            # SUMO runs in the workers in parallel: a worker's SUMO time against the wall time
+            "share_outside_sumo": 1.0 - sumo_s / (collect_s + update_s),
         }
         self._log("charts", train, self.iteration)
         self._log("losses", stats, self.iteration)

@@ -111,3 +111,23 @@ def test_gymnasium_registration_and_final_info():
         assert 0.0 <= reward <= 1.0
     finally:
         env.close()
+
+
+def test_shared_limit_posts_one_limit_on_every_lane():
+    from torchrl.envs import TransformedEnv
+
+    from dvs_rg.envs.transforms import SharedLimit
+
+    env = make_env(SHORT, seed=4)
+    env = TransformedEnv(env.base_env, env.transform.clone())
+    env.append_transform(SharedLimit(5))
+    try:
+        assert env.action_spec.shape == (1,)
+        check_env_specs(env, seed=4)
+        td = env.reset()
+        td["action"] = torch.tensor([17.5])
+        env.step(td)
+        lib = env.base_env.session._lib
+        assert [lib.lane.getMaxSpeed(lane) for lane in env.base_env.layout.controlled_lanes] == [17.5] * 5
+    finally:
+        env.close()

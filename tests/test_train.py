@@ -79,3 +79,18 @@ def test_truncated_and_foreign_checkpoints_get_clear_errors(tmp_path):
         load_checkpoint(foreign)
     with pytest.raises(CheckpointError, match="no checkpoint there"):
         load_checkpoint(tmp_path / "missing")
+
+
+@pytest.mark.parametrize("experiment", ["ppo", "vs_ppo"])
+def test_flat_and_shared_limit_experiments_train(tmp_path, experiment):
+    out = tmp_path / experiment
+    cmd = [sys.executable, "-m", "dvs_rg.train", f"+experiment={experiment}", "smoke=true",
+           "algo.iterations=1", f"hydra.run.dir={out}"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    state = load_checkpoint(out)
+    assert state["config"]["experiment"] == experiment
+    action_dim = 1 if experiment == "vs_ppo" else 5
+    # the actor's last layer outputs loc and scale per action dimension
+    last = [v for k, v in state["actor"].items() if k.endswith("bias")][-1]
+    assert last.shape == (2 * action_dim,)

@@ -6,6 +6,7 @@ episodes_per_iteration: 1
 epochs: 10
 minibatch_size: 40
 lr: 3.0e-4
+critic_lr: 1.0e-3
 max_grad_norm: 0.5
 gamma: 0.99
 gae_lambda: 0.95
@@ -19,3 +20,6 @@ alpha: 1.5
 entropy_coeff: 0.0
 critic_coeff: 0.5
 normalize_advantage: true
+# the critic learns on (r - reward_loc) / reward_scale (logged returns stay raw)
+reward_loc: 0.65
+reward_scale: 0.05

@@ -75,12 +75,19 @@ class PPO:
             normalize_advantage=config.normalize_advantage,
         )
         advantage = GAE(gamma=config.gamma, lmbda=config.gae_lambda, value_network=critic, average_gae=False)
-        optimizer = torch.optim.Adam(loss.parameters(), lr=config.lr)
+        critic_params = list(critic.parameters())
+        shared = {id(p) for p in critic_params}
+        actor_params = [p for p in actor.parameters() if id(p) not in shared]
+        optimizer = torch.optim.Adam(
+            [{"params": actor_params, "lr": config.lr}, {"params": critic_params, "lr": config.critic_lr}]
+        )
         return cls(loss, advantage, optimizer, config)
 
     def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
         """Minibatch epochs on one iteration's batch; λ adapts once from the mean KL."""
         c = self.config
+        batch = batch.clone()
+        batch["next", "reward"] = (batch["next", "reward"] - c.reward_loc) / c.reward_scale
         with torch.no_grad():
             self.advantage(batch)
         flat = batch.reshape(-1)
@@ -95,7 +102,11 @@ class PPO:
                 total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
                 self.optimizer.zero_grad()
                 total.backward()
-                grad = nn.utils.clip_grad_norm_(self.loss.parameters(), c.max_grad_norm)
+                # actor and critic are clipped apart: the critic's large early gradients must
+                # not shrink the policy's step
+                grad = 0.0
+                for group in self.optimizer.param_groups:
+                    grad += float(nn.utils.clip_grad_norm_(group["params"], c.max_grad_norm))
                 self.optimizer.step()
                 for key, value in out.items():
                     sums[key] = sums.get(key, 0.0) + float(value.detach())

@@ -75,11 +75,13 @@ class SharedLimit(Transform):
     def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
         return action.expand(*action.shape[:-1], self.lanes)
 
-    def transform_action_spec(self, action_spec: Bounded) -> Bounded:
-        return Bounded(
-            action_spec.space.low[..., :1],
-            action_spec.space.high[..., :1],
-            shape=(*action_spec.shape[:-1], 1),
-            dtype=action_spec.dtype,
-            device=action_spec.device,
+    def transform_action_spec(self, action_spec: Composite) -> Composite:
+        spec = action_spec["action"]
+        action_spec["action"] = Bounded(
+            spec.space.low[..., :1],
+            spec.space.high[..., :1],
+            shape=(*spec.shape[:-1], 1),
+            dtype=spec.dtype,
+            device=spec.device,
         )
+        return action_spec

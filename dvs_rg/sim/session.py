@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,6 +72,7 @@ class SumoSession:
         self.layout: Layout = read_layout(self.spec, self.net_file)
         self.metrics = EpisodeMetrics(config.window_end - config.window_begin)
         self.time = config.window_begin
+        self.sumo_wall_s = 0.0
         self._started = False
         self._lib = None
 
@@ -175,6 +177,8 @@ class SumoSession:
         lib = self._lib
         layout = self.layout
         self.metrics = EpisodeMetrics(self.config.window_end - self.config.window_begin)
+        #: Wall seconds spent inside SUMO's simulationStep this episode (for profiling).
+        self.sumo_wall_s = 0.0
         self.metrics.vehicles_seen = lib.vehicle.getIDCount()
         self._all_edges = lib.edge.getIDList()
         self._bt_seen: set[str] = set()
@@ -208,8 +212,11 @@ class SumoSession:
         speed = np.zeros(n)
         gated = c.reward_form == "gated"
         v_road = self.layout.road_speed_limit
+        clock = time.perf_counter
         for _ in range(c.control_interval):
+            tick = clock()
             lib.simulationStep()
+            self.sumo_wall_s += clock() - tick
             occ, spd = self._lane_readings()
             occupancy += occ
             speed += spd
