@@ -39,6 +39,13 @@ class ModelConfig:
     share_encoder: bool = False
     self_loops: bool = True
     normalize_adjacency: bool = False
+    #: The initial policy's mean limit (m/s) on every lane; None: the middle of [v_min, v_max].
+    #: 28 m/s starts close to no control (30.76): PPO then searches for limits that improve
+    #: on it instead of first climbing out of random 12-31 m/s limits (measured: 100 episodes
+    #: from the middle of the range barely reach no control's return).
+    init_limit: float | None = 28.0
+    #: The initial policy's standard deviation in the pre-tanh space (0.5: about 25-30 m/s).
+    init_std: float = 0.5
 
 
 @dataclass
@@ -66,10 +73,11 @@ class AlgoConfig:
     entropy_coeff: float = 0.0
     critic_coeff: float = 0.5
     normalize_advantage: bool = True
-    #: The critic learns on (r - reward_loc) / reward_scale: rewards lie in a narrow band
-    #: around 0.65, whose undiscounted level the critic would otherwise spend its updates on.
+    #: Advantages and value targets use (r - reward_loc) / reward_scale: centring the
+    #: rewards (about 0.65 a step) keeps value targets near 0 (std ~3 with γ = 0.99), which
+    #: the critic fits in a few epochs; a small scale inflates them and stalls it.
     reward_loc: float = 0.65
-    reward_scale: float = 0.05
+    reward_scale: float = 1.0
 
 
 @dataclass

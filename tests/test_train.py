@@ -94,3 +94,17 @@ def test_flat_and_shared_limit_experiments_train(tmp_path, experiment):
     # the actor's last layer outputs loc and scale per action dimension
     last = [v for k, v in state["actor"].items() if k.endswith("bias")][-1]
     assert last.shape == (2 * action_dim,)
+
+
+def test_multirun_puts_one_job_per_experiment_and_seed_in_one_sweep_folder(tmp_path):
+    sweep = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "seed=0,1", "+experiment=rg", "smoke=true",
+           "algo.iterations=1", f"hydra.sweep.dir={sweep}"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
+    assert jobs == ["rg_seed0", "rg_seed1"]
+    for job in jobs:
+        state = load_checkpoint(sweep / job)
+        assert state["config"]["seed"] == int(job[-1])
+        assert list((sweep / job / "tensorboard").glob("events.out.tfevents.*"))

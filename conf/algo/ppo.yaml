@@ -20,6 +20,6 @@ alpha: 1.5
 entropy_coeff: 0.0
 critic_coeff: 0.5
 normalize_advantage: true
-# the critic learns on (r - reward_loc) / reward_scale (logged returns stay raw)
+# advantages and value targets use (r - reward_loc) / reward_scale (logged returns stay raw)
 reward_loc: 0.65
-reward_scale: 0.05
+reward_scale: 1.0

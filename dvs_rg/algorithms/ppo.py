@@ -46,7 +46,24 @@ def build_actor_critic(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor
         actor_net = mlp(features, 2 * act_dim, model.hidden)
         critic_net = mlp(features, 1, model.hidden)
         in_key = "observation"
-    return make_actor_critic(actor_net, critic_net, in_key, action_spec)
+    _init_mean(actor_net, action_spec, model.init_limit)
+    return make_actor_critic(
+        actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}"
+    )
+
+
+def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None) -> None:
+    """Start the policy's mean at ``init_limit`` on every lane, nearly independent of the state."""
+    if init_limit is None:
+        return
+    low, high = float(action_spec.space.low.min()), float(action_spec.space.high.max())
+    check(low < init_limit < high, "model.init_limit", init_limit, f"a speed inside ({low}, {high}) m/s")
+    last = [m for m in actor_net.modules() if isinstance(m, nn.Linear)][-1]
+    act_dim = action_spec.shape[-1]
+    u = (init_limit - low) / (high - low)
+    with torch.no_grad():
+        last.weight[:act_dim].mul_(0.01)
+        last.bias[:act_dim].fill_(float(torch.atanh(torch.tensor(2 * u - 1))))
 
 
 @dataclass

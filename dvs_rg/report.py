@@ -1,0 +1,119 @@
+"""Learning curves and held-out results of training runs: ``python -m dvs_rg.report DIR...``.
+
+Reads every run folder under the given folders (a folder holding ``history.json`` and
+``config.json``, as ``dvs_rg.train`` writes), groups the runs by experiment, and writes
+``curves.png`` (training return and held-out evaluation, mean ± std over seeds, against
+no control) and ``summary.md`` / ``summary.json`` (final held-out return and metrics).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from dvs_rg.files import atomic_path, atomic_write_text
+
+EVAL_KEYS = ("return", "awt", "tst", "bt", "npc", "delay")
+
+
+def find_runs(folders: list[Path]) -> dict[str, list[dict]]:
+    """Runs by experiment: each with its seed and history."""
+    runs: dict[str, list[dict]] = defaultdict(list)
+    for folder in folders:
+        for history_file in sorted(Path(folder).rglob("history.json")):
+            config = json.loads((history_file.parent / "config.json").read_text())
+            runs[config["experiment"]].append(
+                {"seed": config["seed"], "path": str(history_file.parent), "history": json.loads(history_file.read_text())}
+            )
+    if not runs:
+        raise SystemExit(f"no run folders (with history.json) under {[str(f) for f in folders]}")
+    return dict(runs)
+
+
+def _series(run: dict, section: str, key: str) -> tuple[np.ndarray, np.ndarray]:
+    points = [(r["iteration"], r[section][key]) for r in run["history"] if section in r]
+    return np.array([p[0] for p in points]), np.array([p[1] for p in points])
+
+
+def _mean_std(runs: list[dict], section: str, key: str):
+    series = [_series(r, section, key) for r in runs]
+    length = min(len(x) for x, _ in series)
+    x = series[0][0][:length]
+    values = np.stack([y[:length] for _, y in series])
+    return x, values.mean(0), values.std(0)
+
+
+def summarise(runs: dict[str, list[dict]]) -> dict:
+    """Final held-out evaluation per experiment (mean, std over seeds) and no control."""
+    summary: dict = {}
+    baseline = []
+    for experiment, group in sorted(runs.items()):
+        finals = [next(r for r in reversed(run["history"]) if "eval" in r)["eval"] for run in group]
+        summary[experiment] = {
+            "seeds": sorted(run["seed"] for run in group),
+            **{k: [float(np.mean([f[k] for f in finals])), float(np.std([f[k] for f in finals]))] for k in EVAL_KEYS},
+        }
+        baseline += [run["history"][0]["eval_no_control"] for run in group if "eval_no_control" in run["history"][0]]
+    if baseline:
+        summary["no_control"] = {k: [float(np.mean([b[k] for b in baseline])), 0.0] for k in EVAL_KEYS}
+    return summary
+
+
+def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    panels = [("train", "return", "training return (episode)"), ("eval", "return", "held-out return"),
+              ("eval", "awt", "held-out AWT (s)")]  # fmt: skip
+    for ax, (section, key, title) in zip(axes, panels, strict=True):
+        for experiment, group in sorted(runs.items()):
+            x, mean, std = _mean_std(group, section, key)
+            ax.plot(x, mean, marker="o" if section == "eval" else None, label=f"{experiment} (n={len(group)})")
+            ax.fill_between(x, mean - std, mean + std, alpha=0.2)
+        if "no_control" in summary:
+            ax.axhline(summary["no_control"][key][0], color="k", ls="--", label="no control")
+        ax.set_title(title)
+        ax.set_xlabel("iteration")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    path = out / "curves.png"
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def summary_markdown(summary: dict) -> str:
+    head = "| method | seeds | " + " | ".join(EVAL_KEYS) + " |"
+    lines = [head, "|" + "---|" * (len(EVAL_KEYS) + 2)]
+    for name, row in summary.items():
+        seeds = ",".join(map(str, row.get("seeds", []))) or "-"
+        cells = [f"{row[k][0]:.2f} ± {row[k][1]:.2f}" for k in EVAL_KEYS]
+        lines.append(f"| {name} | {seeds} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.report", description=__doc__)
+    parser.add_argument("folders", nargs="+", type=Path, help="run or sweep folders")
+    parser.add_argument("--out", type=Path, required=True, help="folder for curves.png and summary.*")
+    args = parser.parse_args(argv)
+    runs = find_runs(args.folders)
+    args.out.mkdir(parents=True, exist_ok=True)
+    summary = summarise(runs)
+    atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(args.out / "summary.md", summary_markdown(summary))
+    print(summary_markdown(summary))
+    print(f"written: {plot_curves(runs, summary, args.out)}")
+
+
+if __name__ == "__main__":
+    main()
