@@ -27,7 +27,11 @@ def find_runs(folders: list[Path]) -> dict[str, list[dict]]:
         for history_file in sorted(Path(folder).rglob("history.json")):
             config = json.loads((history_file.parent / "config.json").read_text())
             runs[config["experiment"]].append(
-                {"seed": config["seed"], "path": str(history_file.parent), "history": json.loads(history_file.read_text())}
+                {
+                    "seed": config["seed"],
+                    "path": str(history_file.parent),
+                    "history": json.loads(history_file.read_text()),
+                }
             )
     if not runs:
         raise SystemExit(f"no run folders (with history.json) under {[str(f) for f in folders]}")
@@ -55,9 +59,14 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
         finals = [next(r for r in reversed(run["history"]) if "eval" in r)["eval"] for run in group]
         summary[experiment] = {
             "seeds": sorted(run["seed"] for run in group),
-            **{k: [float(np.mean([f[k] for f in finals])), float(np.std([f[k] for f in finals]))] for k in EVAL_KEYS},
+            **{
+                k: [float(np.mean([f[k] for f in finals])), float(np.std([f[k] for f in finals]))]
+                for k in EVAL_KEYS
+            },
         }
-        baseline += [run["history"][0]["eval_no_control"] for run in group if "eval_no_control" in run["history"][0]]
+        baseline += [
+            run["history"][0]["eval_no_control"] for run in group if "eval_no_control" in run["history"][0]
+        ]
     if baseline:
         summary["no_control"] = {k: [float(np.mean([b[k] for b in baseline])), 0.0] for k in EVAL_KEYS}
     return summary
@@ -75,10 +84,12 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
     for ax, (section, key, title) in zip(axes, panels, strict=True):
         for experiment, group in sorted(runs.items()):
             x, mean, std = _mean_std(group, section, key)
-            ax.plot(x, mean, marker="o" if section == "eval" else None, label=f"{experiment} (n={len(group)})")
+            ax.plot(
+                x, mean, marker="o" if section == "eval" else None, label=f"{experiment} (n={len(group)})"
+            )
             ax.fill_between(x, mean - std, mean + std, alpha=0.2)
         if "no_control" in summary:
-            ax.axhline(summary["no_control"][key][0], color="k", ls="--", label="no control")
+            ax.axhline(summary["no_control"][key][0], color="k", ls="--", label="no control (held-out)")
         ax.set_title(title)
         ax.set_xlabel("iteration")
         ax.grid(alpha=0.3)

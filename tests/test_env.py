@@ -131,3 +131,22 @@ def test_shared_limit_posts_one_limit_on_every_lane():
         assert [lib.lane.getMaxSpeed(lane) for lane in env.base_env.layout.controlled_lanes] == [17.5] * 5
     finally:
         env.close()
+
+
+def test_a_killed_worker_is_reported_within_seconds():
+    import os
+    import signal
+    import time
+
+    env = make_parallel_env(SHORT, num_workers=2, seed=8)
+    try:
+        td = env.reset()
+        assert env.base_env.BATCHED_PIPE_TIMEOUT == 120.0
+        os.kill(env.base_env._workers[1].pid, signal.SIGKILL)
+        td["action"] = torch.full((2, 5), 25.0)
+        start = time.monotonic()
+        with pytest.raises(RuntimeError, match="worker 1"):
+            env.step(td)
+        assert time.monotonic() - start < 5.0
+    finally:
+        env.close(raise_if_closed=False)

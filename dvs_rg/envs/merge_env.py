@@ -9,7 +9,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from functools import partial
 
-import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
@@ -149,12 +148,6 @@ def make_base_env(
     return MergeEnv(config, demand_seeds=demand_seeds, demand_pool=demand_pool, seed=seed)
 
 
-def with_features(env: EnvBase, layout_env: MergeEnv | None = None) -> TransformedEnv:
-    """``env`` with :class:`LaneNodeFeatures` appended (computed in this process)."""
-    ref = layout_env if layout_env is not None else env
-    return TransformedEnv(env, LaneNodeFeatures(ref.layout.road_speed_limit, adjacency=ref.adjacency))
-
-
 def make_env(
     config: SimConfig | None = None,
     demand_seeds: Sequence[int] | None = None,
@@ -163,7 +156,7 @@ def make_env(
 ) -> TransformedEnv:
     """One merge environment with lane-node features, seeded."""
     base = make_base_env(config, demand_seeds, demand_pool, seed)
-    env = with_features(base)
+    env = TransformedEnv(base, LaneNodeFeatures(base.layout.road_speed_limit, adjacency=base.adjacency))
     env.set_seed(seed)
     return env
 
@@ -177,34 +170,22 @@ def make_parallel_env(
 ) -> TransformedEnv:
     """``num_workers`` SUMO processes in a :class:`SumoParallelEnv`; features in the parent.
 
-    Worker i is seeded ``seed + i`` by torchrl, so each gets distinct, reproducible demand;
-    with ``demand_seeds`` the list is split between workers round-robin.
+    ``set_seed`` gives each worker its own seed derived from ``seed`` (torchrl's seed chain),
+    so each gets distinct, reproducible demand; with ``demand_seeds`` the list is split
+    between workers round-robin.
     """
     factories = []
     for i in range(num_workers):
         seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
         factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
-    env = TransformedEnv(
-        parallel, LaneNodeFeatures(config_road_speed(config), adjacency=lane_adjacency(config))
-    )
+    layout = SumoSession(config or SimConfig()).layout  # read from the network; SUMO not started
+    features = LaneNodeFeatures(layout.road_speed_limit, adjacency=torch.as_tensor(layout.adjacency()))
+    env = TransformedEnv(parallel, features)
     env.set_seed(seed)
     return env
 
 
-def config_road_speed(config: SimConfig | None) -> float:
-    from dvs_rg.scenario.spec import get_scenario
-
-    return get_scenario((config or SimConfig()).scenario).road_speed_limit
-
-
 def lane_adjacency(config: SimConfig | None) -> torch.Tensor:
     """The lane graph E of the scenario of ``config``."""
-    session = SumoSession(config or SimConfig())
-    return torch.as_tensor(session.layout.adjacency())
-
-
-def seed_everything(seed: int) -> None:
-    """Seed torch and numpy's global generators (SUMO and demand are seeded per env)."""
-    torch.manual_seed(seed)
-    np.random.seed(seed % (2**32))
+    return torch.as_tensor(SumoSession(config or SimConfig()).layout.adjacency())

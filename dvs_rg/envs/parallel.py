@@ -14,11 +14,18 @@ class SumoParallelEnv(ParallelEnv):
     right for microsecond steps but takes a whole core: on a 2-core machine it leaves one
     core for two SUMO workers (measured: 0.78x one worker). A control interval takes tens
     of milliseconds, so sleeping ``poll_interval`` between polls costs under 1 %.
-    A dead worker is detected within ``liveness_every`` polls.
+    A dead worker is detected within ``liveness_every`` polls (about 10 ms), and a hung one
+    after ``BATCHED_PIPE_TIMEOUT`` seconds (torchrl's default is 10000 s; a control interval
+    takes well under a second and a reset with a cold warm-up a few seconds).
     """
 
     poll_interval: float = 0.0005
     liveness_every: int = 20
+    pipe_timeout: float = 120.0
+
+    def _start_workers(self) -> None:
+        super()._start_workers()
+        self.BATCHED_PIPE_TIMEOUT = self.pipe_timeout  # torchrl sets its global default here
 
     def _wait_for_workers(self, workers_range) -> None:
         if not self._use_buffers:
@@ -46,3 +53,12 @@ class SumoParallelEnv(ParallelEnv):
                         self._shutdown_workers()
                     finally:
                         raise RuntimeError(f"Cannot proceed, worker {i} dead.")
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        """Close the workers; one that already died is not an error here (it was reported
+        where it died, and a ``finally: env.close()`` must not mask that report)."""
+        try:
+            super().close(raise_if_closed=raise_if_closed)
+        except RuntimeError as exc:
+            if "process failed" not in str(exc):
+                raise
