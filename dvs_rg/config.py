@@ -60,6 +60,8 @@ class AlgoConfig:
     minibatch_size: int = 40
     lr: float = 3e-4
     critic_lr: float = 1e-3
+    #: Anneal both learning rates linearly to 0 over the iterations (as CleanRL does).
+    anneal_lr: bool = True
     max_grad_norm: float = 0.5
     gamma: float = 0.99
     gae_lambda: float = 0.95

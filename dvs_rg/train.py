@@ -106,21 +106,26 @@ class Run:
         self.out = Path(cfg.out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
         torch.manual_seed(cfg.seed)
+        resumed = load_checkpoint(Path(cfg.resume)) if cfg.resume else None  # fail before SUMO starts
         self.env = _with_action_transform(
             make_parallel_env(
                 cfg.env.sim, cfg.env.num_workers, demand_pool=cfg.env.demand_pool, seed=cfg.seed
             ),
             cfg,
         )
-        adjacency = lane_adjacency(cfg.env.sim)
-        self.actor, self.critic = build_actor_critic(cfg.model, self.env, adjacency)
-        self.ppo = PPO.build(self.actor, self.critic, cfg.algo)
-        self.iteration = 0
-        self.frames = 0
-        self.history: list[dict] = []
-        if cfg.resume:
-            self._restore(load_checkpoint(Path(cfg.resume)))
-        self.writer = SummaryWriter(str(self.out / "tensorboard"))
+        try:
+            adjacency = lane_adjacency(cfg.env.sim)
+            self.actor, self.critic = build_actor_critic(cfg.model, self.env, adjacency)
+            self.ppo = PPO.build(self.actor, self.critic, cfg.algo)
+            self.iteration = 0
+            self.frames = 0
+            self.history: list[dict] = []
+            if resumed is not None:
+                self._restore(resumed)
+            self.writer = SummaryWriter(str(self.out / "tensorboard"))
+        except BaseException:
+            self.env.close(raise_if_closed=False)  # never leave SUMO workers behind
+            raise
 
     def _restore(self, state: dict) -> None:
         self.actor.load_state_dict(state["actor"])
@@ -175,6 +180,7 @@ class Run:
             collect_s = time.perf_counter() - start
             collector.shutdown(close_env=False)
             start = time.perf_counter()
+            self.ppo.set_progress(i)
             stats = self.ppo.update(batch, torch.Generator().manual_seed(seed))
             update_s = time.perf_counter() - start
             self.iteration = i + 1

@@ -108,3 +108,11 @@ def test_multirun_puts_one_job_per_experiment_and_seed_in_one_sweep_folder(tmp_p
         state = load_checkpoint(sweep / job)
         assert state["config"]["seed"] == int(job[-1])
         assert list((sweep / job / "tensorboard").glob("events.out.tfevents.*"))
+
+
+def test_resume_from_a_missing_checkpoint_fails_clearly(tmp_path):
+    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true",
+           f"resume={tmp_path / 'nowhere'}", f"hydra.run.dir={tmp_path / 'run'}"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert "no checkpoint there" in proc.stderr

@@ -7,6 +7,7 @@ epochs: 10
 minibatch_size: 40
 lr: 3.0e-4
 critic_lr: 1.0e-3
+anneal_lr: true   # both learning rates fall linearly to 0 over the iterations
 max_grad_norm: 0.5
 gamma: 0.99
 gae_lambda: 0.95

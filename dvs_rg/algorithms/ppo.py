@@ -100,6 +100,13 @@ class PPO:
         )
         return cls(loss, advantage, optimizer, config)
 
+    def set_progress(self, iteration: int) -> None:
+        """Learning rates for ``iteration`` (0-based): linear decay to 0 with ``anneal_lr``."""
+        c = self.config
+        frac = 1.0 - iteration / c.iterations if c.anneal_lr else 1.0
+        for group, lr in zip(self.optimizer.param_groups, (c.lr, c.critic_lr), strict=True):
+            group["lr"] = frac * lr
+
     def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
         """Minibatch epochs on one iteration's batch; λ adapts once from the mean KL."""
         c = self.config
@@ -134,4 +141,5 @@ class PPO:
             final = self.loss(flat)  # KL of the updated policy against the collecting one
         stats["kl_iteration"] = float(final.get("kl", final["kl_approx"]))
         stats["kl_coef"] = self.loss.update_kl_coef(stats["kl_iteration"]) if c.use_kl else 0.0
+        stats["lr"] = self.optimizer.param_groups[0]["lr"]
         return stats
