@@ -23,11 +23,11 @@ import torch
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.ppo import build_actor_critic
 from dvs_rg.checkpoint import load_checkpoint
 from dvs_rg.config import ModelConfig
-from dvs_rg.envs.merge_env import lane_adjacency, make_env
-from dvs_rg.envs.transforms import SharedLimit
+from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_shared_limit
 from dvs_rg.files import atomic_write_text
 from dvs_rg.sim.config import SimConfig
 
@@ -39,9 +39,7 @@ COLUMNS = ("tst", "awt", "bt", "npc", "delay", "backlog", "return")
 
 def _env(sim: SimConfig, seeds: list[int], shared_limit: bool) -> EnvBase:
     env = make_env(sim, demand_seeds=seeds, seed=0)
-    if shared_limit:
-        env.append_transform(SharedLimit(env.full_action_spec_unbatched["action"].shape[-1]))
-    return env
+    return with_shared_limit(env) if shared_limit else env
 
 
 def load_run(run_dir: Path):
@@ -72,10 +70,9 @@ def run_episodes(policy, sim: SimConfig, seeds: list[int], shared: bool) -> list
     env = _env(sim, seeds, shared)
     rows = []
     try:
-        high = env.full_action_spec_unbatched["action"].space.high
         for seed in seeds:
             if policy is None:
-                td = env.rollout(sim.steps_per_episode, policy=lambda t: t.set("action", high.clone()))
+                td = env.rollout(sim.steps_per_episode, policy=no_control_policy(env))
             else:
                 with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
                     td = env.rollout(sim.steps_per_episode, policy=policy)
@@ -148,7 +145,9 @@ def evaluate(run_dirs: list[Path], seeds: list[int], out: Path, group: bool = Tr
     atomic_write_text(out / "episodes.csv", _csv(rows))
     atomic_write_text(out / "table.csv", _csv(entries))
     atomic_write_text(out / "table.md", markdown(entries))
-    atomic_write_text(out / "evaluation.json", json.dumps({"seeds": seeds, "runs": [str(d) for d in run_dirs]}))
+    atomic_write_text(
+        out / "evaluation.json", json.dumps({"seeds": seeds, "runs": [str(d) for d in run_dirs]})
+    )
     return entries
 
 

@@ -21,15 +21,13 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 from torchrl.collectors import Collector
-from torchrl.envs import EnvBase, TransformedEnv
-from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
 from dvs_rg.checkpoint import load_checkpoint, save_checkpoint
 from dvs_rg.config import TrainConfig, register_configs, to_dataclass
-from dvs_rg.envs.merge_env import lane_adjacency, make_env, make_parallel_env
-from dvs_rg.envs.transforms import SharedLimit
+from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env, with_shared_limit
+from dvs_rg.evaluate import COLUMNS, run_episodes
 from dvs_rg.files import atomic_write_text
 from dvs_rg.sim.config import SimConfig
 
@@ -49,14 +47,6 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
 
-def _with_action_transform(env: EnvBase, cfg: TrainConfig) -> EnvBase:
-    if cfg.env.shared_limit:
-        lanes = env.full_action_spec_unbatched["action"].shape[-1]
-        env = env if isinstance(env, TransformedEnv) else TransformedEnv(env)
-        env.append_transform(SharedLimit(lanes))
-    return env
-
-
 def iteration_seed(seed: int, iteration: int, stream: int) -> int:
     """A seed for iteration ``iteration``: stream 0 drives sampling and minibatches, stream 1
     the workers' demand. Only the run's seed and the index enter, so a resumed run repeats
@@ -66,35 +56,8 @@ def iteration_seed(seed: int, iteration: int, stream: int) -> int:
 
 def evaluate(policy, sim: SimConfig, seeds: list[int], cfg: TrainConfig) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on ``seeds``."""
-    env = _with_action_transform(make_env(sim, demand_seeds=seeds, seed=0), cfg)
-    results: dict[str, list[float]] = {}
-    try:
-        for _ in seeds:
-            if policy is None:
-                td = env.reset()
-                td = env.rollout(
-                    sim.steps_per_episode, policy=_no_control(env), auto_reset=False, tensordict=td
-                )
-            else:
-                with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                    td = env.rollout(sim.steps_per_episode, policy=policy)
-            results.setdefault("return", []).append(float(td["next", "reward"].sum()))
-            final = td["next", "metrics"][-1]
-            for key in METRICS:
-                results.setdefault(key, []).append(float(final[key]))
-    finally:
-        env.close()
-    return {k: float(np.mean(v)) for k, v in results.items()}
-
-
-def _no_control(env: EnvBase):
-    high = env.full_action_spec_unbatched["action"].space.high
-
-    def policy(td):
-        td["action"] = high.clone()
-        return td
-
-    return policy
+    rows = run_episodes(policy, sim, seeds, cfg.env.shared_limit)
+    return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
 class Run:
@@ -107,12 +70,11 @@ class Run:
         self.out.mkdir(parents=True, exist_ok=True)
         torch.manual_seed(cfg.seed)
         resumed = load_checkpoint(Path(cfg.resume)) if cfg.resume else None  # fail before SUMO starts
-        self.env = _with_action_transform(
-            make_parallel_env(
-                cfg.env.sim, cfg.env.num_workers, demand_pool=cfg.env.demand_pool, seed=cfg.seed
-            ),
-            cfg,
+        self.env = make_parallel_env(
+            cfg.env.sim, cfg.env.num_workers, demand_pool=cfg.env.demand_pool, seed=cfg.seed
         )
+        if cfg.env.shared_limit:
+            with_shared_limit(self.env)
         try:
             adjacency = lane_adjacency(cfg.env.sim)
             self.actor, self.critic = build_actor_critic(cfg.model, self.env, adjacency)

@@ -116,3 +116,18 @@ def test_resume_from_a_missing_checkpoint_fails_clearly(tmp_path):
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0
     assert "no checkpoint there" in proc.stderr
+
+
+def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
+    from dvs_rg.evaluate import COLUMNS, main
+
+    out = tmp_path / "eval"
+    main([str(full_run), "--out", str(out), "--seeds", "20001", "20002"])
+    lines = (out / "episodes.csv").read_text().splitlines()
+    assert len(lines) == 1 + 4  # header, 2 seeds x (no_vsl, rg)
+    table = (out / "table.md").read_text()
+    for column in COLUMNS:
+        assert column in table.splitlines()[0]
+    rows = {line.split("|")[1].strip() for line in table.splitlines()[2:]}
+    assert rows == {"no_vsl", "rg"}
+    assert "%)" in table  # the change against No-VSL

@@ -16,7 +16,7 @@ from torchrl.envs import EnvBase, TransformedEnv
 
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.parallel import SumoParallelEnv
-from dvs_rg.envs.transforms import LaneNodeFeatures
+from dvs_rg.envs.transforms import LaneNodeFeatures, SharedLimit
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import METRIC_NAMES
 from dvs_rg.sim.session import Readings, SumoSession
@@ -183,6 +183,12 @@ def make_parallel_env(
     features = LaneNodeFeatures(layout.road_speed_limit, adjacency=torch.as_tensor(layout.adjacency()))
     env = TransformedEnv(parallel, features)
     env.set_seed(seed)
+    return env
+
+
+def with_shared_limit(env: TransformedEnv) -> TransformedEnv:
+    """``env`` with :class:`SharedLimit` appended: one limit for every controlled lane."""
+    env.append_transform(SharedLimit(env.full_action_spec_unbatched["action"].shape[-1]))
     return env
 
 
