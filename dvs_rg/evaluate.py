@@ -2,8 +2,9 @@
 
 ``python -m dvs_rg.evaluate RUN_OR_SWEEP... --out DIR [--seeds 20001 ... | --episodes 8]``
 
-Every method runs the same episodes (one per seed) through the same environment; a
-trained run's deterministic policy is read from its ``checkpoint.pt``. Writes
+No control (every lane at v_max), DVS-Rule and every trained run run the same episodes
+(one per seed) through the same environment; a trained run's deterministic policy is read
+from its ``checkpoint.pt``. Writes
 ``episodes.csv`` (one row per method and seed), ``table.csv`` and ``table.md`` (TST, AWT,
 BT, NPC, delay, backlog and return as mean ± std, and the change against No-VSL in percent:
 the shape of the paper's Table II).
@@ -25,6 +26,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.ppo import build_actor_critic
+from dvs_rg.algorithms.rule import RuleController
 from dvs_rg.checkpoint import load_checkpoint
 from dvs_rg.config import ModelConfig
 from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_shared_limit
@@ -65,17 +67,25 @@ def _spec_window(sim: SimConfig) -> SimConfig:
     return replace(sim, window_end=sim.window_begin + sim.control_interval)
 
 
+def rule_policy(env: EnvBase) -> RuleController:
+    """DVS-Rule with its default thresholds, on ``env``'s layout and limits."""
+    spec = env.full_action_spec_unbatched["action"].space
+    return RuleController(env.base_env.layout, float(spec.low.min()), float(spec.high.max()))
+
+
 def run_episodes(policy, sim: SimConfig, seeds: list[int], shared: bool) -> list[dict]:
-    """One episode per seed; ``policy`` None posts v_max on every lane (no control)."""
+    """One episode per seed. ``policy`` is a module (run deterministically), ``None`` for no
+    control, or a function of the environment that returns a policy (``rule_policy``)."""
     env = _env(sim, seeds, shared)
     rows = []
     try:
+        if policy is None:
+            policy = no_control_policy(env)
+        elif not isinstance(policy, torch.nn.Module):
+            policy = policy(env)
         for seed in seeds:
-            if policy is None:
-                td = env.rollout(sim.steps_per_episode, policy=no_control_policy(env))
-            else:
-                with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                    td = env.rollout(sim.steps_per_episode, policy=policy)
+            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+                td = env.rollout(sim.steps_per_episode, policy=policy)
             final = td["next", "metrics"][-1]
             row = {"seed": seed, "return": float(td["next", "reward"].sum())}
             row.update({k: float(final[k]) for k in COLUMNS if k != "return"})
@@ -133,10 +143,11 @@ def _csv(rows: list[dict]) -> str:
 
 
 def evaluate(run_dirs: list[Path], seeds: list[int], out: Path, group: bool = True) -> list[dict]:
-    """Evaluate no control and every run on ``seeds``; write the episode rows and the table."""
+    """Evaluate no control, DVS-Rule and every run on ``seeds``; write episodes and table."""
     runs = [load_run(d) for d in run_dirs]
     sim = runs[0][3] if runs else SimConfig()
     rows = [{"method": "no_vsl", "run": "no_vsl", **r} for r in run_episodes(None, sim, seeds, False)]
+    rows += [{"method": "rule", "run": "rule", **r} for r in run_episodes(rule_policy, sim, seeds, False)]
     for name, experiment, actor, run_sim, shared in runs:
         for r in run_episodes(actor, run_sim, seeds, shared):
             rows.append({"method": experiment if group else name, "run": name, **r})

@@ -124,10 +124,10 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
     out = tmp_path / "eval"
     main([str(full_run), "--out", str(out), "--seeds", "20001", "20002"])
     lines = (out / "episodes.csv").read_text().splitlines()
-    assert len(lines) == 1 + 4  # header, 2 seeds x (no_vsl, rg)
+    assert len(lines) == 1 + 6  # header, 2 seeds x (no_vsl, rule, rg)
     table = (out / "table.md").read_text()
     for column in COLUMNS:
         assert column in table.splitlines()[0]
     rows = {line.split("|")[1].strip() for line in table.splitlines()[2:]}
-    assert rows == {"no_vsl", "rg"}
+    assert rows == {"no_vsl", "rule", "rg"}
     assert "%)" in table  # the change against No-VSL
