@@ -30,8 +30,10 @@ from dvs_rg.algorithms.rule import RuleController
 from dvs_rg.checkpoint import load_checkpoint
 from dvs_rg.config import ModelConfig
 from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_shared_limit
+from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.session import SumoSession
 
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
 #: seeds 10001-10004 that training evaluates on.
@@ -73,9 +75,12 @@ def rule_policy(env: EnvBase) -> RuleController:
     return RuleController(env.base_env.layout, float(spec.low.min()), float(spec.high.max()))
 
 
-def run_episodes(policy, sim: SimConfig, seeds: list[int], shared: bool) -> list[dict]:
+def run_episodes(
+    policy, sim: SimConfig, seeds: list[int], shared: bool, speeds: list | None = None
+) -> list[dict]:
     """One episode per seed. ``policy`` is a module (run deterministically), ``None`` for no
-    control, or a function of the environment that returns a policy (``rule_policy``)."""
+    control, or a function of the environment that returns a policy (``rule_policy``).
+    With ``speeds`` the lane speeds ``[decisions, lanes]`` of each episode are appended."""
     env = _env(sim, seeds, shared)
     rows = []
     try:
@@ -86,6 +91,8 @@ def run_episodes(policy, sim: SimConfig, seeds: list[int], shared: bool) -> list
         for seed in seeds:
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
                 td = env.rollout(sim.steps_per_episode, policy=policy)
+            if speeds is not None:
+                speeds.append(td["next", "lane_speed"].numpy())
             final = td["next", "metrics"][-1]
             row = {"seed": seed, "return": float(td["next", "reward"].sum())}
             row.update({k: float(final[k]) for k in COLUMNS if k != "return"})
@@ -143,14 +150,20 @@ def _csv(rows: list[dict]) -> str:
 
 
 def evaluate(run_dirs: list[Path], seeds: list[int], out: Path, group: bool = True) -> list[dict]:
-    """Evaluate no control, DVS-Rule and every run on ``seeds``; write episodes and table."""
+    """Evaluate no control, DVS-Rule and every run on ``seeds``; write the episodes, the
+    table and the figures (box plots; time-space diagram of the first seed per method)."""
     runs = [load_run(d) for d in run_dirs]
     sim = runs[0][3] if runs else SimConfig()
-    rows = [{"method": "no_vsl", "run": "no_vsl", **r} for r in run_episodes(None, sim, seeds, False)]
-    rows += [{"method": "rule", "run": "rule", **r} for r in run_episodes(rule_policy, sim, seeds, False)]
-    for name, experiment, actor, run_sim, shared in runs:
-        for r in run_episodes(actor, run_sim, seeds, shared):
-            rows.append({"method": experiment if group else name, "run": name, **r})
+    methods = [("no_vsl", "no_vsl", None, sim, False), ("rule", "rule", rule_policy, sim, False)]
+    methods += [(name, experiment, actor, s, shared) for name, experiment, actor, s, shared in runs]
+    rows: list[dict] = []
+    first_speeds: dict[str, np.ndarray] = {}
+    for name, method, policy, run_sim, shared in methods:
+        label = method if group else name
+        speeds: list = []
+        for r in run_episodes(policy, run_sim, seeds, shared, speeds):
+            rows.append({"method": label, "run": name, **r})
+        first_speeds.setdefault(label, speeds[0])
     entries = table(rows)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "episodes.csv", _csv(rows))
@@ -159,6 +172,9 @@ def evaluate(run_dirs: list[Path], seeds: list[int], out: Path, group: bool = Tr
     atomic_write_text(
         out / "evaluation.json", json.dumps({"seeds": seeds, "runs": [str(d) for d in run_dirs]})
     )
+    box_plots(rows, out)
+    layout = SumoSession(sim).layout
+    time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
     return entries
 
 

@@ -131,3 +131,5 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
     rows = {line.split("|")[1].strip() for line in table.splitlines()[2:]}
     assert rows == {"no_vsl", "rule", "rg"}
     assert "%)" in table  # the change against No-VSL
+    for figure in ("boxplots.png", "timespace.png"):
+        assert (out / figure).stat().st_size > 10_000
