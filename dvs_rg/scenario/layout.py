@@ -64,12 +64,10 @@ class Layout:
         e = np.zeros((self.num_lanes, self.num_lanes), dtype=np.float32)
         for src, dst in self.connections:
             e[index[src], index[dst]] = 1.0
-        for i, a in enumerate(self.lane_ids):
-            for j, b in enumerate(self.lane_ids):
-                edge_a, _, lane_a = a.rpartition("_")
-                edge_b, _, lane_b = b.rpartition("_")
-                if edge_a == edge_b and abs(int(lane_a) - int(lane_b)) == 1:
-                    e[i, j] = 1.0
+        for lanes in self.edge_lanes.values():  # an edge's lanes, by index
+            for a, b in zip(lanes[:-1], lanes[1:], strict=True):
+                if a in index and b in index:
+                    e[index[a], index[b]] = e[index[b], index[a]] = 1.0
         return e
 
 
