@@ -1,6 +1,7 @@
 """The freeway merge as a TorchRL environment: raw lane readings in, lane limits out.
 
-``MergeEnv`` emits the raw readings; :func:`make_env` adds :class:`LaneNodeFeatures`, which
+``MergeEnv`` emits the raw readings; :func:`make_env` adds :class:`SanitizeReadings` (no
+NaN or out-of-range reading reaches a controller) and :class:`LaneNodeFeatures`, which
 builds the lane-node features V, the flat 44-vector and the constant adjacency E.
 """
 
@@ -12,9 +13,10 @@ from functools import partial
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs import Compose, EnvBase, TransformedEnv
 
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
+from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
 from dvs_rg.envs.parallel import SumoParallelEnv
 from dvs_rg.envs.transforms import LaneNodeFeatures, SharedLimit
 from dvs_rg.sim.config import SimConfig
@@ -156,7 +158,7 @@ def make_env(
 ) -> TransformedEnv:
     """One merge environment with lane-node features, seeded."""
     base = make_base_env(config, demand_seeds, demand_pool, seed)
-    env = TransformedEnv(base, LaneNodeFeatures(base.layout.road_speed_limit, adjacency=base.adjacency))
+    env = TransformedEnv(base, _features(base.layout))
     env.set_seed(seed)
     return env
 
@@ -180,9 +182,23 @@ def make_parallel_env(
         factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
     layout = SumoSession(config or SimConfig()).layout  # read from the network; SUMO not started
-    features = LaneNodeFeatures(layout.road_speed_limit, adjacency=torch.as_tensor(layout.adjacency()))
-    env = TransformedEnv(parallel, features)
+    env = TransformedEnv(parallel, _features(layout))
     env.set_seed(seed)
+    return env
+
+
+def _features(layout) -> Compose:
+    """Sanitised readings, then lane-node features V, the flat vector and E."""
+    road = layout.road_speed_limit
+    return Compose(
+        SanitizeReadings(free_speed=road, speed_cap=2.0 * road),
+        LaneNodeFeatures(road, adjacency=torch.as_tensor(layout.adjacency())),
+    )
+
+
+def with_faults(env: TransformedEnv, faults: LaneSensorFaults) -> TransformedEnv:
+    """``env`` with sensor ``faults`` on the raw readings, before the sanitiser."""
+    env.insert_transform(0, faults)
     return env
 
 
