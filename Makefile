@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench scenario clean
+.PHONY: install train test lint bench learning scenario clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -30,6 +30,15 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.reset
 	$(PY) -m benchmarks.parallel
 	$(PY) -m benchmarks.train_iteration
+
+# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~50 min on 2 cores), then their
+# learning curves and a Table II on the 8 test seeds against no control, DVS-Rule and a
+# fixed plan; results in benchmarks/results/learning/.
+LEARNING := benchmarks/results/learning
+learning: $(STAMP)
+	$(PY) -m dvs_rg.train -m seed=0,1,2 +experiment=rg,ppo hydra.sweep.dir=runs/learning logger.progress=false
+	$(PY) -m dvs_rg.report runs/learning --out $(LEARNING)
+	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --fixed 22,22,30.76,30.76,30.76
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -24,7 +24,7 @@ import torch
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from dvs_rg.algorithms.baselines import no_control_policy
+from dvs_rg.algorithms.baselines import fixed_limits_policy, no_control_policy
 from dvs_rg.algorithms.ppo import build_actor_critic
 from dvs_rg.algorithms.rule import RuleController
 from dvs_rg.checkpoint import load_checkpoint
@@ -149,12 +149,17 @@ def _csv(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def evaluate(run_dirs: list[Path], seeds: list[int], out: Path, group: bool = True) -> list[dict]:
+def evaluate(
+    run_dirs: list[Path], seeds: list[int], out: Path, group: bool = True, fixed: list[list[float]] = ()
+) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``; write the episodes, the
     table and the figures (box plots; time-space diagram of the first seed per method)."""
     runs = [load_run(d) for d in run_dirs]
     sim = runs[0][3] if runs else SimConfig()
     methods = [("no_vsl", "no_vsl", None, sim, False), ("rule", "rule", rule_policy, sim, False)]
+    for limits in fixed:
+        name = "fixed[" + ",".join(f"{v:g}" for v in limits) + "]"
+        methods.append((name, name, fixed_limits_policy(limits), sim, False))
     methods += [(name, experiment, actor, s, shared) for name, experiment, actor, s, shared in runs]
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
@@ -185,6 +190,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=None, help=f"default {TEST_SEEDS}")
     parser.add_argument("--episodes", type=int, default=None, help="the first N test seeds")
     parser.add_argument("--per-run", action="store_true", help="one row per run instead of per method")
+    parser.add_argument("--fixed", action="append", default=[], metavar="V1,V2,...",
+                        help="also evaluate a fixed plan of limits (m/s, one per lane); repeatable")  # fmt: skip
     args = parser.parse_args(argv)
     seeds = list(args.seeds or TEST_SEEDS)
     if args.episodes is not None:
@@ -194,7 +201,11 @@ def main(argv: list[str] | None = None) -> None:
     run_dirs = find_run_dirs(args.runs)
     if args.runs and not run_dirs:
         parser.error(f"no checkpoint.pt under {[str(p) for p in args.runs]}")
-    print(markdown(evaluate(run_dirs, seeds, args.out, group=not args.per_run)))
+    try:
+        fixed = [[float(v) for v in plan.split(",")] for plan in args.fixed]
+    except ValueError:
+        parser.error(f"--fixed {args.fixed} is not allowed: comma-separated speeds in m/s")
+    print(markdown(evaluate(run_dirs, seeds, args.out, group=not args.per_run, fixed=fixed)))
 
 
 if __name__ == "__main__":

@@ -122,14 +122,16 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
     from dvs_rg.evaluate import COLUMNS, main
 
     out = tmp_path / "eval"
-    main([str(full_run), "--out", str(out), "--seeds", "20001", "20002"])
+    main(
+        [str(full_run), "--out", str(out), "--seeds", "20001", "20002", "--fixed", "22,22,30.76,30.76,30.76"]
+    )
     lines = (out / "episodes.csv").read_text().splitlines()
-    assert len(lines) == 1 + 6  # header, 2 seeds x (no_vsl, rule, rg)
+    assert len(lines) == 1 + 8  # header, 2 seeds x (no_vsl, rule, fixed, rg)
     table = (out / "table.md").read_text()
     for column in COLUMNS:
         assert column in table.splitlines()[0]
     rows = {line.split("|")[1].strip() for line in table.splitlines()[2:]}
-    assert rows == {"no_vsl", "rule", "rg"}
+    assert rows == {"no_vsl", "rule", "fixed[22,22,30.76,30.76,30.76]", "rg"}
     assert "%)" in table  # the change against No-VSL
     for figure in ("boxplots.png", "timespace.png"):
         assert (out / figure).stat().st_size > 10_000

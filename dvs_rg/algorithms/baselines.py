@@ -1,9 +1,12 @@
-"""Controllers that do not learn: no control (every controlled lane at v_max)."""
+"""Controllers that do not learn: no control (every controlled lane at v_max), fixed limits."""
 
 from __future__ import annotations
 
+import torch
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
+
+from dvs_rg.errors import check
 
 
 def no_control_policy(env: EnvBase):
@@ -15,3 +18,22 @@ def no_control_policy(env: EnvBase):
         return td
 
     return policy
+
+
+def fixed_limits_policy(limits: list[float]):
+    """A fixed plan: ``limits`` (m/s, one per controlled lane) posted all episode long."""
+
+    def make(env: EnvBase):
+        spec = env.full_action_spec_unbatched["action"]
+        check(len(limits) == spec.shape[-1], "fixed limits", limits, f"{spec.shape[-1]} values, one per lane")
+        low, high = float(spec.space.low.min()), float(spec.space.high.max())
+        check(all(low <= v <= high for v in limits), "fixed limits", limits, f"speeds in [{low}, {high}] m/s")
+        action = torch.tensor(limits, dtype=spec.dtype)
+
+        def policy(td: TensorDictBase) -> TensorDictBase:
+            td["action"] = action.clone()
+            return td
+
+        return policy
+
+    return make
