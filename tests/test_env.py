@@ -150,3 +150,26 @@ def test_a_killed_worker_is_reported_within_seconds():
         assert time.monotonic() - start < 5.0
     finally:
         env.close(raise_if_closed=False)
+
+
+def test_a_hung_worker_is_reported_after_the_pipe_timeout():
+    import os
+    import signal
+    import time
+
+    env = make_parallel_env(SHORT, num_workers=2, seed=8)
+    pid = None
+    try:
+        td = env.reset()
+        env.base_env.BATCHED_PIPE_TIMEOUT = 2.0  # the default is SumoParallelEnv.pipe_timeout (120 s)
+        pid = env.base_env._workers[0].pid
+        os.kill(pid, signal.SIGSTOP)  # the worker hangs: alive, silent
+        td["action"] = torch.full((2, 5), 25.0)
+        start = time.monotonic()
+        with pytest.raises(RuntimeError, match="within the 2.0 sec time limit"):
+            env.step(td)
+        assert 2.0 <= time.monotonic() - start < 6.0
+    finally:
+        if pid is not None:
+            os.kill(pid, signal.SIGKILL)
+        env.close(raise_if_closed=False)
