@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench learning scenario clean
+.PHONY: install train test lint bench learning reproduce scenario clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -39,6 +39,12 @@ learning: $(STAMP)
 	$(PY) -m dvs_rg.train -m seed=0,1,2 +experiment=rg,ppo hydra.sweep.dir=runs/learning logger.progress=false
 	$(PY) -m dvs_rg.report runs/learning --out $(LEARNING)
 	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --fixed 22,22,30.76,30.76,30.76
+
+# Every learned method (rg, ppo, td3, ddpg, td3lvsl) for seeds 0-2, then all seven methods
+# on the 8 test seeds: benchmarks/results/reproduction/ (table, figures, configs, wall time).
+# Re-running skips finished runs and continues stopped ones (resume=auto).
+reproduce: $(STAMP)
+	$(PY) -m benchmarks.reproduce
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -5,6 +5,7 @@ defaults:
   - algo: ppo
   - model: graph
   - logger: tensorboard
+  - faults@env.faults: none
   - _self_
 
 seed: 0

@@ -9,7 +9,39 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from dvs_rg.algorithms.rule import RuleConfig
+from dvs_rg.errors import check
 from dvs_rg.sim.config import SimConfig
+
+#: Learners, then the controllers that do not learn.
+ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule")
+REWARDS = ("paper", "hybrid")
+
+
+@dataclass
+class FaultConfig:
+    """A sensor-fault profile on the lane readings (``conf/faults/``); ``kind`` None: none."""
+
+    #: "dropout" (reads 0), "freeze" (stuck at its value), "noise" (multiplicative), "nan".
+    kind: str | None = None
+    #: Per (lane, interval) probability; with "freeze", per lane and interval, for good.
+    rate: float = 0.0
+    noise_std: float = 0.2
+    #: State-lane indices that may fail; None: every lane.
+    lanes: list[int] | None = None
+    seed: int = 0
+
+
+@dataclass
+class RewardConfig:
+    """The training reward: "paper" (Eq. 5-9) or "hybrid" (TD3LVSL: w_e·v̄_MA − w_r·risk)."""
+
+    form: str = "paper"
+    w_efficiency: float = 0.5
+    w_risk: float = 0.5
+
+    def __post_init__(self) -> None:
+        check(self.form in REWARDS, "env.reward.form", self.form, f"one of {REWARDS}")
 
 
 @dataclass
@@ -24,17 +56,45 @@ class EnvConfig:
     eval_demand_seeds: list[int] = field(default_factory=lambda: [10001, 10002, 10003, 10004])
     #: One limit for all controlled lanes (VS-PPO) instead of one per lane.
     shared_limit: bool = False
+    #: Post limits in steps of this size (m/s) from v_min; None: continuous. 2.2352 = 5 mph.
+    action_step: float | None = None
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    #: Sensor faults during training (evaluation takes its own profile).
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    #: Seconds without an answer after which a worker counts as hung.
+    pipe_timeout: float = 120.0
+    #: Times a run restarts its SUMO workers after one crashes or hangs, before it stops.
+    max_worker_restarts: int = 2
+
+    def __post_init__(self) -> None:
+        check(self.num_workers >= 1, "env.num_workers", self.num_workers, "a number >= 1")
+        check(self.demand_pool >= 1, "env.demand_pool", self.demand_pool, "a number >= 1")
+        check(len(self.eval_demand_seeds) >= 1, "env.eval_demand_seeds", self.eval_demand_seeds,
+              "at least one seed")  # fmt: skip
+        check(self.pipe_timeout > 0, "env.pipe_timeout", self.pipe_timeout, "a number of seconds > 0")
+        check(self.max_worker_restarts >= 0, "env.max_worker_restarts", self.max_worker_restarts, ">= 0")
+        if self.action_step is not None:
+            span = self.sim.v_max - self.sim.v_min
+            check(0 < self.action_step <= span, "env.action_step", self.action_step,
+                  f"null or a step in (0, v_max - v_min = {span:.2f}] m/s")  # fmt: skip
 
 
 @dataclass
 class ModelConfig:
     """Actor and critic networks."""
 
-    #: "graph": the lane graph encoder on ``lane_nodes``; "flat": an MLP on ``observation``.
+    #: "graph": the lane graph encoder on ``lane_nodes``; "flat": an MLP on ``observation``;
+    #: "density": an MLP on the lane densities alone (TD3LVSL).
     state: str = "graph"
     #: Width D of the graph encoder's output per lane.
     embed_dim: int = 8
     hidden: list[int] = field(default_factory=lambda: [64, 64])
+    #: The critic's hidden widths; None: ``hidden``.
+    critic_hidden: list[int] | None = None
+    #: Hidden activation: "tanh" or "relu".
+    activation: str = "tanh"
+    #: TD3/DDPG actor output: "tanh" or "sigmoid", mapped onto [v_min, v_max].
+    squash: str = "tanh"
     #: Actor and critic read one graph encoder (else each has its own).
     share_encoder: bool = False
     self_loops: bool = True
@@ -47,11 +107,21 @@ class ModelConfig:
     #: The initial policy's standard deviation in the pre-tanh space (0.5: about 25-30 m/s).
     init_std: float = 0.5
 
+    def __post_init__(self) -> None:
+        check(self.state in ("graph", "flat", "density"), "model.state", self.state,
+              "one of ('graph', 'flat', 'density')")  # fmt: skip
+        check(self.activation in ("tanh", "relu"), "model.activation", self.activation, "'tanh' or 'relu'")
+        check(self.squash in ("tanh", "sigmoid"), "model.squash", self.squash, "'tanh' or 'sigmoid'")
+        check(self.embed_dim >= 1, "model.embed_dim", self.embed_dim, "a number >= 1")
+        check(self.init_std > 0, "model.init_std", self.init_std, "a number > 0")
+
 
 @dataclass
 class AlgoConfig:
-    """PPO with the clipped surrogate and the adaptive KL penalty (paper Algorithm 1)."""
+    """The learner: PPO with the clipped surrogate and the adaptive KL penalty (paper
+    Algorithm 1), or off-policy TD3 / DDPG (torchrl's losses, a replay buffer)."""
 
+    #: "ppo", "td3", "ddpg", or a controller that does not learn: "no_vsl", "rule".
     name: str = "ppo"
     #: Training iterations; each collects ``episodes_per_iteration`` episodes per worker.
     iterations: int = 50
@@ -80,6 +150,35 @@ class AlgoConfig:
     #: the critic fits in a few epochs; a small scale inflates them and stalls it.
     reward_loc: float = 0.65
     reward_scale: float = 1.0
+    # -- TD3 / DDPG only ------------------------------------------------------------------
+    buffer_size: int = 100_000
+    batch_size: int = 128
+    #: Gradient steps per collected transition.
+    updates_per_step: float = 1.0
+    #: Transitions collected before the first gradient step.
+    learning_starts: int = 160
+    #: Soft target update: θ' ← τ θ + (1 - τ) θ'.
+    tau: float = 0.005
+    #: TD3: the actor and the targets move every ``policy_delay`` critic steps.
+    policy_delay: int = 2
+    #: TD3 target smoothing noise and its clip, as fractions of the action range.
+    policy_noise: float = 0.1
+    noise_clip: float = 0.25
+    #: Gaussian exploration noise (fraction of the action range), annealed over the run.
+    exploration_sigma: float = 0.2
+    exploration_sigma_end: float = 0.02
+
+    def __post_init__(self) -> None:
+        check(self.name in ALGORITHMS, "algo.name", self.name, f"one of {ALGORITHMS}")
+        for key in ("iterations", "episodes_per_iteration", "epochs", "minibatch_size", "batch_size",
+                    "buffer_size", "policy_delay"):  # fmt: skip
+            check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
+        for key in ("lr", "critic_lr", "max_grad_norm", "reward_scale", "updates_per_step"):
+            check(getattr(self, key) > 0, f"algo.{key}", getattr(self, key), "a number > 0")
+        for key in ("gamma", "gae_lambda", "tau"):
+            check(0 < getattr(self, key) <= 1, f"algo.{key}", getattr(self, key), "a number in (0, 1]")
+        check(self.clip_epsilon is None or self.clip_epsilon > 0, "algo.clip_epsilon", self.clip_epsilon,
+              "null (no clipping) or a number > 0")  # fmt: skip
 
 
 @dataclass
@@ -99,6 +198,8 @@ class TrainConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
+    #: DVS-Rule's thresholds and limits (``algo.name=rule``).
+    rule: RuleConfig = field(default_factory=RuleConfig)
     experiment: str = "rg"
     seed: int = 0
     #: Shrink every budget so that any experiment finishes in under a minute.

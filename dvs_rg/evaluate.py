@@ -16,23 +16,30 @@ import argparse
 import csv
 import io
 import json
+import multiprocessing
 from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.baselines import fixed_limits_policy, no_control_policy
-from dvs_rg.algorithms.ppo import build_actor_critic
-from dvs_rg.algorithms.rule import RuleController
-from dvs_rg.checkpoint import load_checkpoint
-from dvs_rg.config import ModelConfig
-from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_shared_limit
+from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
+from dvs_rg.algorithms.rule import RuleConfig
+from dvs_rg.checkpoint import CheckpointError, load_checkpoint
+from dvs_rg.config import EnvConfig, FaultConfig, ModelConfig
+from dvs_rg.envs.faults import LaneSensorFaults
+from dvs_rg.envs.merge_env import lane_adjacency, make_env
+from dvs_rg.envs.setup import configure, fault_transform
+from dvs_rg.errors import ConfigError
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
-from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.session import SumoSession
 
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
@@ -41,54 +48,78 @@ TEST_SEEDS = tuple(range(20001, 20009))
 COLUMNS = ("tst", "awt", "bt", "npc", "delay", "backlog", "return")
 
 
-def _env(sim: SimConfig, seeds: list[int], shared_limit: bool) -> EnvBase:
-    env = make_env(sim, demand_seeds=seeds, seed=0)
-    return with_shared_limit(env) if shared_limit else env
+def _env(env_cfg: EnvConfig, seeds: list[int], faults: FaultConfig | None = None) -> EnvBase:
+    env = make_env(env_cfg.sim, demand_seeds=seeds, seed=0)
+    return configure(env, env_cfg, training=False, faults=faults or FaultConfig())
 
 
-def load_run(run_dir: Path):
-    """A trained run's name, deterministic policy and simulation config."""
+def _typed(schema, values: dict):
+    """``values`` (a run's saved config section) as ``schema``, defaults for newer keys."""
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
+
+
+def load_run(run_dir: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """A trained run's name, experiment, deterministic policy and environment config."""
     state = load_checkpoint(run_dir)
     raw = state["config"]
-    sim = SimConfig(**raw["env"]["sim"])
-    model = ModelConfig(**raw["model"])
-    shared = bool(raw["env"].get("shared_limit", False))
-    env = _env(_spec_window(sim), [0], shared)
+    env_cfg: EnvConfig = _typed(EnvConfig, raw["env"])
+    model: ModelConfig = _typed(ModelConfig, raw["model"])
+    name = raw["algo"]["name"]
+    if name in CONTROLLERS:
+        rule = _typed(RuleConfig, raw.get("rule", {}))
+        policy = None if name == "no_vsl" else partial(_controller, name, rule)
+        return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], policy, env_cfg
+    env = _env(_spec_window(env_cfg), [0])
     try:
-        actor, _ = build_actor_critic(model, env, lane_adjacency(sim))
+        actor = build_eval_actor(model, name, env, lane_adjacency(env_cfg.sim))
     finally:
         env.close()
-    actor.load_state_dict(state["actor"])
-    return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], actor, sim, shared
+    try:
+        actor.load_state_dict(state["actor"])
+    except RuntimeError as exc:
+        raise CheckpointError(f"{run_dir}: the saved actor does not fit its config ({exc})") from None
+    return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], actor, env_cfg
 
 
-def _spec_window(sim: SimConfig) -> SimConfig:
-    """``sim`` with a one-interval window: enough to read the specs without a long run."""
-    from dataclasses import replace
+def _spec_window(env_cfg: EnvConfig) -> EnvConfig:
+    """``env_cfg`` with a one-interval window: enough to read the specs without a long run."""
+    sim = env_cfg.sim
+    return replace(env_cfg, sim=replace(sim, window_end=sim.window_begin + sim.control_interval))
 
-    return replace(sim, window_end=sim.window_begin + sim.control_interval)
+
+def _controller(name: str, rule: RuleConfig, env: EnvBase):
+    return make_controller(name, env, env.base_env.layout, rule)
 
 
-def rule_policy(env: EnvBase) -> RuleController:
+def rule_policy(env: EnvBase):
     """DVS-Rule with its default thresholds, on ``env``'s layout and limits."""
-    spec = env.full_action_spec_unbatched["action"].space
-    return RuleController(env.base_env.layout, float(spec.low.min()), float(spec.high.max()))
+    return _controller("rule", RuleConfig(), env)
 
 
 def run_episodes(
-    policy, sim: SimConfig, seeds: list[int], shared: bool, speeds: list | None = None
+    policy,
+    env_cfg: EnvConfig,
+    seeds: list[int],
+    speeds: list | None = None,
+    faults: FaultConfig | None = None,
 ) -> list[dict]:
     """One episode per seed. ``policy`` is a module (run deterministically), ``None`` for no
     control, or a function of the environment that returns a policy (``rule_policy``).
-    With ``speeds`` the lane speeds ``[decisions, lanes]`` of each episode are appended."""
-    env = _env(sim, seeds, shared)
+    ``env_cfg`` gives the simulation and the action path (shared limit, limit steps);
+    ``faults`` a sensor-fault profile (default none). With ``speeds`` the lane speeds
+    ``[decisions, lanes]`` of each episode are appended."""
+    sim = env_cfg.sim
+    env = _env(env_cfg, seeds, faults)
     rows = []
     try:
         if policy is None:
             policy = no_control_policy(env)
         elif not isinstance(policy, torch.nn.Module):
             policy = policy(env)
+        corrupt = [t for t in env.transform if isinstance(t, LaneSensorFaults)]
         for seed in seeds:
+            for t in corrupt:  # each episode's faults depend on its seed only, not on the order
+                t.generator.manual_seed(fault_seed(faults.seed if faults else 0, seed))
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
                 td = env.rollout(sim.steps_per_episode, policy=policy)
             if speeds is not None:
@@ -100,6 +131,34 @@ def run_episodes(
     finally:
         env.close()
     return rows
+
+
+def fault_seed(profile_seed: int, demand_seed: int) -> int:
+    """The fault generator's seed for one episode."""
+    return int(np.random.SeedSequence([profile_seed, demand_seed]).generate_state(1)[0])
+
+
+def _episode(task: tuple) -> tuple[dict, np.ndarray]:
+    """One evaluation episode (a picklable unit of work for ``--jobs``)."""
+    policy, env_cfg, seed, faults = task
+    speeds: list = []
+    row = run_episodes(policy, env_cfg, [seed], speeds, faults)[0]
+    return row, speeds[0]
+
+
+def _run_all(methods: list, seeds: list[int], faults: FaultConfig | None, jobs: int) -> list:
+    """``[(row, speeds)]`` for every method and seed, in order; ``jobs`` processes."""
+    if jobs <= 1:
+        results = []
+        for _, _, policy, env_cfg in methods:
+            speeds: list = []
+            rows = run_episodes(policy, env_cfg, seeds, speeds, faults)
+            results += list(zip(rows, speeds, strict=True))
+        return results
+    tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        return list(pool.map(_episode, tasks))
 
 
 def find_run_dirs(paths: list[Path]) -> list[Path]:
@@ -149,38 +208,101 @@ def _csv(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
+def _baseline_env(runs: list) -> EnvConfig:
+    """The controllers that do not learn run on the runs' simulation, DSA lanes controlled."""
+    if not runs:
+        return EnvConfig()
+    sims = [replace(r[3].sim, controlled_areas=None) for r in runs]
+    if any(sim != sims[0] for sim in sims):
+        raise CheckpointError(
+            "the runs simulate different windows or scenarios and cannot share one table: "
+            + "; ".join(f"{r[0]}: {replace(r[3].sim, controlled_areas=None)}" for r in runs)
+        )
+    return EnvConfig(sim=sims[0])
+
+
 def evaluate(
-    run_dirs: list[Path], seeds: list[int], out: Path, group: bool = True, fixed: list[list[float]] = ()
+    run_dirs: list[Path],
+    seeds: list[int],
+    out: Path,
+    group: bool = True,
+    fixed: list[list[float]] = (),
+    faults: FaultConfig | None = None,
+    jobs: int = 1,
 ) -> list[dict]:
-    """Evaluate no control, DVS-Rule and every run on ``seeds``; write the episodes, the
-    table and the figures (box plots; time-space diagram of the first seed per method)."""
+    """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
+    profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table and the figures (box
+    plots; time-space diagram of the first seed per method)."""
     runs = [load_run(d) for d in run_dirs]
-    sim = runs[0][3] if runs else SimConfig()
-    methods = [("no_vsl", "no_vsl", None, sim, False), ("rule", "rule", rule_policy, sim, False)]
+    base = _baseline_env(runs)
+    trained = {r[1] for r in runs}
+    methods = [(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
     for limits in fixed:
         name = "fixed[" + ",".join(f"{v:g}" for v in limits) + "]"
-        methods.append((name, name, fixed_limits_policy(limits), sim, False))
-    methods += [(name, experiment, actor, s, shared) for name, experiment, actor, s, shared in runs]
+        methods.append((name, name, fixed_limits_policy(limits), base))
+    methods += runs
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
-    for name, method, policy, run_sim, shared in methods:
+    results = iter(_run_all(methods, seeds, faults, jobs))
+    for name, method, _, _ in methods:
         label = method if group else name
-        speeds: list = []
-        for r in run_episodes(policy, run_sim, seeds, shared, speeds):
+        for _ in seeds:
+            r, speeds = next(results)
             rows.append({"method": label, "run": name, **r})
-        first_speeds.setdefault(label, speeds[0])
+            first_speeds.setdefault(label, speeds)
     entries = table(rows)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "episodes.csv", _csv(rows))
     atomic_write_text(out / "table.csv", _csv(entries))
     atomic_write_text(out / "table.md", markdown(entries))
-    atomic_write_text(
-        out / "evaluation.json", json.dumps({"seeds": seeds, "runs": [str(d) for d in run_dirs]})
-    )
+    record = {"seeds": seeds, "runs": [str(d) for d in run_dirs], "faults": asdict(faults or FaultConfig())}
+    atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
     box_plots(rows, out)
+    sim = base.sim
     layout = SumoSession(sim).layout
     time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
     return entries
+
+
+#: Sensor-fault profiles, one YAML file each (``conf/faults/NAME.yaml``).
+FAULTS_DIR = Path(__file__).resolve().parents[1] / "conf" / "faults"
+
+
+def fault_profile(name: str) -> FaultConfig:
+    """The profile ``conf/faults/NAME.yaml`` (or a path to such a file), validated."""
+    path = Path(name) if name.endswith((".yaml", ".yml")) else FAULTS_DIR / f"{name}.yaml"
+    known = sorted(p.stem for p in FAULTS_DIR.glob("*.yaml"))
+    if not path.is_file():
+        raise ConfigError(f"--faults {name!r} is not allowed: known profiles are {known} (or a .yaml path)")
+    values = OmegaConf.load(path)
+    values.pop("defaults", None)
+    profile: FaultConfig = _typed(FaultConfig, values)
+    fault_transform(profile)  # checks kind and rate now, before SUMO starts
+    return profile
+
+
+def robustness(tables: dict[str, list[dict]], keys=("return", "awt", "tst")) -> tuple[str, list[dict]]:
+    """One row per method, one column per profile and metric: the robustness study."""
+    methods = list(dict.fromkeys(e["method"] for entries in tables.values() for e in entries))
+    rows = []
+    for method in methods:
+        row: dict = {"method": method}
+        for profile, entries in tables.items():
+            entry = next((e for e in entries if e["method"] == method), None)
+            for k in keys:
+                row[f"{profile}:{k}"] = None if entry is None else entry[k]
+                row[f"{profile}:{k}_std"] = None if entry is None else entry[f"{k}_std"]
+        rows.append(row)
+    head = "| method | " + " | ".join(f"{p}: {k}" for p in tables for k in keys) + " |"
+    lines = [head, "|" + "---|" * (1 + len(tables) * len(keys))]
+    for row in rows:
+        cells = []
+        for p in tables:
+            for k in keys:
+                v = row[f"{p}:{k}"]
+                cells.append("-" if v is None else f"{v:.2f} ± {row[f'{p}:{k}_std']:.2f}")
+        lines.append(f"| {row['method']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n", rows
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -192,7 +314,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--per-run", action="store_true", help="one row per run instead of per method")
     parser.add_argument("--fixed", action="append", default=[], metavar="V1,V2,...",
                         help="also evaluate a fixed plan of limits (m/s, one per lane); repeatable")  # fmt: skip
+    parser.add_argument("--jobs", type=int, default=1, help="parallel processes (one episode each)")
+    parser.add_argument("--faults", nargs="+", default=None, metavar="PROFILE",
+                        help="sensor-fault profiles (conf/faults/*.yaml): one table per profile in "
+                             "OUT/PROFILE/ and OUT/robustness.md")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs={args.jobs} is not allowed: a number >= 1")
+    try:
+        profiles = {name: fault_profile(name) for name in args.faults or []}
+    except ConfigError as exc:
+        parser.error(str(exc))
     seeds = list(args.seeds or TEST_SEEDS)
     if args.episodes is not None:
         if args.episodes < 1:
@@ -205,7 +337,18 @@ def main(argv: list[str] | None = None) -> None:
         fixed = [[float(v) for v in plan.split(",")] for plan in args.fixed]
     except ValueError:
         parser.error(f"--fixed {args.fixed} is not allowed: comma-separated speeds in m/s")
-    print(markdown(evaluate(run_dirs, seeds, args.out, group=not args.per_run, fixed=fixed)))
+    if not profiles:
+        print(markdown(evaluate(run_dirs, seeds, args.out, not args.per_run, fixed, None, args.jobs)))
+        return
+    tables = {}
+    for name, profile in profiles.items():
+        folder = args.out / Path(name).stem
+        tables[name] = evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs)
+        print(f"## {name}\n\n{markdown(tables[name])}")
+    text, rows = robustness(tables)
+    atomic_write_text(args.out / "robustness.md", text)
+    atomic_write_text(args.out / "robustness.csv", _csv(rows))
+    print(text)
 
 
 if __name__ == "__main__":

@@ -39,7 +39,9 @@ def find_runs(folders: list[Path]) -> dict[str, list[dict]]:
 
 
 def _series(run: dict, section: str, key: str) -> tuple[np.ndarray, np.ndarray]:
-    points = [(r["iteration"], r[section][key]) for r in run["history"] if section in r]
+    # runs from before "paper_return" was logged trained on the paper's reward: "return"
+    points = [(r["iteration"], r[section].get(key, r[section].get("return"))) for r in run["history"]
+              if section in r]  # fmt: skip
     return np.array([p[0] for p in points]), np.array([p[1] for p in points])
 
 
@@ -79,7 +81,7 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    panels = [("train", "return", "training return (episode)"), ("eval", "return", "held-out return"),
+    panels = [("train", "paper_return", "training return (paper reward, episode)"), ("eval", "return", "held-out return"),
               ("eval", "awt", "held-out AWT (s)")]  # fmt: skip
     for ax, (section, key, title) in zip(axes, panels, strict=True):
         for experiment, group in sorted(runs.items()):
@@ -89,7 +91,12 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
             )
             ax.fill_between(x, mean - std, mean + std, alpha=0.2)
         if "no_control" in summary:
-            ax.axhline(summary["no_control"][key][0], color="k", ls="--", label="no control (held-out)")
+            ax.axhline(
+                summary["no_control"][key if key in EVAL_KEYS else "return"][0],
+                color="k",
+                ls="--",
+                label="no control (held-out)",
+            )
         ax.set_title(title)
         ax.set_xlabel("iteration")
         ax.grid(alpha=0.3)

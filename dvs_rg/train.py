@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -23,13 +24,15 @@ from torch.utils.tensorboard import SummaryWriter
 from torchrl.collectors import Collector
 from tqdm import tqdm
 
-from dvs_rg.algorithms.ppo import PPO, build_actor_critic
-from dvs_rg.checkpoint import load_checkpoint, save_checkpoint
+from dvs_rg.algorithms.registry import build_learner
+from dvs_rg.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.config import TrainConfig, register_configs, to_dataclass
-from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env, with_shared_limit
+from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
+from dvs_rg.envs.parallel import failed_workers
+from dvs_rg.envs.setup import configure
 from dvs_rg.evaluate import COLUMNS, run_episodes
 from dvs_rg.files import atomic_write_text
-from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.session import SumoSession
 
 register_configs()
 
@@ -42,7 +45,10 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     env = dataclasses.replace(
         cfg.env, sim=sim, eval_demand_seeds=cfg.env.eval_demand_seeds[:1], demand_pool=2
     )
-    algo = dataclasses.replace(cfg.algo, iterations=min(cfg.algo.iterations, 2), epochs=2, minibatch_size=8)
+    algo = dataclasses.replace(
+        cfg.algo, iterations=min(cfg.algo.iterations, 2), epochs=2, minibatch_size=8,
+        learning_starts=min(cfg.algo.learning_starts, 8), batch_size=min(cfg.algo.batch_size, 16),
+    )  # fmt: skip
     logger = dataclasses.replace(cfg.logger, eval_every=2, checkpoint_every=1, progress=False)
     return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
@@ -54,31 +60,35 @@ def iteration_seed(seed: int, iteration: int, stream: int) -> int:
     return int(np.random.SeedSequence([seed, iteration, stream]).generate_state(1)[0]) % (2**31)
 
 
-def evaluate(policy, sim: SimConfig, seeds: list[int], cfg: TrainConfig) -> dict[str, float]:
-    """Mean return and metrics of the deterministic ``policy`` (None: no control) on ``seeds``."""
-    rows = run_episodes(policy, sim, seeds, cfg.env.shared_limit)
+def evaluate(policy, cfg: TrainConfig) -> dict[str, float]:
+    """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
+    validation seeds, through the run's action path and without sensor faults."""
+    rows = run_episodes(policy, cfg.env, cfg.env.eval_demand_seeds)
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
-class Run:
-    """One training run: env, collector, PPO, logger and checkpoints."""
+class WorkerFailure(RuntimeError):
+    """SUMO workers crashed or hung more often than ``env.max_worker_restarts`` allows."""
 
-    def __init__(self, cfg: TrainConfig, raw: dict) -> None:
+
+class Run:
+    """One training run: env, collector, learner, logger and checkpoints."""
+
+    def __init__(self, cfg: TrainConfig, raw: dict, resumed: dict | None = None) -> None:
         self.cfg = cfg
         self.raw = raw
         self.out = Path(cfg.out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
+        self.restarts = 0
         torch.manual_seed(cfg.seed)
-        resumed = load_checkpoint(Path(cfg.resume)) if cfg.resume else None  # fail before SUMO starts
-        self.env = make_parallel_env(
-            cfg.env.sim, cfg.env.num_workers, demand_pool=cfg.env.demand_pool, seed=cfg.seed
-        )
-        if cfg.env.shared_limit:
-            with_shared_limit(self.env)
+        self.env = self._make_env()
         try:
             adjacency = lane_adjacency(cfg.env.sim)
-            self.actor, self.critic = build_actor_critic(cfg.model, self.env, adjacency)
-            self.ppo = PPO.build(self.actor, self.critic, cfg.algo)
+            total = cfg.algo.iterations * self.frames_per_iteration
+            layout = SumoSession(cfg.env.sim).layout  # read from the network; SUMO not started
+            self.actor, self.learner = build_learner(
+                cfg.model, cfg.algo, self.env, adjacency, total, layout, cfg.rule
+            )
             self.iteration = 0
             self.frames = 0
             self.history: list[dict] = []
@@ -89,11 +99,27 @@ class Run:
             self.env.close(raise_if_closed=False)  # never leave SUMO workers behind
             raise
 
+    @property
+    def frames_per_iteration(self) -> int:
+        c = self.cfg
+        return c.env.sim.steps_per_episode * c.algo.episodes_per_iteration * c.env.num_workers
+
+    def _make_env(self):
+        c = self.cfg.env
+        env = make_parallel_env(
+            c.sim, c.num_workers, demand_pool=c.demand_pool, seed=self.cfg.seed, pipe_timeout=c.pipe_timeout
+        )
+        return configure(env, c, training=True)
+
     def _restore(self, state: dict) -> None:
-        self.actor.load_state_dict(state["actor"])
-        self.critic.load_state_dict(state["critic"])
-        self.ppo.loss.load_state_dict(state["loss"])
-        self.ppo.optimizer.load_state_dict(state["optimizer"])
+        try:
+            self.actor.load_state_dict(state["actor"])
+            self.learner.load_state_dict(state["learner"])
+        except (KeyError, RuntimeError) as exc:
+            raise CheckpointError(
+                f"the checkpoint's networks do not fit this run's config ({exc}); resume with the "
+                "config the run was started with"
+            ) from None
         self.iteration = state["iteration"]
         self.frames = state["frames"]
         self.history = state["history"]
@@ -103,9 +129,7 @@ class Run:
             self.out / "checkpoint.pt",
             {
                 "actor": self.actor.state_dict(),
-                "critic": self.critic.state_dict(),
-                "loss": self.ppo.loss.state_dict(),
-                "optimizer": self.ppo.optimizer.state_dict(),
+                "learner": self.learner.state_dict(),
                 "iteration": self.iteration,
                 "frames": self.frames,
                 "history": self.history,
@@ -114,11 +138,80 @@ class Run:
         )
         atomic_write_text(self.out / "history.json", json.dumps(self.history, indent=1))
 
+    def _collect(self, i: int):
+        """One iteration's batch. A crashed or hung worker restarts the workers and the
+        iteration, which repeats exactly (its seeds depend only on the run's seed and i)."""
+        cfg = self.cfg
+        while True:
+            seed = iteration_seed(cfg.seed, i, 0)
+            torch.manual_seed(seed)
+            collector = None
+            try:
+                # demand repeats every demand_pool iterations: a bounded number of warm-ups
+                self.env.set_seed(iteration_seed(cfg.seed, i % cfg.env.demand_pool, 1))
+                collector = Collector(
+                    self.env, self.learner.policy, frames_per_batch=self.frames_per_iteration,
+                    total_frames=-1, reset_at_each_iter=True, auto_register_policy_transforms=False,
+                )  # fmt: skip
+                batch = next(iter(collector))
+                return seed, batch
+            except (RuntimeError, BrokenPipeError, EOFError, ConnectionError) as exc:
+                failure = self._worker_failure(exc)
+                if failure is None:
+                    raise
+                if self.restarts >= cfg.env.max_worker_restarts:
+                    self.env.base_env.kill_workers()  # a hung worker would stall the close
+                    raise WorkerFailure(self._failure_message(failure, i)) from exc
+                self.restarts += 1
+                tqdm.write(
+                    f"[dvs_rg] {failure} during iteration {i + 1}; restarting the workers "
+                    f"({self.restarts}/{cfg.env.max_worker_restarts}) and repeating the iteration"
+                )
+                self._log("faults", {"worker_restarts": self.restarts}, i)
+                self._restart_env()
+            finally:
+                if collector is not None:
+                    collector.shutdown(close_env=False)
+
+    def _worker_failure(self, exc: BaseException) -> str | None:
+        """ "SUMO worker N died/hung" when ``exc`` comes from a failed worker, else None."""
+        named = failed_workers(exc)
+        workers = getattr(self.env.base_env, "_workers", [])
+        if named is None:
+            dead = [i for i, w in enumerate(workers) if not w.is_alive()]
+            if not dead:
+                return None
+            named = (dead, "dead")
+        indices, kind = named
+        pids = [str(workers[i].pid) for i in indices if i < len(workers)]
+        what = "died" if kind == "dead" else f"hung (no answer in {self.cfg.env.pipe_timeout:g} s)"
+        return f"SUMO worker {', '.join(map(str, indices))} (pid {', '.join(pids)}) {what}"
+
+    def _failure_message(self, failure: str, i: int) -> str:
+        saved = self.out / "checkpoint.pt"
+        where = (
+            f"the last checkpoint ({saved}) holds iteration {self.iteration}"
+            if saved.exists()
+            else "no checkpoint was written yet"
+        )
+        overrides = " ".join(_task_overrides())
+        return (
+            f"{failure} during iteration {i + 1} after {self.restarts} restart(s) "
+            f"(env.max_worker_restarts={self.cfg.env.max_worker_restarts}); {where}. "
+            f"Resume with: python -m dvs_rg.train {overrides} resume={self.out}".replace("  ", " ")
+        )
+
+    def _restart_env(self) -> None:
+        try:
+            self.env.base_env.kill_workers()
+        finally:
+            self.env.close(raise_if_closed=False)
+        self.env = self._make_env()
+
     def train(self) -> dict:
         cfg = self.cfg
-        steps = cfg.env.sim.steps_per_episode * cfg.algo.episodes_per_iteration
         if self.iteration == 0:
-            baseline = evaluate(None, cfg.env.sim, cfg.env.eval_demand_seeds, cfg)
+            baseline = evaluate(None, cfg)
             self.history.append({"iteration": 0, "eval_no_control": baseline})
             self._log("eval_no_control", baseline, 0)
         bar = tqdm(
@@ -129,28 +222,19 @@ class Run:
             desc=cfg.experiment,
         )
         for i in bar:
-            seed = iteration_seed(cfg.seed, i, 0)
-            torch.manual_seed(seed)
-            # demand repeats every demand_pool iterations: a bounded number of warm-ups
-            self.env.set_seed(iteration_seed(cfg.seed, i % cfg.env.demand_pool, 1))
-            collector = Collector(
-                self.env, self.actor, frames_per_batch=steps * cfg.env.num_workers, total_frames=-1,
-                reset_at_each_iter=True, auto_register_policy_transforms=False,
-            )  # fmt: skip
             start = time.perf_counter()
-            batch = next(iter(collector))
+            seed, batch = self._collect(i)
             collect_s = time.perf_counter() - start
-            collector.shutdown(close_env=False)
             start = time.perf_counter()
-            self.ppo.set_progress(i)
-            stats = self.ppo.update(batch, torch.Generator().manual_seed(seed))
+            self.learner.set_progress(i)
+            stats = self.learner.update(batch, torch.Generator().manual_seed(seed))
             update_s = time.perf_counter() - start
             self.iteration = i + 1
             self.frames += batch.numel()
             record = self._record(batch, stats, collect_s, update_s)
             if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
                 with torch.no_grad():
-                    record["eval"] = evaluate(self.actor, cfg.env.sim, cfg.env.eval_demand_seeds, cfg)
+                    record["eval"] = evaluate(self.actor, cfg)
                 self._log("eval", record["eval"], self.iteration)
             self.history.append(record)
             bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")
@@ -169,7 +253,11 @@ class Run:
     def _record(self, batch, stats: dict, collect_s: float, update_s: float) -> dict:
         done = batch["next", "done"].squeeze(-1)
         final = batch["next", "metrics"][done]
-        train = {"return": float(batch["next", "reward"].sum() / done.sum())}
+        episodes = done.sum()
+        train = {"return": float(batch["next", "reward"].sum() / episodes)}
+        # the paper's reward ½(v̄_MA + N̄PC), whatever reward the learner trains on
+        paper = 0.5 * (batch["next", "v_ma"] + batch["next", "npc_share"])
+        train["paper_return"] = float(paper.sum() / episodes)
         train.update({k: float(final[k].mean()) for k in METRICS})
         train["v_ma"] = float(batch["next", "v_ma"].mean())
         train["npc_share"] = float(batch["next", "npc_share"].mean())
@@ -213,17 +301,40 @@ def _hparams(raw: dict, prefix: str = "") -> dict:
     return flat
 
 
+def _task_overrides() -> list[str]:
+    """The command line's overrides (without ``resume=``), for the resume hint."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        return [o for o in HydraConfig.get().overrides.task if not o.startswith("resume=")]
+    except ValueError:  # not under @hydra.main
+        return []
+
+
 def run(cfg: DictConfig) -> dict:
-    """Train with a composed config; returns the last history record."""
+    """Train with a composed config; returns the last history record.
+
+    ``resume=PATH`` continues the checkpoint in PATH (a folder or its ``checkpoint.pt``) in
+    its own folder; ``resume=auto`` continues the run folder's own checkpoint if there is
+    one (a sweep re-run then finishes what a crash left and skips finished runs).
+    """
     typed = to_dataclass(cfg)
     if typed.smoke:
         typed = apply_smoke(typed)
+    resumed = None
+    if typed.resume == "auto":
+        own = Path(typed.out_dir) / "checkpoint.pt"
+        typed = dataclasses.replace(typed, resume=str(own) if own.exists() else None)
     if typed.resume:  # a resumed run goes on in its own folder, TensorBoard curves included
         folder = Path(typed.resume)
         typed = dataclasses.replace(typed, out_dir=str(folder if folder.is_dir() else folder.parent))
+        resumed = load_checkpoint(folder)  # fails clearly before SUMO starts
+        if resumed["iteration"] >= typed.algo.iterations:
+            print(f"[dvs_rg] {typed.out_dir} is complete ({resumed['iteration']} iterations): nothing to do")
+            return resumed["history"][-1]
     raw = dataclasses.asdict(typed)
     atomic_write_text(Path(typed.out_dir) / "config.json", json.dumps(raw, indent=1, default=str))
-    trainer = Run(typed, raw)
+    trainer = Run(typed, raw, resumed)
     try:
         return trainer.train()
     finally:
@@ -233,7 +344,11 @@ def run(cfg: DictConfig) -> dict:
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
     OmegaConf.resolve(cfg)
-    run(cfg)
+    try:
+        run(cfg)
+    except WorkerFailure as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(3)
 
 
 if __name__ == "__main__":

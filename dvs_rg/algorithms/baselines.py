@@ -14,16 +14,21 @@ def no_control_policy(env: EnvBase):
     high = env.full_action_spec_unbatched["action"].space.high
 
     def policy(td: TensorDictBase) -> TensorDictBase:  # torchrl matches the name "td"
-        td["action"] = high.clone()
+        td["action"] = high.expand(*td.batch_size, *high.shape).clone()
         return td
 
     return policy
 
 
-def fixed_limits_policy(limits: list[float]):
-    """A fixed plan: ``limits`` (m/s, one per controlled lane) posted all episode long."""
+class fixed_limits_policy:  # noqa: N801 (used like the function it replaced)
+    """A fixed plan: ``limits`` (m/s, one per controlled lane) posted all episode long.
+    Called with the env, it returns the policy (picklable, for parallel evaluation)."""
 
-    def make(env: EnvBase):
+    def __init__(self, limits: list[float]) -> None:
+        self.limits = [float(v) for v in limits]
+
+    def __call__(self, env: EnvBase):
+        limits = self.limits
         spec = env.full_action_spec_unbatched["action"]
         check(len(limits) == spec.shape[-1], "fixed limits", limits, f"{spec.shape[-1]} values, one per lane")
         low, high = float(spec.space.low.min()), float(spec.space.high.max())
@@ -31,9 +36,7 @@ def fixed_limits_policy(limits: list[float]):
         action = torch.tensor(limits, dtype=spec.dtype)
 
         def policy(td: TensorDictBase) -> TensorDictBase:
-            td["action"] = action.clone()
+            td["action"] = action.expand(*td.batch_size, *action.shape).clone()
             return td
 
         return policy
-
-    return make

@@ -12,40 +12,48 @@ from torchrl.objectives.value import GAE
 
 from dvs_rg.config import AlgoConfig, ModelConfig
 from dvs_rg.errors import check
+from dvs_rg.models.deterministic import ACTIVATIONS
 from dvs_rg.models.graph import GraphStateEncoder
 from dvs_rg.models.heads import GraphMLP, mlp
 from dvs_rg.models.policy import make_actor_critic
 from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss
 
-STATES = ("graph", "flat")
+STATES = ("graph", "flat", "density")
+#: The observation key each state reads.
+STATE_KEYS = {"graph": "lane_nodes", "flat": "observation", "density": "density"}
+
+
+def state_input(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor):
+    """``(in_key, encoder_factory, features)`` of ``model.state``: the graph state gets a
+    factory of graph encoders on E, a flat state its number of inputs."""
+    check(model.state in STATES, "model.state", model.state, f"one of {STATES}")
+    in_key = STATE_KEYS[model.state]
+    if model.state != "graph":
+        return in_key, None, env.observation_spec_unbatched[in_key].shape[-1]
+
+    def encoder() -> GraphStateEncoder:
+        return GraphStateEncoder(
+            adjacency, 2, model.embed_dim, self_loops=model.self_loops, normalize=model.normalize_adjacency
+        )
+
+    return in_key, encoder, None
 
 
 def build_actor_critic(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor):
-    """Actor and critic for ``env``; ``model.state`` picks the graph or the flat state."""
-    check(model.state in STATES, "model.state", model.state, f"one of {STATES}")
+    """Actor and critic for ``env``; ``model.state`` picks the graph, flat or density state."""
     action_spec = env.full_action_spec_unbatched["action"]
     act_dim = action_spec.shape[-1]
-    if model.state == "graph":
-
-        def encoder() -> GraphStateEncoder:
-            return GraphStateEncoder(
-                adjacency,
-                2,
-                model.embed_dim,
-                self_loops=model.self_loops,
-                normalize=model.normalize_adjacency,
-            )
-
+    activation = ACTIVATIONS[model.activation]
+    critic_hidden = model.critic_hidden if model.critic_hidden is not None else model.hidden
+    in_key, encoder, features = state_input(model, env, adjacency)
+    if encoder is not None:
         actor_encoder = encoder()
         critic_encoder = actor_encoder if model.share_encoder else encoder()
-        actor_net: nn.Module = GraphMLP(actor_encoder, model.hidden, 2 * act_dim)
-        critic_net: nn.Module = GraphMLP(critic_encoder, model.hidden, 1)
-        in_key = "lane_nodes"
+        actor_net: nn.Module = GraphMLP(actor_encoder, model.hidden, 2 * act_dim, activation)
+        critic_net: nn.Module = GraphMLP(critic_encoder, critic_hidden, 1, activation)
     else:
-        features = env.observation_spec_unbatched["observation"].shape[-1]
-        actor_net = mlp(features, 2 * act_dim, model.hidden)
-        critic_net = mlp(features, 1, model.hidden)
-        in_key = "observation"
+        actor_net = mlp(features, 2 * act_dim, model.hidden, activation)
+        critic_net = mlp(features, 1, critic_hidden, activation)
     _init_mean(actor_net, action_spec, model.init_limit)
     return make_actor_critic(
         actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}"
@@ -74,6 +82,7 @@ class PPO:
     advantage: GAE
     optimizer: torch.optim.Optimizer
     config: AlgoConfig
+    actor: nn.Module
 
     @classmethod
     def build(cls, actor, critic, config: AlgoConfig) -> PPO:
@@ -98,7 +107,19 @@ class PPO:
         optimizer = torch.optim.Adam(
             [{"params": actor_params, "lr": config.lr}, {"params": critic_params, "lr": config.critic_lr}]
         )
-        return cls(loss, advantage, optimizer, config)
+        return cls(loss, advantage, optimizer, config, actor)
+
+    @property
+    def policy(self):
+        """The collecting policy (samples from π)."""
+        return self.actor
+
+    def state_dict(self) -> dict:
+        return {"loss": self.loss.state_dict(), "optimizer": self.optimizer.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.loss.load_state_dict(state["loss"])
+        self.optimizer.load_state_dict(state["optimizer"])
 
     def set_progress(self, iteration: int) -> None:
         """Learning rates for ``iteration`` (0-based): linear decay to 0 with ``anneal_lr``."""

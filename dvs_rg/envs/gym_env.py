@@ -44,7 +44,7 @@ class MergeGymEnv(gym.Env):
         self.action_space = gym.spaces.Box(
             self.config.v_min,
             self.config.v_max,
-            shape=(len(self.layout.controlled_lanes),),
+            shape=(len(self.session.controlled_lanes),),
             dtype=np.float32,
         )
         self._clipped = 0
@@ -66,7 +66,7 @@ class MergeGymEnv(gym.Env):
 
     def step(self, action):
         c = self.config
-        limits, clipped = clip_limits(action, c.v_min, c.v_max, len(self.layout.controlled_lanes))
+        limits, clipped = clip_limits(action, c.v_min, c.v_max, len(self.session.controlled_lanes))
         self._clipped += clipped
         result = self.session.advance(limits)
         info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time}

@@ -18,7 +18,7 @@ from torchrl.envs import Compose, EnvBase, TransformedEnv
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
 from dvs_rg.envs.parallel import SumoParallelEnv
-from dvs_rg.envs.transforms import LaneNodeFeatures, SharedLimit
+from dvs_rg.envs.transforms import LaneDensity, LaneNodeFeatures, SharedLimit
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import METRIC_NAMES
 from dvs_rg.sim.session import Readings, SumoSession
@@ -57,7 +57,7 @@ class MergeEnv(EnvBase):
 
     def _make_specs(self) -> None:
         c, lanes = self.config, self.layout.num_lanes
-        controlled = len(self.layout.controlled_lanes)
+        controlled = len(self.session.controlled_lanes)
         f32 = torch.float32
         unit = partial(Bounded, 0.0, 1.0, dtype=f32, device=self.device)
         self.observation_spec = Composite(
@@ -117,7 +117,7 @@ class MergeEnv(EnvBase):
             tensordict.get("action").detach().cpu().numpy(),
             c.v_min,
             c.v_max,
-            len(self.layout.controlled_lanes),
+            len(self.session.controlled_lanes),
         )
         self._clipped += clipped
         result = self.session.advance(limits)
@@ -169,18 +169,21 @@ def make_parallel_env(
     demand_seeds: Sequence[int] | None = None,
     demand_pool: int = 16,
     seed: int = 0,
+    pipe_timeout: float | None = None,
 ) -> TransformedEnv:
     """``num_workers`` SUMO processes in a :class:`SumoParallelEnv`; features in the parent.
 
     ``set_seed`` gives each worker its own seed derived from ``seed`` (torchrl's seed chain),
     so each gets distinct, reproducible demand; with ``demand_seeds`` the list is split
-    between workers round-robin.
+    between workers round-robin. ``pipe_timeout`` (s) bounds the wait for a hung worker.
     """
     factories = []
     for i in range(num_workers):
         seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
         factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
+    if pipe_timeout is not None:
+        parallel.pipe_timeout = float(pipe_timeout)
     layout = SumoSession(config or SimConfig()).layout  # read from the network; SUMO not started
     env = TransformedEnv(parallel, _features(layout))
     env.set_seed(seed)
@@ -188,11 +191,12 @@ def make_parallel_env(
 
 
 def _features(layout) -> Compose:
-    """Sanitised readings, then lane-node features V, the flat vector and E."""
+    """Sanitised readings, then lane-node features V, the flat vector, E and the densities."""
     road = layout.road_speed_limit
     return Compose(
         SanitizeReadings(free_speed=road, speed_cap=2.0 * road),
         LaneNodeFeatures(road, adjacency=torch.as_tensor(layout.adjacency())),
+        LaneDensity(),
     )
 
 

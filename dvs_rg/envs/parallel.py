@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+import re
 import time
 
 from torchrl.envs import ParallelEnv
+
+#: The messages of a dead worker (torchrl's) and of a hung one (ours, below).
+_WORKER_FAILURE = re.compile(r"worker (\d+(?:, \d+)*) (dead|hung)")
+
+
+def failed_workers(exc: BaseException) -> tuple[list[int], str] | None:
+    """The worker indices and "dead"/"hung" named by a ParallelEnv error, or None."""
+    match = _WORKER_FAILURE.search(str(exc))
+    if match is None:
+        return None
+    return [int(i) for i in match.group(1).split(", ")], match.group(2)
 
 
 class SumoParallelEnv(ParallelEnv):
@@ -44,8 +56,10 @@ class SumoParallelEnv(ParallelEnv):
             if polls % self.liveness_every:
                 continue
             if time.monotonic() - start > timeout:
+                silent = [i for i in workers_range if not flags[index[i]]]
                 raise RuntimeError(
-                    f"Failed to run all workers within the {timeout} sec time limit (BATCHED_PIPE_TIMEOUT)."
+                    f"Failed to run all workers within the {timeout} sec time limit "
+                    f"(BATCHED_PIPE_TIMEOUT): worker {', '.join(map(str, silent))} hung (no answer)."
                 )
             for i in workers_range:
                 if not flags[index[i]] and not self._workers[i].is_alive():
@@ -53,6 +67,14 @@ class SumoParallelEnv(ParallelEnv):
                         self._shutdown_workers()
                     finally:
                         raise RuntimeError(f"Cannot proceed, worker {i} dead.")
+
+    def kill_workers(self) -> None:
+        """SIGKILL every worker still alive (a hung one ignores the polite close)."""
+        for worker in getattr(self, "_workers", []):
+            if worker.is_alive():
+                worker.kill()
+        for worker in getattr(self, "_workers", []):
+            worker.join(timeout=5.0)
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         """Close the workers; one that already died is not an error here (it was reported

@@ -8,6 +8,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from dvs_rg.envs.features import lane_node_features
+from dvs_rg.errors import check
 
 
 class LaneNodeFeatures(Transform):
@@ -85,3 +86,70 @@ class SharedLimit(Transform):
             device=spec.device,
         )
         return action_spec
+
+
+class LaneDensity(Transform):
+    """Adds ``density`` ``[lanes]``: each lane's density as a share of jam density.
+
+    Density is estimated from the detector occupancy, k = occupancy / ℓ (veh/m, ℓ the mean
+    vehicle length plus gap), so k / k_jam with k_jam = 1 / ℓ is the occupancy itself: the
+    density-only state of TD3LVSL (Lu et al. 2023) drops the speeds, not a unit.
+    """
+
+    def __init__(self, in_key: str = "lane_occupancy", out_key: str = "density") -> None:
+        super().__init__(in_keys=[in_key], out_keys=[out_key])
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict.set(self.out_keys[0], next_tensordict.get(self.in_keys[0]).clone())
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        source = observation_spec[self.in_keys[0]]
+        observation_spec[self.out_keys[0]] = Bounded(
+            0.0, 1.0, shape=source.shape, dtype=torch.float32, device=source.device
+        )
+        return observation_spec
+
+
+class QuantizeLimits(Transform):
+    """Posts limits in steps: the policy's continuous action is rounded to the nearest
+    ``low + k·step`` inside [low, high] before it reaches SUMO (DVS-DDPG's 5-mph steps).
+    The collected ``action`` stays the continuous one the actor produced."""
+
+    def __init__(self, low: float, high: float, step: float) -> None:
+        check(step > 0 and step <= high - low, "env.action_step", step, f"a step in (0, {high - low}] m/s")
+        super().__init__(in_keys_inv=["action"], out_keys_inv=["action"])
+        self.low, self.high, self.step = float(low), float(high), float(step)
+
+    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
+        steps = torch.round((action - self.low) / self.step)
+        return (self.low + steps * self.step).clamp(self.low, self.high)
+
+
+class HybridReward(Transform):
+    """TD3LVSL's hybrid reward (after Lu et al. 2023; their exact form is not at hand):
+
+    r = w_efficiency · v̄_MA − w_risk · (1 − N̄PC),
+
+    v̄_MA the interval's merge-area efficiency term and 1 − N̄PC the interval's mean share of
+    vehicles whose time-to-collision is under the threshold (the TTC-based crash risk).
+    Replaces ``reward``; evaluation always scores the paper's reward.
+    """
+
+    def __init__(self, w_efficiency: float, w_risk: float) -> None:
+        check(w_efficiency >= 0 and w_risk >= 0 and w_efficiency + w_risk > 0, "env.reward weights",
+              (w_efficiency, w_risk), "two numbers >= 0, not both 0")  # fmt: skip
+        super().__init__(in_keys=["v_ma", "npc_share"], out_keys=["reward"])
+        self.w_efficiency, self.w_risk = float(w_efficiency), float(w_risk)
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        if "reward" in next_tensordict.keys():  # noqa: SIM118 (a TensorDict has no `in`)
+            v_ma, safe = next_tensordict.get("v_ma"), next_tensordict.get("npc_share")
+            next_tensordict.set("reward", self.w_efficiency * v_ma - self.w_risk * (1.0 - safe))
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return tensordict_reset

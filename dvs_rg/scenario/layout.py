@@ -43,7 +43,11 @@ class Layout:
 
     @property
     def controlled_lanes(self) -> tuple[str, ...]:
-        return tuple(self.lane_ids[i] for i in self.area_indices(self.controlled_area))
+        return self.lanes_in((self.controlled_area,))
+
+    def lanes_in(self, areas) -> tuple[str, ...]:
+        """The lane ids of ``areas``, area by area in the given order."""
+        return tuple(self.lane_ids[i] for area in areas for i in self.area_indices(area))
 
     @property
     def merge_indices(self) -> list[int]:

@@ -36,12 +36,17 @@ class SimConfig:
     time_to_teleport: int = -1
     #: How far (m) ahead of a lane's front vehicle its leader is searched for TTC.
     leader_lookahead: float = 250.0
+    #: Areas whose lanes get one limit each, in action order; None: the scenario's
+    #: controlled area (DSA). TD3LVSL controls ["MI", "DSA", "AA"]: 15 limits.
+    controlled_areas: list[str] | None = None
 
     def __post_init__(self) -> None:
         from dvs_rg.scenario.spec import get_scenario
 
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "controlled_areas":
+                continue
             kind = {"int": int, "float": (int, float), "str": str}[f.type]
             check(
                 isinstance(value, kind) and not isinstance(value, bool),
@@ -49,7 +54,19 @@ class SimConfig:
                 value,
                 f"a value of type {f.type}",
             )
-        get_scenario(self.scenario)
+        spec = get_scenario(self.scenario)
+        if self.controlled_areas is not None:
+            areas = list(spec.areas)
+            check(
+                isinstance(self.controlled_areas, list | tuple)
+                and len(self.controlled_areas) > 0
+                and all(a in areas for a in self.controlled_areas)
+                and len(set(self.controlled_areas)) == len(self.controlled_areas),
+                "controlled_areas",
+                self.controlled_areas,
+                f"null or a non-empty list of distinct areas of {self.scenario!r}: {areas}",
+            )
+            self.controlled_areas = list(self.controlled_areas)
         check(self.window_begin >= 0, "window_begin", self.window_begin, "a time >= 0 s")
         check(
             self.window_end > self.window_begin,
@@ -93,6 +110,10 @@ class SimConfig:
             self.time_to_teleport,
             "-1 (off) or a number of seconds > 0",
         )
+
+    def controlled(self, default: str) -> tuple[str, ...]:
+        """The controlled areas; ``default`` (the scenario's) when none are set."""
+        return tuple(self.controlled_areas) if self.controlled_areas else (default,)
 
     @property
     def steps_per_episode(self) -> int:

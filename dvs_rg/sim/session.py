@@ -70,6 +70,8 @@ class SumoSession:
         self.spec = get_scenario(config.scenario)
         self.net_file = build_network(self.spec)
         self.layout: Layout = read_layout(self.spec, self.net_file)
+        #: The lanes that get one limit each, in action order.
+        self.controlled_lanes = self.layout.lanes_in(config.controlled(self.layout.controlled_area))
         self.metrics = EpisodeMetrics(config.window_end - config.window_begin)
         self.time = config.window_begin
         self.sumo_wall_s = 0.0
@@ -188,7 +190,7 @@ class SumoSession:
         self._lengths: dict[str, float] = {}
         self._min_gaps: dict[str, float] = {}
         self._ma = layout.merge_indices
-        self._controlled = layout.controlled_lanes
+        self._controlled = self.controlled_lanes
 
     def _require_started(self) -> None:
         if not self._started:

@@ -1,0 +1,91 @@
+"""The paper's Table II, rebuilt: ``make reproduce`` (``python -m benchmarks.reproduce``).
+
+1. ``train``: every learned method (DVS-RG, DVS-PPO, DVS-TD3, DVS-DDPG, TD3LVSL) for seeds
+   0, 1, 2 with its defaults, as one Hydra sweep into ``--runs`` with ``resume=auto``: a run
+   that finished is skipped and one that stopped goes on, so the command can be re-run after
+   a crash.
+2. ``evaluate``: the learning curves (``dvs_rg.report``), then all seven methods (with
+   No-VSL and DVS-Rule) on the 8 test demand seeds (``dvs_rg.evaluate``).
+
+Writes ``--out`` (default ``benchmarks/results/reproduction/``): ``table.md``/``.csv``,
+``episodes.csv``, ``boxplots.png``, ``timespace.png``, ``curves.png``, ``summary.md``, and
+``reproduction.json`` with the commands, seeds, each run's exact config and the wall time
+of each stage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from dvs_rg.evaluate import TEST_SEEDS
+from dvs_rg.files import atomic_write_text
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ("rg", "ppo", "td3", "ddpg", "td3lvsl")
+SEEDS = (0, 1, 2)
+
+
+def _run(command: list[str]) -> float:
+    print("+", " ".join(command), flush=True)
+    start = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True)
+    return time.perf_counter() - start
+
+
+def _commit() -> str:
+    proc = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    return proc.stdout.strip() or "unknown"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.reproduce", description=__doc__)
+    parser.add_argument("--stage", choices=("all", "train", "evaluate"), default="all")
+    parser.add_argument("--runs", type=Path, default=Path("runs/reproduction"))
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/reproduction")
+    parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=EXPERIMENTS)
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    parser.add_argument("--jobs", type=int, default=2, help="parallel evaluation processes")
+    parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for every training run")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    record_file = args.out / "reproduction.json"
+    record = json.loads(record_file.read_text()) if record_file.exists() else {}
+    record.setdefault("wall_s", {})
+    py = sys.executable
+    if args.stage in ("all", "train"):
+        train = [py, "-m", "dvs_rg.train", "-m", "seed=" + ",".join(map(str, args.seeds)),
+                 "+experiment=" + ",".join(args.experiments), "resume=auto",
+                 f"hydra.sweep.dir={args.runs}", "logger.progress=false", *args.overrides]  # fmt: skip
+        record["wall_s"]["train"] = _run(train)
+        record["train_command"] = " ".join(train[1:])
+    if args.stage in ("all", "evaluate"):
+        report = [py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out)]
+        evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out),
+                    "--jobs", str(args.jobs)]  # fmt: skip
+        record["wall_s"]["report"] = _run(report)
+        record["wall_s"]["evaluate"] = _run(evaluate)
+        record["evaluate_command"] = " ".join(evaluate[1:])
+    record.update(
+        {
+            "commit": _commit(),
+            "experiments": args.experiments,
+            "training_seeds": args.seeds,
+            "test_demand_seeds": list(TEST_SEEDS),
+            "runs": {
+                p.parent.name: json.loads(p.read_text())
+                for p in sorted(Path(args.runs).glob("*/config.json"))
+            },
+        }
+    )
+    record["wall_s"]["total"] = sum(v for k, v in record["wall_s"].items() if k != "total")
+    atomic_write_text(record_file, json.dumps(record, indent=1, default=str))
+    print(f"written: {args.out} (total {record['wall_s']['total'] / 60:.1f} min)")
+
+
+if __name__ == "__main__":
+    main()

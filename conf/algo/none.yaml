@@ -1,0 +1,5 @@
+# A controller that does not learn (no_vsl, rule): one iteration through the same collector,
+# then the validation episodes; no gradient steps.
+name: no_vsl
+iterations: 1
+episodes_per_iteration: 1

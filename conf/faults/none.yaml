@@ -1,0 +1,3 @@
+# No sensor faults.
+kind: null
+rate: 0.0

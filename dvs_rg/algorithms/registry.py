@@ -1,0 +1,88 @@
+"""The learners behind one small surface: build one from the config, or its evaluation actor.
+
+Each learner has ``policy`` (the collecting policy), ``set_progress(iteration)``,
+``update(batch, generator) -> stats``, ``state_dict()`` and ``load_state_dict()``; the
+actor returned beside it is the deterministic policy that evaluation and checkpoints use.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torchrl.envs import EnvBase
+
+from dvs_rg.algorithms.baselines import no_control_policy
+from dvs_rg.algorithms.offpolicy import OffPolicy, build_actor_qvalue
+from dvs_rg.algorithms.ppo import PPO, build_actor_critic
+from dvs_rg.algorithms.rule import RuleConfig, RuleController
+from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.errors import check
+from dvs_rg.scenario.layout import Layout
+
+OFF_POLICY = ("td3", "ddpg")
+CONTROLLERS = ("no_vsl", "rule")
+
+
+class Controller(nn.Module):
+    """A controller that does not learn, behind the learner's surface (no gradient steps)."""
+
+    def __init__(self, policy) -> None:
+        super().__init__()
+        self.policy = policy
+
+    def forward(self, td):
+        return self.policy(td)
+
+    def set_progress(self, iteration: int) -> None:
+        pass
+
+    def update(self, batch, generator=None) -> dict[str, float]:
+        return {}
+
+    def load_state_dict(self, state, strict: bool = True, assign: bool = False):
+        return None
+
+    def state_dict(self, *args, **kwargs) -> dict:
+        return {}
+
+
+def make_controller(name: str, env: EnvBase, layout: Layout, rule: RuleConfig | None = None):
+    """No-VSL or DVS-Rule on ``env``'s action range (``layout``: the scenario's lanes)."""
+    check(name in CONTROLLERS, "algo.name", name, f"one of {CONTROLLERS}")
+    if name == "no_vsl":
+        return no_control_policy(env)
+    spec = env.full_action_spec_unbatched["action"]
+    check(spec.shape[-1] == len(layout.controlled_lanes), "env.sim.controlled_areas", spec.shape[-1],
+          f"DVS-Rule sets the {len(layout.controlled_lanes)} lanes of {layout.controlled_area}")  # fmt: skip
+    return RuleController(layout, float(spec.space.low.min()), float(spec.space.high.max()), rule)
+
+
+def build_learner(
+    model: ModelConfig,
+    algo: AlgoConfig,
+    env: EnvBase,
+    adjacency: torch.Tensor,
+    frames: int,
+    layout: Layout | None = None,
+    rule: RuleConfig | None = None,
+):
+    """``(actor, learner)`` for ``algo.name``; ``frames``: the run's total collected frames."""
+    if algo.name in CONTROLLERS:
+        controller = Controller(make_controller(algo.name, env, layout, rule))
+        return controller, controller
+    if algo.name == "ppo":
+        actor, critic = build_actor_critic(model, env, adjacency)
+        return actor, PPO.build(actor, critic, algo)
+    check(
+        algo.name in OFF_POLICY, "algo.name", algo.name, f"one of ('ppo', {', '.join(map(repr, OFF_POLICY))})"
+    )
+    actor, qvalue = build_actor_qvalue(model, env, adjacency)
+    spec = env.full_action_spec_unbatched["action"]
+    return actor, OffPolicy.build(actor, qvalue, spec, actor.in_keys[0], algo, frames)
+
+
+def build_eval_actor(model: ModelConfig, algo_name: str, env: EnvBase, adjacency: torch.Tensor) -> nn.Module:
+    """An untrained actor of the shape a checkpoint's ``actor`` holds."""
+    if algo_name in OFF_POLICY:
+        return build_actor_qvalue(model, env, adjacency)[0]
+    return build_actor_critic(model, env, adjacency)[0]

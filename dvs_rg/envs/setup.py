@@ -1,0 +1,38 @@
+"""An environment configured like a run: faults, shared limit, limit steps, training reward.
+
+Training and evaluation build their environments with :func:`configure`, so a method is
+evaluated through exactly the action path (shared limit, 5-mph steps) it was trained on.
+"""
+
+from __future__ import annotations
+
+from torchrl.envs import TransformedEnv
+
+from dvs_rg.config import EnvConfig, FaultConfig
+from dvs_rg.envs.faults import LaneSensorFaults
+from dvs_rg.envs.merge_env import with_faults, with_shared_limit
+from dvs_rg.envs.transforms import HybridReward, QuantizeLimits
+
+
+def fault_transform(faults: FaultConfig) -> LaneSensorFaults | None:
+    """The sensor-fault transform of a profile, or None for a profile without faults."""
+    if faults.kind is None or faults.kind == "none":
+        return None
+    return LaneSensorFaults(faults.kind, faults.rate, faults.lanes, faults.noise_std, faults.seed)
+
+
+def configure(
+    env: TransformedEnv, cfg: EnvConfig, *, training: bool, faults: FaultConfig | None = None
+) -> TransformedEnv:
+    """``env`` with the run's transforms. ``faults`` overrides ``cfg.faults``; the hybrid
+    reward applies in training only (evaluation scores every method by the paper's reward)."""
+    corrupt = fault_transform(faults if faults is not None else cfg.faults)
+    if corrupt is not None:
+        with_faults(env, corrupt)
+    if cfg.shared_limit:
+        with_shared_limit(env)
+    if cfg.action_step is not None:
+        env.append_transform(QuantizeLimits(cfg.sim.v_min, cfg.sim.v_max, cfg.action_step))
+    if training and cfg.reward.form == "hybrid":
+        env.append_transform(HybridReward(cfg.reward.w_efficiency, cfg.reward.w_risk))
+    return env
