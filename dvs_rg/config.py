@@ -167,11 +167,15 @@ class AlgoConfig:
     #: Gaussian exploration noise (fraction of the action range), annealed over the run.
     exploration_sigma: float = 0.2
     exploration_sigma_end: float = 0.02
+    #: Collected frames over which the noise anneals (8000: the 100 episodes of 80 steps).
+    #: A count of its own, not the run's length, so a stopped-and-resumed run and an
+    #: uninterrupted one explore alike.
+    exploration_anneal_frames: int = 8000
 
     def __post_init__(self) -> None:
         check(self.name in ALGORITHMS, "algo.name", self.name, f"one of {ALGORITHMS}")
         for key in ("iterations", "episodes_per_iteration", "epochs", "minibatch_size", "batch_size",
-                    "buffer_size", "policy_delay"):  # fmt: skip
+                    "buffer_size", "policy_delay", "exploration_anneal_frames"):  # fmt: skip
             check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
         for key in ("lr", "critic_lr", "max_grad_norm", "reward_scale", "updates_per_step"):
             check(getattr(self, key) > 0, f"algo.{key}", getattr(self, key), "a number > 0")

@@ -84,10 +84,9 @@ class Run:
         self.env = self._make_env()
         try:
             adjacency = lane_adjacency(cfg.env.sim)
-            total = cfg.algo.iterations * self.frames_per_iteration
             layout = SumoSession(cfg.env.sim).layout  # read from the network; SUMO not started
             self.actor, self.learner = build_learner(
-                cfg.model, cfg.algo, self.env, adjacency, total, layout, cfg.rule
+                cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule
             )
             self.iteration = 0
             self.frames = 0

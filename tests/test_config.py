@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -13,7 +14,16 @@ from dvs_rg.config import register_configs, to_dataclass
 from dvs_rg.errors import ConfigError
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
-EXPERIMENTS = {"rg": ("graph", False), "ppo": ("flat", False), "vs_ppo": ("flat", True)}
+EXPERIMENTS = {
+    "rg": ("graph", False, "ppo"),
+    "ppo": ("flat", False, "ppo"),
+    "vs_ppo": ("flat", True, "ppo"),
+    "td3": ("flat", False, "td3"),
+    "ddpg": ("flat", False, "ddpg"),
+    "td3lvsl": ("density", False, "td3"),
+    "no_vsl": (None, False, "no_vsl"),
+    "rule": (None, False, "rule"),
+}
 
 
 def _compose(overrides: list[str]):
@@ -25,11 +35,49 @@ def _compose(overrides: list[str]):
 @pytest.mark.parametrize("experiment", sorted(EXPERIMENTS))
 def test_every_experiment_composes(experiment):
     cfg = to_dataclass(_compose([f"+experiment={experiment}"]))
-    state, shared = EXPERIMENTS[experiment]
-    assert cfg.experiment == experiment
-    assert cfg.model.state == state and cfg.env.shared_limit is shared
+    state, shared, algo = EXPERIMENTS[experiment]
+    assert cfg.experiment == experiment and cfg.algo.name == algo
+    assert cfg.env.shared_limit is shared
     assert cfg.env.sim.steps_per_episode == 80
-    assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == 100
+    if state is not None:  # a learner: the paper's budget of 100 training episodes
+        assert cfg.model.state == state
+        assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == 100
+
+
+def test_the_baselines_carry_their_papers_settings():
+    ddpg = to_dataclass(_compose(["+experiment=ddpg"]))
+    assert (ddpg.model.hidden, ddpg.model.critic_hidden, ddpg.model.activation, ddpg.model.squash) == (
+        [60], [50], "relu", "sigmoid")  # fmt: skip
+    assert (ddpg.algo.lr, ddpg.algo.critic_lr, ddpg.algo.gamma, ddpg.algo.tau) == (2e-4, 5e-4, 0.9, 0.01)
+    assert ddpg.env.action_step == pytest.approx(2.2352)  # 5 mph
+    lvsl = to_dataclass(_compose(["+experiment=td3lvsl"]))
+    assert lvsl.env.sim.controlled_areas == ["MI", "DSA", "AA"]
+    assert lvsl.env.reward.form == "hybrid" and lvsl.model.state == "density"
+
+
+def test_fault_profiles_compose_into_the_env():
+    cfg = to_dataclass(_compose(["+experiment=rg", "faults@env.faults=dropout30"]))
+    assert (cfg.env.faults.kind, cfg.env.faults.rate) == ("dropout", 0.3)
+    assert to_dataclass(_compose(["+experiment=rg"])).env.faults.kind is None
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("algo.name=sac", "algo.name='sac'"),
+        ("algo.gamma=1.5", "algo.gamma=1.5"),
+        ("algo.batch_size=0", "algo.batch_size=0"),
+        ("model.state=grid", "model.state='grid'"),
+        ("model.activation=gelu", "model.activation='gelu'"),
+        ("env.action_step=50", "env.action_step=50"),
+        ("env.reward.form=shaped", "env.reward.form='shaped'"),
+        ("env.sim.controlled_areas=[DSA,XX]", "controlled_areas"),
+        ("env.max_worker_restarts=-1", "env.max_worker_restarts=-1"),
+    ],
+)
+def test_bad_values_name_the_key_and_what_is_allowed(override, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        to_dataclass(_compose(["+experiment=rg", override]))
 
 
 def test_a_typo_fails_at_compose_time_with_the_keys_name():

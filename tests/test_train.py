@@ -53,11 +53,16 @@ def test_resume_gives_the_same_result_as_an_uninterrupted_run(full_run, tmp_path
     _train(tmp_path, "resumed", "algo.iterations=2", f"resume={half}")
     resumed, full = load_checkpoint(half), load_checkpoint(full_run)
     assert resumed["iteration"] == 2
-    for key in ("actor", "critic"):
-        for name, tensor in full[key].items():
-            torch.testing.assert_close(resumed[key][name], tensor, rtol=0, atol=0, msg=name)
+    _assert_same_tensors(resumed["actor"], full["actor"])
+    _assert_same_tensors(resumed["learner"]["loss"], full["learner"]["loss"])  # critic and λ too
     assert _learning(resumed["history"]) == _learning(full["history"])
     assert resumed["history"][-1]["eval"] == full["history"][-1]["eval"]
+
+
+def _assert_same_tensors(got: dict, want: dict) -> None:
+    assert got.keys() == want.keys()
+    for name, tensor in want.items():
+        torch.testing.assert_close(got[name], tensor, rtol=0, atol=0, msg=name)
 
 
 def _learning(history: list[dict]) -> list[dict]:

@@ -4,7 +4,8 @@ One iteration's episodes go into the replay buffer (rewards centred like PPO's),
 ``updates_per_step`` gradient steps per collected transition run on uniform minibatches.
 TD3 (Fujimoto et al. 2018) moves the actor and the targets every ``policy_delay`` critic
 steps and smooths the target action; DDPG (as Wu et al. 2020 use it) moves both every step.
-Exploration is torchrl's :class:`AdditiveGaussianModule`, annealed over the run's frames.
+Exploration is torchrl's :class:`AdditiveGaussianModule`, annealed over
+``exploration_anneal_frames`` collected frames.
 """
 
 from __future__ import annotations
@@ -90,7 +91,7 @@ class OffPolicy:
             Composite(action=action_spec),
             sigma_init=config.exploration_sigma,
             sigma_end=config.exploration_sigma_end,
-            annealing_num_steps=max(total_frames, 1),
+            annealing_num_steps=config.exploration_anneal_frames,
             std=span,
         )
         policy = TensorDictSequential(actor, noise)

@@ -62,11 +62,10 @@ def build_learner(
     algo: AlgoConfig,
     env: EnvBase,
     adjacency: torch.Tensor,
-    frames: int,
     layout: Layout | None = None,
     rule: RuleConfig | None = None,
 ):
-    """``(actor, learner)`` for ``algo.name``; ``frames``: the run's total collected frames."""
+    """``(actor, learner)`` for ``algo.name`` (``layout``, ``rule``: for DVS-Rule)."""
     if algo.name in CONTROLLERS:
         controller = Controller(make_controller(algo.name, env, layout, rule))
         return controller, controller
@@ -78,7 +77,7 @@ def build_learner(
     )
     actor, qvalue = build_actor_qvalue(model, env, adjacency)
     spec = env.full_action_spec_unbatched["action"]
-    return actor, OffPolicy.build(actor, qvalue, spec, actor.in_keys[0], algo, frames)
+    return actor, OffPolicy.build(actor, qvalue, spec, actor.in_keys[0], algo)
 
 
 def build_eval_actor(model: ModelConfig, algo_name: str, env: EnvBase, adjacency: torch.Tensor) -> nn.Module:

@@ -45,6 +45,10 @@ class DemandSchedule:
         return int(state) % (2**31)
 
 
+#: Differences (m/s) below this are float rounding, not an out-of-range action.
+ROUNDING = 1e-4
+
+
 def clip_limits(action: np.ndarray, v_min: float, v_max: float, lanes: int) -> tuple[np.ndarray, int]:
     """``action`` (m/s, one per controlled lane) clipped to [v_min, v_max], and how many were out.
 
@@ -61,4 +65,5 @@ def clip_limits(action: np.ndarray, v_min: float, v_max: float, lanes: int) -> t
             f"[v_min={v_min}, v_max={v_max}] m/s"
         )
     clipped = np.clip(action, v_min, v_max)
-    return clipped, int(np.count_nonzero(clipped != action))
+    # float32 actions at a bound (30.76 is 30.7600002 in float32) are not counted as clipped
+    return clipped, int(np.count_nonzero(np.abs(clipped - action) > ROUNDING))

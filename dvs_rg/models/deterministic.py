@@ -36,7 +36,8 @@ class BoundedOutput(nn.Module):
         return float(torch.logit(u) if self.squash == "sigmoid" else torch.atanh(2 * u - 1))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.low + (self.high - self.low) * self.unit(x)
+        # the clamp only removes float rounding at a saturated output
+        return torch.clamp(self.low + (self.high - self.low) * self.unit(x), self.low, self.high)
 
 
 class StateFeatures(nn.Module):
