@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench learning reproduce scenario clean
+.PHONY: install train test lint bench learning reproduce robustness scenario clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.reset
 	$(PY) -m benchmarks.parallel
 	$(PY) -m benchmarks.train_iteration
+	$(PY) -m benchmarks.worker_faults
 
 # DVS-RG and DVS-PPO, 3 seeds each with the defaults (~50 min on 2 cores), then their
 # learning curves and a Table II on the 8 test seeds against no control, DVS-Rule and a
@@ -45,6 +46,12 @@ learning: $(STAMP)
 # Re-running skips finished runs and continues stopped ones (resume=auto).
 reproduce: $(STAMP)
 	$(PY) -m benchmarks.reproduce
+
+# DVS-RG, DVS-PPO (the make-learning runs), DVS-Rule and no control under sensor faults:
+# none, 10 % and 30 % dropout, frozen detectors; benchmarks/results/robustness/.
+robustness: $(STAMP)
+	$(PY) -m dvs_rg.evaluate runs/learning --out benchmarks/results/robustness \
+		--faults none dropout10 dropout30 frozen --jobs 2
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -1,7 +1,10 @@
 """Train a controller: ``python -m dvs_rg.train +experiment=rg`` (Hydra).
 
 One iteration collects one episode per worker (per ``episodes_per_iteration``) from the
-ParallelEnv, estimates advantages with GAE, runs minibatch epochs and adapts λ. Every
+ParallelEnv and hands it to the learner (``algo.name``): PPO estimates advantages with
+GAE, runs minibatch epochs and adapts λ; TD3/DDPG store it in their replay buffer and take
+their gradient steps; DVS-Rule and no control only collect. A crashed or hung worker
+restarts the workers and repeats the iteration (``env.max_worker_restarts``). Every
 ``eval_every`` iterations the deterministic policy runs on the held-out demand seeds;
 every ``checkpoint_every`` iterations and at the end a checkpoint is written atomically.
 ``resume=PATH`` continues exactly where the checkpoint stopped: each iteration's demand

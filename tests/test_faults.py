@@ -73,13 +73,13 @@ def test_bad_fault_parameters_are_named():
 def test_a_policy_under_nan_and_extreme_readings_emits_finite_in_range_limits():
     from dvs_rg.algorithms.ppo import build_actor_critic
     from dvs_rg.config import ModelConfig
-    from dvs_rg.envs.merge_env import make_env, with_faults
+    from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_faults
     from tests.conftest import SHORT
 
     env = with_faults(make_env(SHORT, seed=2), LaneSensorFaults("nan", 0.5, seed=2))
     try:
         for state in ("graph", "flat"):
-            actor, _ = build_actor_critic(ModelConfig(state=state), env, env.transform[-1].adjacency)
+            actor, _ = build_actor_critic(ModelConfig(state=state), env, lane_adjacency(SHORT))
             with torch.no_grad():
                 td = env.rollout(10, policy=actor)
             actions = td["action"]

@@ -69,12 +69,15 @@ class SumoParallelEnv(ParallelEnv):
                         raise RuntimeError(f"Cannot proceed, worker {i} dead.")
 
     def kill_workers(self) -> None:
-        """SIGKILL every worker still alive (a hung one ignores the polite close)."""
+        """SIGKILL every worker still alive (a hung one ignores the polite close); workers
+        already shut down (their process objects closed) are skipped."""
         for worker in getattr(self, "_workers", []):
-            if worker.is_alive():
-                worker.kill()
-        for worker in getattr(self, "_workers", []):
-            worker.join(timeout=5.0)
+            try:
+                if worker.is_alive():
+                    worker.kill()
+                worker.join(timeout=5.0)
+            except ValueError:  # "process object is closed": torchrl shut it down already
+                continue
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         """Close the workers; one that already died is not an error here (it was reported

@@ -1,0 +1,107 @@
+"""A SUMO worker that dies or hangs mid-training: restarted, or a clear stop and a resume."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from dvs_rg.checkpoint import load_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+#: 4 iterations of 20 decisions, one validation seed, a checkpoint every iteration.
+SHORT_RUN = ["+experiment=rg", "env.sim.window_end=3600", "algo.iterations=4", "algo.epochs=1",
+             "env.eval_demand_seeds=[10001]", "env.demand_pool=2", "logger.eval_every=100",
+             "logger.checkpoint_every=1", "logger.progress=false"]  # fmt: skip
+
+
+def _command(out: Path, *overrides: str) -> list[str]:
+    return [sys.executable, "-m", "dvs_rg.train", *SHORT_RUN, f"hydra.run.dir={out}", *overrides]
+
+
+def _workers(pid: int) -> list[int]:
+    """The ParallelEnv workers (spawned children) of process ``pid``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (entry / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == pid and b"spawn_main" in cmdline:
+            found.append(int(entry.name))
+    return sorted(found)
+
+
+def _fault_after_first_checkpoint(proc: subprocess.Popen, out: Path, sig: int) -> float:
+    """Wait for iteration 1's checkpoint, send ``sig`` to a worker; the time it was sent."""
+    deadline = time.monotonic() + 240
+    while not (out / "checkpoint.pt").exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no checkpoint within 240 s"
+        time.sleep(0.2)
+    workers = _workers(proc.pid)
+    assert len(workers) == 2, workers
+    os.kill(workers[-1], sig)
+    return time.monotonic()
+
+
+def _same_run(a: dict, b: dict) -> None:
+    assert a["iteration"] == b["iteration"] == 4
+    for name, tensor in a["actor"].items():
+        torch.testing.assert_close(b["actor"][name], tensor, rtol=0, atol=0, msg=name)
+    assert a["history"][-1]["eval"] == b["history"][-1]["eval"]
+
+
+def test_a_hung_worker_is_restarted_and_the_run_ends_as_an_uninterrupted_one(tmp_path):
+    reference = subprocess.run(_command(tmp_path / "reference"), cwd=ROOT, capture_output=True, text=True,
+                               timeout=600)  # fmt: skip
+    assert reference.returncode == 0, reference.stderr[-3000:]
+    out = tmp_path / "hung"
+    proc = subprocess.Popen(_command(out, "env.pipe_timeout=3"), cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    try:
+        _fault_after_first_checkpoint(proc, out, signal.SIGSTOP)
+        log, _ = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, log[-3000:]
+    assert re.search(r"SUMO worker 1 \(pid \d+\) hung \(no answer in 3 s\) during iteration \d", log), log[
+        -3000:
+    ]
+    assert "restarting the workers (1/2)" in log
+    _same_run(load_checkpoint(tmp_path / "reference"), load_checkpoint(out))
+
+
+def test_a_killed_worker_without_restarts_stops_clearly_and_resume_finishes_the_run(tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(_command(out, "env.max_worker_restarts=0"), cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        killed_at = _fault_after_first_checkpoint(proc, out, signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+        stopped_after = time.monotonic() - killed_at
+    finally:
+        proc.kill()
+    assert proc.returncode == 3, err[-3000:]
+    assert stopped_after < 20.0, stopped_after  # detection in ms; the rest is the parent's teardown
+    match = re.search(r"SUMO worker 1 \(pid \d+\) died during iteration (\d)", err)
+    assert match, err[-3000:]
+    saved = load_checkpoint(out)  # written before the fault, intact
+    assert saved["iteration"] >= 1 and (out / "history.json").read_text().startswith("[")
+    command = err.split("Resume with: ", 1)[1].strip()
+    assert command.startswith("python -m dvs_rg.train ") and f"resume={out}" in command
+    args = shlex.split(command)[3:]
+    resumed = subprocess.run([sys.executable, "-m", "dvs_rg.train", *args], cwd=ROOT, capture_output=True,
+                             text=True, timeout=600)  # fmt: skip
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert load_checkpoint(out)["iteration"] == 4
