@@ -67,7 +67,7 @@ def test_a_hung_worker_is_restarted_and_the_run_ends_as_an_uninterrupted_one(tmp
                                timeout=600)  # fmt: skip
     assert reference.returncode == 0, reference.stderr[-3000:]
     out = tmp_path / "hung"
-    proc = subprocess.Popen(_command(out, "env.pipe_timeout=3"), cwd=ROOT, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(_command(out, "env.pipe_timeout=10"), cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)  # fmt: skip
     try:
         _fault_after_first_checkpoint(proc, out, signal.SIGSTOP)
@@ -75,7 +75,7 @@ def test_a_hung_worker_is_restarted_and_the_run_ends_as_an_uninterrupted_one(tmp
     finally:
         proc.kill()
     assert proc.returncode == 0, log[-3000:]
-    assert re.search(r"SUMO worker 1 \(pid \d+\) hung \(no answer in 3 s\) during iteration \d", log), log[
+    assert re.search(r"SUMO worker 1 \(pid \d+\) hung \(no answer in 10 s\) during iteration \d", log), log[
         -3000:
     ]
     assert "restarting the workers (1/2)" in log

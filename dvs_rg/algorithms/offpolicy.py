@@ -61,9 +61,7 @@ class OffPolicy:
     steps: int = 0
 
     @classmethod
-    def build(
-        cls, actor, qvalue, action_spec, in_key: str, config: AlgoConfig, total_frames: int
-    ) -> OffPolicy:
+    def build(cls, actor, qvalue, action_spec, in_key: str, config: AlgoConfig) -> OffPolicy:
         span = float((action_spec.space.high - action_spec.space.low).max())
         if config.name == "td3":
             loss: TD3Loss | DDPGLoss = TD3Loss(
