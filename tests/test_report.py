@@ -38,3 +38,20 @@ def test_report_groups_runs_by_experiment_and_writes_figure_and_tables(tmp_path)
 def test_report_without_runs_says_so(tmp_path):
     with pytest.raises(SystemExit, match="no run folders"):
         main([str(tmp_path), "--out", str(tmp_path / "out")])
+
+
+def test_the_reproduction_sets_our_changes_beside_the_papers(tmp_path):
+    from benchmarks.reproduce import comparison
+
+    table = tmp_path / "table.csv"
+    table.write_text(
+        "method,episodes,tst,tst_std,awt,awt_std,bt,bt_std,npc,npc_std,return,return_std,"
+        "tst_change_%,awt_change_%,bt_change_%,npc_change_%,return_change_%\n"
+        "no_vsl,8,100,1,3,1,6000,1,50,1,52,1,,,,,\n"
+        "rg,8,90,1,2.4,1,6060,1,45,1,53,1,-10,-20,1,-10,1.9\n"
+    )
+    lines = comparison(table).splitlines()
+    rg = next(line for line in lines if line.startswith("| DVS-RG"))
+    assert "-40.41 % / -10.00 %" in rg and "-68.44 % / -20.00 %" in rg and "53.00 ± 1.00" in rg
+    td3 = next(line for line in lines if line.startswith("| DVS-TD3"))
+    assert "-35.76 % / -" in td3  # a method not evaluated is shown as missing
