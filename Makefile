@@ -47,10 +47,11 @@ learning: $(STAMP)
 reproduce: $(STAMP)
 	$(PY) -m benchmarks.reproduce
 
-# DVS-RG, DVS-PPO (the make-learning runs), DVS-Rule and no control under sensor faults:
+# DVS-RG, DVS-PPO (the make-reproduce runs), DVS-Rule and no control under sensor faults:
 # none, 10 % and 30 % dropout, frozen detectors; benchmarks/results/robustness/.
 robustness: $(STAMP)
-	$(PY) -m dvs_rg.evaluate runs/learning --out benchmarks/results/robustness \
+	$(PY) -m dvs_rg.evaluate $(wildcard runs/reproduction/rg_seed*) $(wildcard runs/reproduction/ppo_seed*) \
+		--out benchmarks/results/robustness \
 		--faults none dropout10 dropout30 frozen --jobs 2
 
 scenario: $(STAMP)
