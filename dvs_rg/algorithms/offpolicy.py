@@ -58,6 +58,10 @@ class OffPolicy:
     policy: TensorDictSequential
     config: AlgoConfig
     in_key: str
+    #: The critic's loss key: "loss_qvalue" (TD3) or "loss_value" (DDPG).
+    critic_key: str
+    actor_params: list
+    critic_params: list
     steps: int = 0
 
     @classmethod
@@ -74,9 +78,11 @@ class OffPolicy:
                 loss_function="l2",
             )
             critic_params = list(loss.qvalue_network_params.flatten_keys().values())
+            critic_key = "loss_qvalue"
         else:
             loss = DDPGLoss(actor, qvalue, loss_function="l2", delay_actor=True, delay_value=True)
             critic_params = list(loss.value_network_params.flatten_keys().values())
+            critic_key = "loss_value"
         loss.make_value_estimator(gamma=config.gamma)
         target = SoftUpdate(loss, tau=config.tau)
         actor_params = list(loss.actor_network_params.flatten_keys().values())
@@ -93,7 +99,10 @@ class OffPolicy:
             std=span,
         )
         policy = TensorDictSequential(actor, noise)
-        return cls(loss, target, actor_optimizer, critic_optimizer, buffer, noise, policy, config, in_key)
+        return cls(
+            loss, target, actor_optimizer, critic_optimizer, buffer, noise, policy, config, in_key,
+            critic_key, actor_params, critic_params,
+        )  # fmt: skip
 
     def state_dict(self) -> dict:
         return {
@@ -143,21 +152,15 @@ class OffPolicy:
                 self.steps += 1
                 move_actor = c.name == "ddpg" or self.steps % c.policy_delay == 0
                 out = self.loss(self.buffer.sample())
-                critic_loss = out["loss_qvalue"] if "loss_qvalue" in out.keys() else out["loss_value"]  # noqa: SIM118
+                critic_loss = out[self.critic_key]
                 self.critic_optimizer.zero_grad()
                 self.actor_optimizer.zero_grad()
                 total = critic_loss + out["loss_actor"] if move_actor else critic_loss
                 total.backward()
-                grads = {
-                    "grad_norm_critic": nn.utils.clip_grad_norm_(
-                        [p for g in self.critic_optimizer.param_groups for p in g["params"]], c.max_grad_norm
-                    )
-                }
+                grads = {"grad_norm_critic": nn.utils.clip_grad_norm_(self.critic_params, c.max_grad_norm)}
                 self.critic_optimizer.step()
                 if move_actor:
-                    grads["grad_norm_actor"] = nn.utils.clip_grad_norm_(
-                        [p for g in self.actor_optimizer.param_groups for p in g["params"]], c.max_grad_norm
-                    )
+                    grads["grad_norm_actor"] = nn.utils.clip_grad_norm_(self.actor_params, c.max_grad_norm)
                     self.actor_optimizer.step()
                     self.target.step()
                     actor_steps += 1
