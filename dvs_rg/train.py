@@ -178,7 +178,7 @@ class Run:
     def _worker_failure(self, exc: BaseException) -> str | None:
         """ "SUMO worker N died/hung" when ``exc`` comes from a failed worker, else None."""
         named = failed_workers(exc)
-        workers = getattr(self.env.base_env, "_workers", [])
+        workers = self.env.base_env.worker_processes()
         if named is None:
             dead = [i for i, w in enumerate(workers) if not w.is_alive()]
             if not dead:
@@ -186,8 +186,9 @@ class Run:
             named = (dead, "dead")
         indices, kind = named
         pids = [str(workers[i].pid) for i in indices if i < len(workers)]
+        pid = f" (pid {', '.join(pids)})" if pids else ""
         what = "died" if kind == "dead" else f"hung (no answer in {self.cfg.env.pipe_timeout:g} s)"
-        return f"SUMO worker {', '.join(map(str, indices))} (pid {', '.join(pids)}) {what}"
+        return f"SUMO worker {', '.join(map(str, indices))}{pid} {what}"
 
     def _failure_message(self, failure: str, i: int) -> str:
         saved = self.out / "checkpoint.pt"

@@ -75,9 +75,9 @@ def test_a_hung_worker_is_restarted_and_the_run_ends_as_an_uninterrupted_one(tmp
     finally:
         proc.kill()
     assert proc.returncode == 0, log[-3000:]
-    assert re.search(r"SUMO worker 1 \(pid \d+\) hung \(no answer in 10 s\) during iteration \d", log), log[
-        -3000:
-    ]
+    assert re.search(r"SUMO worker 1 (\(pid \d+\) )?hung \(no answer in 10 s\) during iteration \d", log), (
+        log[-3000:]
+    )
     assert "restarting the workers (1/2)" in log
     _same_run(load_checkpoint(tmp_path / "reference"), load_checkpoint(out))
 

@@ -68,10 +68,17 @@ class SumoParallelEnv(ParallelEnv):
                     finally:
                         raise RuntimeError(f"Cannot proceed, worker {i} dead.")
 
+    def worker_processes(self) -> list:
+        """The worker processes; none when the env is closed (torchrl then refuses access)."""
+        try:
+            return list(self.__dict__.get("_workers") or [])
+        except RuntimeError:
+            return []
+
     def kill_workers(self) -> None:
         """SIGKILL every worker still alive (a hung one ignores the polite close); workers
         already shut down (their process objects closed) are skipped."""
-        for worker in getattr(self, "_workers", []):
+        for worker in self.worker_processes():
             try:
                 if worker.is_alive():
                     worker.kill()
