@@ -216,7 +216,7 @@ def _baseline_env(runs: list) -> EnvConfig:
     if any(sim != sims[0] for sim in sims):
         raise CheckpointError(
             "the runs simulate different windows or scenarios and cannot share one table: "
-            + "; ".join(f"{r[0]}: {replace(r[3].sim, controlled_areas=None)}" for r in runs)
+            + "; ".join(f"{r[0]}: {sim}" for r, sim in zip(runs, sims, strict=True))
         )
     return EnvConfig(sim=sims[0])
 
