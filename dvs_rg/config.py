@@ -53,7 +53,7 @@ class EnvConfig:
     #: Distinct training demands per worker (each warmed up once).
     demand_pool: int = 16
     #: Held-out demand seeds for evaluation; training never draws small seeds like these.
-    eval_demand_seeds: list[int] = field(default_factory=lambda: [10001, 10002, 10003, 10004])
+    eval_demand_seeds: list[int] = field(default_factory=lambda: list(range(10001, 10009)))
     #: One limit for all controlled lanes (VS-PPO) instead of one per lane.
     shared_limit: bool = False
     #: Post limits in steps of this size (m/s) from v_min; None: continuous. 2.2352 = 5 mph.
@@ -190,8 +190,15 @@ class LoggerConfig:
     """TensorBoard logging, evaluation and checkpoint cadence."""
 
     eval_every: int = 10
+    #: Processes for the validation episodes (the SUMO workers idle meanwhile).
+    eval_jobs: int = 2
     checkpoint_every: int = 5
     progress: bool = True
+
+    def __post_init__(self) -> None:
+        check(self.eval_every >= 1, "logger.eval_every", self.eval_every, "a number >= 1")
+        check(self.eval_jobs >= 1, "logger.eval_jobs", self.eval_jobs, "a number >= 1")
+        check(self.checkpoint_every >= 1, "logger.checkpoint_every", self.checkpoint_every, "a number >= 1")
 
 
 @dataclass

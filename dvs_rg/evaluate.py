@@ -4,7 +4,8 @@
 
 No control (every lane at v_max), DVS-Rule and every trained run run the same episodes
 (one per seed) through the same environment; a trained run's deterministic policy is read
-from its ``checkpoint.pt``. Writes
+from its ``best.pt`` (the best validation return during training; ``--checkpoint last``:
+``checkpoint.pt``, the final policy). Writes
 ``episodes.csv`` (one row per method and seed), ``table.csv`` and ``table.md`` (TST, AWT,
 BT, NPC, delay, backlog and return as mean ± std, and the change against No-VSL in percent:
 the shape of the paper's Table II).
@@ -43,7 +44,7 @@ from dvs_rg.files import atomic_write_text
 from dvs_rg.sim.session import SumoSession
 
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
-#: seeds 10001-10004 that training evaluates on.
+#: seeds 10001-10008 that training evaluates on.
 TEST_SEEDS = tuple(range(20001, 20009))
 COLUMNS = ("tst", "awt", "bt", "npc", "delay", "backlog", "return")
 
@@ -58,9 +59,23 @@ def _typed(schema, values: dict):
     return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
 
 
-def load_run(run_dir: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
-    """A trained run's name, experiment, deterministic policy and environment config."""
-    state = load_checkpoint(run_dir)
+#: Which policy of a run to evaluate: the best on the validation seeds, or the last.
+CHECKPOINTS = ("best", "last")
+
+
+def policy_file(run_dir: Path, checkpoint: str = "best") -> Path:
+    """The file ``checkpoint`` reads in ``run_dir``: ``best.pt`` (the policy of the best
+    validation return) when asked for and present, else ``checkpoint.pt`` (the last)."""
+    if checkpoint not in CHECKPOINTS:
+        raise ConfigError(f"checkpoint={checkpoint!r} is not allowed: one of {CHECKPOINTS}")
+    best = Path(run_dir) / "best.pt"
+    return best if checkpoint == "best" and best.exists() else Path(run_dir) / "checkpoint.pt"
+
+
+def load_run(run_dir: Path, checkpoint: str = "best") -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """A trained run's name, experiment, deterministic policy and environment config;
+    ``checkpoint`` picks its policy (:func:`policy_file`)."""
+    state = load_checkpoint(policy_file(run_dir, checkpoint))
     raw = state["config"]
     env_cfg: EnvConfig = _typed(EnvConfig, raw["env"])
     model: ModelConfig = _typed(ModelConfig, raw["model"])
@@ -146,7 +161,7 @@ def _episode(task: tuple) -> tuple[dict, np.ndarray]:
     return row, speeds[0]
 
 
-def _run_all(methods: list, seeds: list[int], faults: FaultConfig | None, jobs: int) -> list:
+def run_all(methods: list, seeds: list[int], faults: FaultConfig | None, jobs: int) -> list:
     """``[(row, speeds)]`` for every method and seed, in order; ``jobs`` processes."""
     if jobs <= 1:
         results = []
@@ -229,11 +244,13 @@ def evaluate(
     fixed: list[list[float]] = (),
     faults: FaultConfig | None = None,
     jobs: int = 1,
+    checkpoint: str = "best",
 ) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
-    profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table and the figures (box
-    plots; time-space diagram of the first seed per method)."""
-    runs = [load_run(d) for d in run_dirs]
+    profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table
+    and the figures (box plots; time-space diagram of the first seed per method).
+    ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last"."""
+    runs = [load_run(d, checkpoint) for d in run_dirs]
     base = _baseline_env(runs)
     trained = {r[1] for r in runs}
     methods = [(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
@@ -243,7 +260,7 @@ def evaluate(
     methods += runs
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
-    results = iter(_run_all(methods, seeds, faults, jobs))
+    results = iter(run_all(methods, seeds, faults, jobs))
     for name, method, _, _ in methods:
         label = method if group else name
         for _ in seeds:
@@ -255,7 +272,12 @@ def evaluate(
     atomic_write_text(out / "episodes.csv", _csv(rows))
     atomic_write_text(out / "table.csv", _csv(entries))
     atomic_write_text(out / "table.md", markdown(entries))
-    record = {"seeds": seeds, "runs": [str(d) for d in run_dirs], "faults": asdict(faults or FaultConfig())}
+    record = {
+        "seeds": seeds,
+        "runs": [str(d) for d in run_dirs],
+        "policies": [str(policy_file(d, checkpoint)) for d in run_dirs],
+        "faults": asdict(faults or FaultConfig()),
+    }
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
     box_plots(rows, out)
     sim = base.sim
@@ -315,6 +337,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fixed", action="append", default=[], metavar="V1,V2,...",
                         help="also evaluate a fixed plan of limits (m/s, one per lane); repeatable")  # fmt: skip
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes (one episode each)")
+    parser.add_argument("--checkpoint", choices=CHECKPOINTS, default="best",
+                        help="each run's policy: the best on the validation seeds (best.pt, "
+                             "else the last) or the last (checkpoint.pt); default best")  # fmt: skip
     parser.add_argument("--faults", nargs="+", default=None, metavar="PROFILE",
                         help="sensor-fault profiles (conf/faults/*.yaml): one table per profile in "
                              "OUT/PROFILE/ and OUT/robustness.md")  # fmt: skip
@@ -338,12 +363,17 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError:
         parser.error(f"--fixed {args.fixed} is not allowed: comma-separated speeds in m/s")
     if not profiles:
-        print(markdown(evaluate(run_dirs, seeds, args.out, not args.per_run, fixed, None, args.jobs)))
+        entries = evaluate(
+            run_dirs, seeds, args.out, not args.per_run, fixed, None, args.jobs, args.checkpoint
+        )
+        print(markdown(entries))
         return
     tables = {}
     for name, profile in profiles.items():
         folder = args.out / Path(name).stem
-        tables[name] = evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs)
+        tables[name] = evaluate(
+            run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs, args.checkpoint
+        )
         print(f"## {name}\n\n{markdown(tables[name])}")
     text, rows = robustness(tables)
     atomic_write_text(args.out / "robustness.md", text)

@@ -6,7 +6,8 @@ GAE, runs minibatch epochs and adapts λ; TD3/DDPG store it in their replay buff
 their gradient steps; DVS-Rule and no control only collect. A crashed or hung worker
 restarts the workers and repeats the iteration (``env.max_worker_restarts``). Every
 ``eval_every`` iterations the deterministic policy runs on the held-out demand seeds;
-every ``checkpoint_every`` iterations and at the end a checkpoint is written atomically.
+every ``checkpoint_every`` iterations and at the end a checkpoint is written atomically,
+and the policy of the best validation return so far goes to ``best.pt``.
 ``resume=PATH`` continues exactly where the checkpoint stopped: each iteration's demand
 and sampling depend only on the seed and the iteration's index.
 """
@@ -33,13 +34,15 @@ from dvs_rg.config import TrainConfig, register_configs, to_dataclass
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
-from dvs_rg.evaluate import COLUMNS, run_episodes
+from dvs_rg.evaluate import COLUMNS, run_all, run_episodes
 from dvs_rg.files import atomic_write_text
 from dvs_rg.sim.session import SumoSession
 
 register_configs()
 
 METRICS = ("tst", "awt", "bt", "npc", "delay", "backlog")
+#: The policy of the best validation return, beside ``checkpoint.pt`` (the last one).
+BEST = "best.pt"
 
 
 def apply_smoke(cfg: TrainConfig) -> TrainConfig:
@@ -66,7 +69,12 @@ def iteration_seed(seed: int, iteration: int, stream: int) -> int:
 def evaluate(policy, cfg: TrainConfig) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
     validation seeds, through the run's action path and without sensor faults."""
-    rows = run_episodes(policy, cfg.env, cfg.env.eval_demand_seeds)
+    seeds = cfg.env.eval_demand_seeds
+    if cfg.logger.eval_jobs > 1 and len(seeds) > 1:  # the SUMO workers idle meanwhile
+        methods = [("eval", "eval", policy, cfg.env)]
+        rows = [row for row, _ in run_all(methods, seeds, None, cfg.logger.eval_jobs)]
+    else:
+        rows = run_episodes(policy, cfg.env, seeds)
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
@@ -139,6 +147,25 @@ class Run:
             },
         )
         atomic_write_text(self.out / "history.json", json.dumps(self.history, indent=1))
+
+    def _best_return(self) -> float:
+        """The best validation return of the evaluations so far (``-inf`` before the first)."""
+        returns = [r["eval"]["return"] for r in self.history if "eval" in r]
+        return max(returns, default=float("-inf"))
+
+    def save_best(self, scores: dict) -> None:
+        """Keep the policy of the best validation return so far in ``best.pt`` (model
+        selection on the validation seeds; the test seeds stay unseen)."""
+        save_checkpoint(
+            self.out / BEST,
+            {
+                "actor": self.actor.state_dict(),
+                "iteration": self.iteration,
+                "frames": self.frames,
+                "eval": scores,
+                "config": self.raw,
+            },
+        )
 
     def _collect(self, i: int):
         """One iteration's batch. A crashed or hung worker restarts the workers and the
@@ -239,6 +266,8 @@ class Run:
                 with torch.no_grad():
                     record["eval"] = evaluate(self.actor, cfg)
                 self._log("eval", record["eval"], self.iteration)
+                if record["eval"]["return"] > self._best_return():
+                    self.save_best(record["eval"])
             self.history.append(record)
             bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")
             if self.iteration % cfg.logger.checkpoint_every == 0 or self.iteration == cfg.algo.iterations:

@@ -13,5 +13,6 @@ sim:
   time_to_teleport: -1
 num_workers: 2
 demand_pool: 16
-eval_demand_seeds: [10001, 10002, 10003, 10004]
+# validation seeds: every eval_every iterations, and the pick of best.pt
+eval_demand_seeds: [10001, 10002, 10003, 10004, 10005, 10006, 10007, 10008]
 shared_limit: false
