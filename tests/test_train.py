@@ -17,9 +17,9 @@ from dvs_rg.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _train(tmp_path: Path, name: str, *overrides: str) -> Path:
+def _train(tmp_path: Path, name: str, *overrides: str, smoke: bool = True) -> Path:
     out = tmp_path / name
-    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true",
+    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", f"smoke={smoke}",
            f"hydra.run.dir={out}", *overrides]  # fmt: skip
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=os.environ.copy())
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -140,3 +140,37 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
     assert "%)" in table  # the change against No-VSL
     for figure in ("boxplots.png", "timespace.png"):
         assert (out / figure).stat().st_size > 10_000
+
+
+def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
+    """Validation every iteration on two seeds, in 2 processes and in 1: the same scores,
+    and best.pt holds the iteration whose validation return is the highest."""
+    common = ("logger.eval_every=1", "env.eval_demand_seeds=[10001,10002]", "seed=3", "env.sim.window_end=3240",
+              "algo.iterations=2", "algo.epochs=2", "algo.minibatch_size=8", "env.demand_pool=2",
+              "logger.progress=false")  # fmt: skip
+    runs = {j: _train(tmp_path, f"jobs{j}", *common, f"logger.eval_jobs={j}", smoke=False) for j in (1, 2)}
+    histories = {j: json.loads((run / "history.json").read_text()) for j, run in runs.items()}
+    evals = {j: [r["eval"] for r in h if "eval" in r] for j, h in histories.items()}
+    assert len(evals[1]) == 2 and evals[1] == evals[2]
+
+    from dvs_rg.evaluate import policy_file
+
+    run = runs[2]
+    best = load_checkpoint(run / "best.pt")
+    returns = [r["eval"]["return"] for r in histories[2] if "eval" in r]
+    assert best["iteration"] == 1 + returns.index(max(returns))
+    assert best["eval"] == evals[2][best["iteration"] - 1]
+    if best["iteration"] == 2:
+        _assert_same_tensors(best["actor"], load_checkpoint(run)["actor"])
+    assert policy_file(run) == run / "best.pt"
+    assert policy_file(run, "last") == run / "checkpoint.pt"
+    (run / "best.pt").unlink()
+    assert policy_file(run) == run / "checkpoint.pt"  # runs from before best.pt: the last policy
+
+
+def test_an_unknown_checkpoint_choice_is_refused(tmp_path):
+    from dvs_rg.errors import ConfigError
+    from dvs_rg.evaluate import policy_file
+
+    with pytest.raises(ConfigError, match="checkpoint='first' is not allowed"):
+        policy_file(tmp_path, "first")
