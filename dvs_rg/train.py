@@ -293,6 +293,10 @@ class Run:
         train.update({k: float(final[k].mean()) for k in METRICS})
         train["v_ma"] = float(batch["next", "v_ma"].mean())
         train["npc_share"] = float(batch["next", "npc_share"].mean())
+        # the posted limits (m/s): a policy stuck at its initial limits shows here first
+        limits = batch["action"].reshape(-1, batch["action"].shape[-1])
+        train["limit_mean"] = float(limits.mean())
+        train.update({f"limit_lane{j}": float(v) for j, v in enumerate(limits.mean(0))})
         sumo_s = float(batch["next", "sumo_wall_s"][done].sum()) / self.cfg.env.num_workers
         timing = {
             "collect_s": collect_s,

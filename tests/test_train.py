@@ -35,8 +35,8 @@ def test_training_writes_tensorboard_events_checkpoint_and_history(full_run):
     events = EventAccumulator(str(full_run / "tensorboard"))
     events.Reload()
     tags = set(events.Tags()["scalars"])
-    for tag in ["charts/return", "charts/awt", "charts/v_ma", "charts/npc_share", "losses/loss_objective",
-                "losses/kl", "losses/kl_coef", "losses/clip_fraction", "losses/entropy",
+    for tag in ["charts/return", "charts/awt", "charts/v_ma", "charts/npc_share", "charts/limit_mean",
+                "charts/limit_lane4", "losses/loss_objective", "losses/kl", "losses/kl_coef", "losses/clip_fraction", "losses/entropy",
                 "losses/explained_variance", "timing/steps_per_s", "eval/return", "eval/awt",
                 "eval_no_control/awt"]:  # fmt: skip
         assert tag in tags, tag
