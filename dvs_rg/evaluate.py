@@ -8,7 +8,8 @@ from its ``best.pt`` (the best validation return during training; ``--checkpoint
 ``checkpoint.pt``, the final policy). Writes
 ``episodes.csv`` (one row per method and seed), ``table.csv`` and ``table.md`` (TST, AWT,
 BT, NPC, delay, backlog and return as mean ± std, and the change against No-VSL in percent:
-the shape of the paper's Table II).
+the shape of the paper's Table II), and ``paired.md``/``.csv``: each method's per-seed
+difference against No-VSL with its 95 % confidence interval (:mod:`dvs_rg.paired`).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from dvs_rg.envs.setup import configure, fault_transform
 from dvs_rg.errors import ConfigError
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
+from dvs_rg.paired import paired_differences, paired_markdown
 from dvs_rg.sim.session import SumoSession
 
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
@@ -272,6 +274,10 @@ def evaluate(
     atomic_write_text(out / "episodes.csv", _csv(rows))
     atomic_write_text(out / "table.csv", _csv(entries))
     atomic_write_text(out / "table.md", markdown(entries))
+    paired = paired_differences(rows, COLUMNS)
+    if paired:
+        atomic_write_text(out / "paired.csv", _csv(paired))
+        atomic_write_text(out / "paired.md", paired_markdown(paired, COLUMNS))
     record = {
         "seeds": seeds,
         "runs": [str(d) for d in run_dirs],

@@ -1,0 +1,78 @@
+"""Paired comparison against a baseline on common demand seeds.
+
+Every method runs the same demand seeds as the baseline, so the per-seed difference
+removes most of the spread between demands (which is several times larger than the
+effects of control). For each method and metric: the mean difference, its 95 %
+confidence interval (Student's t over the demand seeds, the runs of a method averaged per
+seed first, so that the baseline episode each run shares counts once) and the number of
+seeds on which the method did better.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import numpy as np
+
+#: Metrics where a larger value is better; for every other one, smaller is better.
+HIGHER_IS_BETTER = ("return", "bt")
+#: Two-sided 95 % quantiles of Student's t for 1-30 degrees of freedom.
+_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+        2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+        2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)  # fmt: skip
+
+
+def t95(df: int) -> float:
+    """The two-sided 95 % quantile of Student's t with ``df`` degrees of freedom."""
+    if df < 1:
+        return math.nan
+    return _T95[df - 1] if df <= len(_T95) else 1.96
+
+
+def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str = "no_vsl") -> list[dict]:
+    """One entry per method other than ``baseline``: for each metric, ``{m}_diff`` (mean of
+    method − baseline), ``{m}_lo``/``{m}_hi`` (95 % CI), ``{m}_diff_%`` (against the
+    baseline's mean) and ``{m}_better`` (seeds where the method did better)."""
+    base = {r["seed"]: r for r in rows if r["method"] == baseline}
+    if not base:
+        return []
+    per_seed: dict[str, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        if r["method"] != baseline and r["seed"] in base:
+            per_seed[r["method"]][r["seed"]].append(r)
+    out = []
+    for method, seeds in per_seed.items():
+        entry: dict = {"method": method, "seeds": len(seeds)}
+        for m in metrics:
+            diffs = np.array([np.mean([r[m] for r in group]) - base[s][m] for s, group in seeds.items()])
+            mean = float(diffs.mean())
+            half = (
+                t95(len(diffs) - 1) * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
+                if len(diffs) > 1
+                else math.nan
+            )
+            scale = abs(float(np.mean([base[s][m] for s in seeds])))
+            sign = 1.0 if m in HIGHER_IS_BETTER else -1.0
+            entry[f"{m}_diff"] = mean
+            entry[f"{m}_lo"] = mean - half
+            entry[f"{m}_hi"] = mean + half
+            entry[f"{m}_diff_%"] = 100.0 * mean / scale if scale else math.nan
+            entry[f"{m}_better"] = int(np.sum(sign * diffs > 0))
+        out.append(entry)
+    return out
+
+
+def paired_markdown(entries: list[dict], metrics: tuple[str, ...], baseline: str = "no_vsl") -> str:
+    """The paired table: ``diff [95 % CI] (change %; better on k/n seeds)`` per metric."""
+    head = f"| method − {baseline} | seeds | " + " | ".join(metrics) + " |"
+    lines = [head, "|" + "---|" * (len(metrics) + 2)]
+    for e in entries:
+        n = e["seeds"]
+        cells = [
+            f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] "
+            f"({e[f'{m}_diff_%']:+.1f} %; {e[f'{m}_better']}/{n})"
+            for m in metrics
+        ]
+        lines.append(f"| {e['method']} | {n} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

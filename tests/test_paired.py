@@ -1,0 +1,41 @@
+"""Paired differences against no control, on hand-made episodes."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from dvs_rg.paired import paired_differences, paired_markdown, t95
+
+
+def _row(method: str, seed: int, ret: float, awt: float) -> dict:
+    return {"method": method, "seed": seed, "return": ret, "awt": awt}
+
+
+def test_differences_pair_by_seed_average_the_runs_and_count_the_better_seeds():
+    rows = [_row("no_vsl", s, r, a) for s, r, a in [(1, 50.0, 3.0), (2, 52.0, 2.0), (3, 54.0, 4.0)]]
+    # two runs of "rg": per seed their mean is baseline + (1, 2, 3) in return, -0.5 in AWT
+    rows += [_row("rg", 1, 50.5, 2.0), _row("rg", 1, 51.5, 3.0)]
+    rows += [_row("rg", 2, 54.0, 1.5), _row("rg", 2, 54.0, 1.5)]
+    rows += [_row("rg", 3, 57.0, 3.0), _row("rg", 3, 57.0, 4.0)]
+    (entry,) = paired_differences(rows, ("return", "awt"))
+    assert entry["method"] == "rg" and entry["seeds"] == 3
+    assert entry["return_diff"] == pytest.approx(2.0)
+    half = 4.303 * 1.0 / math.sqrt(3)  # diffs 1, 2, 3: sample std 1, t(2)
+    assert entry["return_lo"] == pytest.approx(2.0 - half) and entry["return_hi"] == pytest.approx(2.0 + half)
+    assert entry["return_diff_%"] == pytest.approx(100 * 2.0 / 52.0)
+    assert entry["return_better"] == 3  # higher return is better
+    assert entry["awt_diff"] == pytest.approx(-0.5) and entry["awt_lo"] == entry["awt_hi"] == pytest.approx(-0.5)
+    assert entry["awt_better"] == 3  # lower AWT is better
+    text = paired_markdown([entry], ("return", "awt"))
+    assert "| rg | 3 | +2.00 [" in text and "3/3" in text
+
+
+def test_without_the_baseline_there_is_nothing_to_pair():
+    assert paired_differences([_row("rg", 1, 50.0, 3.0)], ("return",)) == []
+
+
+def test_t_quantiles():
+    assert t95(1) == pytest.approx(12.706) and t95(7) == pytest.approx(2.365) and t95(100) == 1.96
+    assert math.isnan(t95(0))
