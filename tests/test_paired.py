@@ -26,7 +26,8 @@ def test_differences_pair_by_seed_average_the_runs_and_count_the_better_seeds():
     assert entry["return_lo"] == pytest.approx(2.0 - half) and entry["return_hi"] == pytest.approx(2.0 + half)
     assert entry["return_diff_%"] == pytest.approx(100 * 2.0 / 52.0)
     assert entry["return_better"] == 3  # higher return is better
-    assert entry["awt_diff"] == pytest.approx(-0.5) and entry["awt_lo"] == entry["awt_hi"] == pytest.approx(-0.5)
+    assert entry["awt_diff"] == pytest.approx(-0.5)
+    assert entry["awt_lo"] == entry["awt_hi"] == pytest.approx(-0.5)  # the same on every seed
     assert entry["awt_better"] == 3  # lower AWT is better
     text = paired_markdown([entry], ("return", "awt"))
     assert "| rg | 3 | +2.00 [" in text and "3/3" in text

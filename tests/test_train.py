@@ -139,7 +139,7 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
     assert rows == {"no_vsl", "rule", "fixed[22,22,30.76,30.76,30.76]", "rg"}
     assert "%)" in table  # the change against No-VSL
     paired = (out / "paired.md").read_text().splitlines()
-    assert {line.split("|")[1].strip() for line in paired[2:]} == {"rule", "fixed[22,22,30.76,30.76,30.76]", "rg"}
+    assert {line.split("|")[1].strip() for line in paired[2:]} == rows - {"no_vsl"}
     for figure in ("boxplots.png", "timespace.png"):
         assert (out / figure).stat().st_size > 10_000
 
