@@ -73,6 +73,8 @@ def test_fault_profiles_compose_into_the_env():
         ("env.reward.form=shaped", "env.reward.form='shaped'"),
         ("env.sim.controlled_areas=[DSA,XX]", "controlled_areas"),
         ("env.max_worker_restarts=-1", "env.max_worker_restarts=-1"),
+        ("logger.eval_jobs=0", "logger.eval_jobs=0"),
+        ("logger.eval_every=0", "logger.eval_every=0"),
     ],
 )
 def test_bad_values_name_the_key_and_what_is_allowed(override, message):
