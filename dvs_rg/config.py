@@ -100,12 +100,13 @@ class ModelConfig:
     self_loops: bool = True
     normalize_adjacency: bool = False
     #: The initial policy's mean limit (m/s) on every lane; None: the middle of [v_min, v_max].
-    #: 28 m/s starts close to no control (30.76): PPO then searches for limits that improve
-    #: on it instead of first climbing out of random 12-31 m/s limits (measured: 100 episodes
-    #: from the middle of the range barely reach no control's return).
-    init_limit: float | None = 28.0
-    #: The initial policy's standard deviation in the pre-tanh space (0.5: about 25-30 m/s).
-    init_std: float = 0.5
+    #: PPO's default (conf/model/graph.yaml): None, with a wide std, as a fixed 28 m/s
+    #: everywhere is a poor plan (measured: AWT +41 % against no control on the validation
+    #: seeds) that PPO started there hardly left in 100 episodes.
+    init_limit: float | None = None
+    #: The initial policy's standard deviation in the pre-tanh space (1.0 at the middle: ±1 std
+    #: covers about 14-29 m/s).
+    init_std: float = 1.0
 
     def __post_init__(self) -> None:
         check(self.state in ("graph", "flat", "density"), "model.state", self.state,
@@ -126,8 +127,8 @@ class AlgoConfig:
     #: Training iterations; each collects ``episodes_per_iteration`` episodes per worker.
     iterations: int = 50
     episodes_per_iteration: int = 1
-    epochs: int = 10
-    minibatch_size: int = 40
+    epochs: int = 30
+    minibatch_size: int = 20
     lr: float = 3e-4
     critic_lr: float = 1e-3
     #: Anneal both learning rates linearly to 0 over the iterations (as CleanRL does).

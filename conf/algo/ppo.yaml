@@ -3,8 +3,10 @@
 name: ppo
 iterations: 50
 episodes_per_iteration: 1
-epochs: 10
-minibatch_size: 40
+# 30 epochs of minibatches of 20: 240 gradient steps per iteration, 12000 in all (the
+# adaptive KL penalty bounds each iteration's step)
+epochs: 30
+minibatch_size: 20
 lr: 3.0e-4
 critic_lr: 1.0e-3
 anneal_lr: true   # both learning rates fall linearly to 0 over the iterations

@@ -5,7 +5,9 @@ hidden: [64, 64]
 share_encoder: false
 self_loops: true
 normalize_adjacency: false
-# initial policy: mean limit (m/s, null = middle of the range) and pre-tanh std;
-# 28 m/s starts near no control (30.76 m/s), std 0.5 explores about 25-30 m/s
-init_limit: 28.0
-init_std: 0.5
+# initial policy: mean limit (m/s, null = middle of the range, 21.8 m/s) and pre-tanh std;
+# std 1.0 explores about 14-29 m/s (±1 std). Measured: a fixed 28 m/s on every lane, the
+# old start, is the worst fixed plan tried (AWT +41 % on the validation seeds), and PPO
+# started there stayed within 1 m/s of it for 100 episodes.
+init_limit: null
+init_std: 1.0
