@@ -225,6 +225,12 @@ def _csv(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
+def _unique_names(runs: list, run_dirs: list[Path]) -> list:
+    """Runs that share a name (``rg_seed0`` of two sweeps) are named by their folders."""
+    names = [r[0] for r in runs]
+    return [(str(d) if names.count(r[0]) > 1 else r[0], *r[1:]) for r, d in zip(runs, run_dirs, strict=True)]
+
+
 def _baseline_env(runs: list) -> EnvConfig:
     """The controllers that do not learn run on the runs' simulation, DSA lanes controlled."""
     if not runs:
@@ -252,7 +258,7 @@ def evaluate(
     profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table
     and the figures (box plots; time-space diagram of the first seed per method).
     ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last"."""
-    runs = [load_run(d, checkpoint) for d in run_dirs]
+    runs = _unique_names([load_run(d, checkpoint) for d in run_dirs], run_dirs)
     base = _baseline_env(runs)
     trained = {r[1] for r in runs}
     methods = [(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
