@@ -32,14 +32,17 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.train_iteration
 	$(PY) -m benchmarks.worker_faults
 
-# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~50 min on 2 cores), then their
-# learning curves and a Table II on the 8 test seeds against no control, DVS-Rule and a
-# fixed plan; results in benchmarks/results/learning/.
+# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~70 min on 2 cores; finished runs
+# are skipped), then their learning curves and a Table II with paired differences on 24
+# test seeds against no control, DVS-Rule and the best fixed plan measured on the
+# validation seeds; results in benchmarks/results/learning/.
 LEARNING := benchmarks/results/learning
+LEARNING_SEEDS := $(shell seq 20001 20024)
 learning: $(STAMP)
-	$(PY) -m dvs_rg.train -m seed=0,1,2 +experiment=rg,ppo hydra.sweep.dir=runs/learning logger.progress=false
+	$(PY) -m dvs_rg.train -m +experiment=rg,ppo seed=0,1,2 resume=auto hydra.sweep.dir=runs/learning logger.progress=false
 	$(PY) -m dvs_rg.report runs/learning --out $(LEARNING)
-	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --fixed 22,22,30.76,30.76,30.76
+	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --jobs 2 --seeds $(LEARNING_SEEDS) \
+		--fixed 20,20,20,23,30.76
 
 # Every learned method (rg, ppo, td3, ddpg, td3lvsl) for seeds 0-2, then all seven methods
 # on the 8 test seeds: benchmarks/results/reproduction/ (table, figures, configs, wall time).

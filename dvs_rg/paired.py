@@ -10,8 +10,11 @@ seeds on which the method did better.
 
 from __future__ import annotations
 
+import argparse
+import csv
 import math
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
@@ -76,3 +79,41 @@ def paired_markdown(entries: list[dict], metrics: tuple[str, ...], baseline: str
         ]
         lines.append(f"| {e['method']} | {n} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def read_episodes(path: Path) -> list[dict]:
+    """The rows of an ``episodes.csv`` written by ``dvs_rg.evaluate``."""
+    rows = []
+    with Path(path).open() as f:
+        for row in csv.DictReader(f):
+            rows.append(
+                {
+                    k: v if k in ("method", "run") else (int(v) if k == "seed" else float(v))
+                    for k, v in row.items()
+                }
+            )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m dvs_rg.paired EVAL_DIR``: (re)write ``paired.md``/``.csv`` from its ``episodes.csv``."""
+    from dvs_rg.evaluate import COLUMNS, _csv
+    from dvs_rg.files import atomic_write_text
+
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.paired", description=main.__doc__)
+    parser.add_argument("folder", type=Path, help="an evaluation folder (holds episodes.csv)")
+    args = parser.parse_args(argv)
+    source = args.folder / "episodes.csv"
+    if not source.is_file():
+        parser.error(f"{source} does not exist: give a folder written by python -m dvs_rg.evaluate")
+    entries = paired_differences(read_episodes(source), COLUMNS)
+    if not entries:
+        parser.error(f"{source} has no no_vsl episodes to pair with")
+    atomic_write_text(args.folder / "paired.csv", _csv(entries))
+    text = paired_markdown(entries, COLUMNS)
+    atomic_write_text(args.folder / "paired.md", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -40,3 +40,21 @@ def test_without_the_baseline_there_is_nothing_to_pair():
 def test_t_quantiles():
     assert t95(1) == pytest.approx(12.706) and t95(7) == pytest.approx(2.365) and t95(100) == 1.96
     assert math.isnan(t95(0))
+
+
+def test_the_command_rewrites_paired_tables_from_an_evaluation_folder(tmp_path, capsys):
+    from dvs_rg.evaluate import COLUMNS
+    from dvs_rg.paired import main
+
+    lines = ["method,run,seed," + ",".join(COLUMNS)]
+    for method, shift in (("no_vsl", 0.0), ("rg", 1.0)):
+        for seed in (1, 2, 3):
+            values = [str(seed + shift * (1 + seed % 2))] * len(COLUMNS)
+            lines.append(f"{method},{method},{seed}," + ",".join(values))
+    (tmp_path / "episodes.csv").write_text("\n".join(lines) + "\n")
+    main([str(tmp_path)])
+    assert "| rg | 3 | " in (tmp_path / "paired.md").read_text()
+    assert "rg" in (tmp_path / "paired.csv").read_text()
+    with pytest.raises(SystemExit):
+        main([str(tmp_path / "nowhere")])
+    assert "does not exist" in capsys.readouterr().err
