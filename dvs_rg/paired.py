@@ -27,7 +27,8 @@ _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
 
 
 def t95(df: int) -> float:
-    """The two-sided 95 % quantile of Student's t with ``df`` degrees of freedom."""
+    """The two-sided 95 % quantile of Student's t with ``df`` degrees of freedom (the
+    normal 1.96 beyond 30, which understates it by at most 4 %)."""
     if df < 1:
         return math.nan
     return _T95[df - 1] if df <= len(_T95) else 1.96
