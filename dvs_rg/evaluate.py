@@ -34,7 +34,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from dvs_rg.algorithms.baselines import fixed_limits_policy, no_control_policy
 from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
 from dvs_rg.algorithms.rule import RuleConfig
-from dvs_rg.checkpoint import CheckpointError, load_checkpoint
+from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint
 from dvs_rg.config import EnvConfig, FaultConfig, ModelConfig
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
@@ -70,7 +70,7 @@ def policy_file(run_dir: Path, checkpoint: str = "best") -> Path:
     validation return) when asked for and present, else ``checkpoint.pt`` (the last)."""
     if checkpoint not in CHECKPOINTS:
         raise ConfigError(f"checkpoint={checkpoint!r} is not allowed: one of {CHECKPOINTS}")
-    best = Path(run_dir) / "best.pt"
+    best = Path(run_dir) / BEST
     return best if checkpoint == "best" and best.exists() else Path(run_dir) / "checkpoint.pt"
 
 

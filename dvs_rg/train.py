@@ -29,20 +29,18 @@ from torchrl.collectors import Collector
 from tqdm import tqdm
 
 from dvs_rg.algorithms.registry import build_learner
-from dvs_rg.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.config import TrainConfig, register_configs, to_dataclass
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
-from dvs_rg.evaluate import COLUMNS, run_all, run_episodes
+from dvs_rg.evaluate import COLUMNS, run_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.sim.session import SumoSession
 
 register_configs()
 
 METRICS = ("tst", "awt", "bt", "npc", "delay", "backlog")
-#: The policy of the best validation return, beside ``checkpoint.pt`` (the last one).
-BEST = "best.pt"
 
 
 def apply_smoke(cfg: TrainConfig) -> TrainConfig:
@@ -70,11 +68,8 @@ def evaluate(policy, cfg: TrainConfig) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
     validation seeds, through the run's action path and without sensor faults."""
     seeds = cfg.env.eval_demand_seeds
-    if cfg.logger.eval_jobs > 1 and len(seeds) > 1:  # the SUMO workers idle meanwhile
-        methods = [("eval", "eval", policy, cfg.env)]
-        rows = [row for row, _ in run_all(methods, seeds, None, cfg.logger.eval_jobs)]
-    else:
-        rows = run_episodes(policy, cfg.env, seeds)
+    jobs = min(cfg.logger.eval_jobs, len(seeds))  # the SUMO workers idle meanwhile
+    rows = [row for row, _ in run_all([("eval", "eval", policy, cfg.env)], seeds, None, jobs)]
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
