@@ -9,12 +9,13 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.errors import check
 from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
-ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule")
+ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule", "mtfc")
 REWARDS = ("paper", "hybrid")
 
 
@@ -122,7 +123,7 @@ class AlgoConfig:
     """The learner: PPO with the clipped surrogate and the adaptive KL penalty (paper
     Algorithm 1), or off-policy TD3 / DDPG (torchrl's losses, a replay buffer)."""
 
-    #: "ppo", "td3", "ddpg", or a controller that does not learn: "no_vsl", "rule".
+    #: "ppo", "td3", "ddpg", or a controller that does not learn: "no_vsl", "rule", "mtfc".
     name: str = "ppo"
     #: Training iterations; each collects ``episodes_per_iteration`` episodes per worker.
     iterations: int = 50
@@ -212,6 +213,8 @@ class TrainConfig:
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     #: DVS-Rule's thresholds and limits (``algo.name=rule``).
     rule: RuleConfig = field(default_factory=RuleConfig)
+    #: MTFC's PI gains, target and variant (``algo.name=mtfc``).
+    mtfc: MtfcConfig = field(default_factory=MtfcConfig)
     experiment: str = "rg"
     seed: int = 0
     #: Shrink every budget so that any experiment finishes in under a minute.

@@ -12,6 +12,7 @@ from torch import nn
 from torchrl.envs import EnvBase
 
 from dvs_rg.algorithms.baselines import no_control_policy
+from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController
 from dvs_rg.algorithms.offpolicy import OffPolicy, build_actor_qvalue
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
 from dvs_rg.algorithms.rule import RuleConfig, RuleController
@@ -20,7 +21,7 @@ from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
 
 OFF_POLICY = ("td3", "ddpg")
-CONTROLLERS = ("no_vsl", "rule")
+CONTROLLERS = ("no_vsl", "rule", "mtfc")
 
 
 class Controller(nn.Module):
@@ -46,15 +47,21 @@ class Controller(nn.Module):
         return {}
 
 
-def make_controller(name: str, env: EnvBase, layout: Layout, rule: RuleConfig | None = None):
-    """No-VSL or DVS-Rule on ``env``'s action range (``layout``: the scenario's lanes)."""
+def make_controller(
+    name: str, env: EnvBase, layout: Layout, rule: RuleConfig | None = None, mtfc: MtfcConfig | None = None
+):
+    """No-VSL, DVS-Rule or MTFC on ``env``'s action range (``layout``: the scenario's lanes)."""
     check(name in CONTROLLERS, "algo.name", name, f"one of {CONTROLLERS}")
     if name == "no_vsl":
         return no_control_policy(env)
     spec = env.full_action_spec_unbatched["action"]
+    method = "DVS-Rule" if name == "rule" else "MTFC"
     check(spec.shape[-1] == len(layout.controlled_lanes), "env.sim.controlled_areas", spec.shape[-1],
-          f"DVS-Rule sets the {len(layout.controlled_lanes)} lanes of {layout.controlled_area}")  # fmt: skip
-    return RuleController(layout, float(spec.space.low.min()), float(spec.space.high.max()), rule)
+          f"{method} sets the {len(layout.controlled_lanes)} lanes of {layout.controlled_area}")  # fmt: skip
+    low, high = float(spec.space.low.min()), float(spec.space.high.max())
+    if name == "mtfc":
+        return MtfcController(layout, low, high, mtfc)
+    return RuleController(layout, low, high, rule)
 
 
 def build_learner(
@@ -64,10 +71,12 @@ def build_learner(
     adjacency: torch.Tensor,
     layout: Layout | None = None,
     rule: RuleConfig | None = None,
+    mtfc: MtfcConfig | None = None,
 ):
-    """``(actor, learner)`` for ``algo.name`` (``layout``, ``rule``: for DVS-Rule)."""
+    """``(actor, learner)`` for ``algo.name`` (``layout``, ``rule``, ``mtfc``: for DVS-Rule
+    and MTFC)."""
     if algo.name in CONTROLLERS:
-        controller = Controller(make_controller(algo.name, env, layout, rule))
+        controller = Controller(make_controller(algo.name, env, layout, rule, mtfc))
         return controller, controller
     if algo.name == "ppo":
         actor, critic = build_actor_critic(model, env, adjacency)
