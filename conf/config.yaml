@@ -2,6 +2,7 @@
 defaults:
   - train_schema
   - env: merge
+  - scenario: paper
   - algo: ppo
   - model: graph
   - logger: tensorboard

@@ -32,6 +32,7 @@ from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.baselines import fixed_limits_policy, no_control_policy
+from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint
@@ -48,7 +49,9 @@ from dvs_rg.sim.session import SumoSession
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
 #: seeds 10001-10008 that training evaluates on.
 TEST_SEEDS = tuple(range(20001, 20009))
-COLUMNS = ("tst", "awt", "bt", "npc", "delay", "backlog", "return")
+#: Table columns. ``tts_system`` and ``trips`` count every vehicle, queued for insertion
+#: too, so holding traffic outside the network cannot improve them (TST and AWT can).
+COLUMNS = ("tts_system", "trips", "tst", "tst_paper", "awt", "bt", "npc", "delay", "backlog", "return")
 
 
 def _env(env_cfg: EnvConfig, seeds: list[int], faults: FaultConfig | None = None) -> EnvBase:
@@ -84,7 +87,8 @@ def load_run(run_dir: Path, checkpoint: str = "best") -> tuple[str, str, torch.n
     name = raw["algo"]["name"]
     if name in CONTROLLERS:
         rule = _typed(RuleConfig, raw.get("rule", {}))
-        policy = None if name == "no_vsl" else partial(_controller, name, rule)
+        mtfc = _typed(MtfcConfig, raw.get("mtfc", {}))
+        policy = None if name == "no_vsl" else partial(_controller, name, rule, mtfc=mtfc)
         return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], policy, env_cfg
     env = _env(_spec_window(env_cfg), [0])
     try:
@@ -104,13 +108,25 @@ def _spec_window(env_cfg: EnvConfig) -> EnvConfig:
     return replace(env_cfg, sim=replace(sim, window_end=sim.window_begin + sim.control_interval))
 
 
-def _controller(name: str, rule: RuleConfig, env: EnvBase):
-    return make_controller(name, env, env.base_env.layout, rule)
+def _controller(name: str, rule: RuleConfig, env: EnvBase, mtfc: MtfcConfig | None = None):
+    return make_controller(name, env, env.base_env.layout, rule, mtfc)
 
 
 def rule_policy(env: EnvBase):
     """DVS-Rule with its default thresholds, on ``env``'s layout and limits."""
     return _controller("rule", RuleConfig(), env)
+
+
+class mtfc_policy:  # noqa: N801 (used like rule_policy)
+    """MTFC with ``config`` (default: the uniform loop's starting gains) on ``env``'s layout
+    and limits. Called with the env, it returns the policy (picklable, for parallel
+    evaluation): ``run_episodes(mtfc_policy(MtfcConfig(k_p=1.0)), env_cfg, seeds)``."""
+
+    def __init__(self, config: MtfcConfig | None = None) -> None:
+        self.config = config or MtfcConfig()
+
+    def __call__(self, env: EnvBase):
+        return _controller("mtfc", RuleConfig(), env, self.config)
 
 
 def run_episodes(
@@ -253,11 +269,13 @@ def evaluate(
     faults: FaultConfig | None = None,
     jobs: int = 1,
     checkpoint: str = "best",
+    controllers: list[tuple[str, object]] = (),
 ) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
     profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table
     and the figures (box plots; time-space diagram of the first seed per method).
-    ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last"."""
+    ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last".
+    ``controllers``: more ``(name, policy factory)`` methods (``mtfc_policy()``)."""
     runs = _unique_names([load_run(d, checkpoint) for d in run_dirs], run_dirs)
     base = _baseline_env(runs)
     trained = {r[1] for r in runs}
@@ -265,6 +283,7 @@ def evaluate(
     for limits in fixed:
         name = "fixed[" + ",".join(f"{v:g}" for v in limits) + "]"
         methods.append((name, name, fixed_limits_policy(limits), base))
+    methods += [(name, name, factory, base) for name, factory in controllers if name not in trained]
     methods += runs
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
@@ -355,6 +374,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--faults", nargs="+", default=None, metavar="PROFILE",
                         help="sensor-fault profiles (conf/faults/*.yaml): one table per profile in "
                              "OUT/PROFILE/ and OUT/robustness.md")  # fmt: skip
+    parser.add_argument("--mtfc", action="store_true", help="also evaluate MTFC (one PI loop, default gains)")
+    parser.add_argument("--mtfc-lanes", action="store_true",
+                        help="also evaluate lane-differentiated MTFC (a PI loop per lane)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs={args.jobs} is not allowed: a number >= 1")
@@ -374,9 +396,12 @@ def main(argv: list[str] | None = None) -> None:
         fixed = [[float(v) for v in plan.split(",")] for plan in args.fixed]
     except ValueError:
         parser.error(f"--fixed {args.fixed} is not allowed: comma-separated speeds in m/s")
+    controllers = [("mtfc", mtfc_policy())] if args.mtfc else []
+    if args.mtfc_lanes:
+        controllers.append(("mtfc_lanes", mtfc_policy(MtfcConfig(variant="lanes"))))
     if not profiles:
         entries = evaluate(
-            run_dirs, seeds, args.out, not args.per_run, fixed, None, args.jobs, args.checkpoint
+            run_dirs, seeds, args.out, not args.per_run, fixed, None, args.jobs, args.checkpoint, controllers
         )
         print(markdown(entries))
         return
@@ -384,7 +409,7 @@ def main(argv: list[str] | None = None) -> None:
     for name, profile in profiles.items():
         folder = args.out / Path(name).stem
         tables[name] = evaluate(
-            run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs, args.checkpoint
+            run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs, args.checkpoint, controllers
         )
         print(f"## {name}\n\n{markdown(tables[name])}")
     text, rows = robustness(tables)

@@ -9,7 +9,8 @@ import numpy as np
 
 from dvs_rg.files import atomic_path
 
-BOX_METRICS = (("tst", "TST (veh·s)"), ("awt", "AWT (s)"), ("bt", "BT (veh/h)"), ("npc", "NPC (veh·s)"),
+BOX_METRICS = (("tts_system", "TTS system (veh·h)"), ("tst", "TST (veh·s)"),
+               ("awt", "AWT (s)"), ("bt", "BT (veh/h)"), ("npc", "NPC (veh·s)"),
                ("delay", "delay (s)"))  # fmt: skip
 
 
@@ -67,5 +68,46 @@ def time_space(speeds: dict[str, np.ndarray], lane_ids: list[str], interval: int
         ax.set_xlabel("time (s)")
     fig.colorbar(image, ax=axes[0].tolist(), label="mean lane speed (m/s)")
     path = _save(fig, out / "timespace.png")
+    plt.close(fig)
+    return path
+
+
+def headroom_figure(rows: list[dict], path: Path) -> Path:
+    """Headroom per scenario: the change against No-VSL (95 % CI) of each kind's fitted
+    controller, ``tts_system`` for the efficiency search and NPC for the safety search."""
+    plt = _pyplot()
+    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
+    kinds = list(dict.fromkeys(r["kind"] for r in rows))
+    panels = (("efficiency", "tts_system_change_pct", "ci_low_pct", "ci_high_pct", "tts_system change (%)"),
+              ("safety", "npc_change_pct", "npc_ci_low_pct", "npc_ci_high_pct", "NPC change (%)"))  # fmt: skip
+    fig, axes = plt.subplots(
+        1, 2, figsize=(9, 1.2 + 0.55 * len(scenarios) * max(1, len(kinds)) / 2), sharey=True
+    )
+    colours = plt.get_cmap("tab10")
+    height = 0.8 / max(1, len(kinds))
+    for ax, (objective, key, lo, hi, label) in zip(axes, panels, strict=True):
+        for k, kind in enumerate(kinds):
+            ys, xs, err = [], [], [[], []]
+            for i, scenario in enumerate(scenarios):
+                group = [r for r in rows if r["scenario"] == scenario and r["kind"] == kind
+                         and r["objective"] == objective]  # fmt: skip
+                if not group:
+                    continue
+                best = min(group, key=lambda r: r[key])
+                ys.append(i + (k - (len(kinds) - 1) / 2) * height)
+                xs.append(best[key])
+                err[0].append(0.0 if best[lo] is None else best[key] - best[lo])
+                err[1].append(0.0 if best[hi] is None else best[hi] - best[key])
+            if xs:
+                ax.errorbar(xs, ys, xerr=err, fmt="o", color=colours(k), label=kind, capsize=3)
+        ax.axvline(0.0, color="black", lw=0.8)
+        ax.set_xlabel(label)
+        ax.set_title(f"{objective} search")
+        ax.grid(alpha=0.3, axis="x")
+    axes[0].set_yticks(range(len(scenarios)), scenarios)
+    axes[0].invert_yaxis()
+    axes[1].legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
     plt.close(fig)
     return path

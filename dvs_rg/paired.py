@@ -19,19 +19,16 @@ from pathlib import Path
 import numpy as np
 
 #: Metrics where a larger value is better; for every other one, smaller is better.
-HIGHER_IS_BETTER = ("return", "bt")
-#: Two-sided 95 % quantiles of Student's t for 1-30 degrees of freedom.
-_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-        2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
-        2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)  # fmt: skip
+HIGHER_IS_BETTER = ("return", "bt", "trips")
 
 
 def t95(df: int) -> float:
-    """The two-sided 95 % quantile of Student's t with ``df`` degrees of freedom (the
-    normal 1.96 beyond 30, which understates it by at most 4 %)."""
+    """The two-sided 95 % quantile of Student's t with ``df`` degrees of freedom (scipy)."""
     if df < 1:
         return math.nan
-    return _T95[df - 1] if df <= len(_T95) else 1.96
+    from scipy.stats import t
+
+    return float(t.ppf(0.975, df))
 
 
 def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str = "no_vsl") -> list[dict]:

@@ -40,7 +40,7 @@ from dvs_rg.sim.session import SumoSession
 
 register_configs()
 
-METRICS = ("tst", "awt", "bt", "npc", "delay", "backlog")
+METRICS = ("tts_system", "trips", "tst", "tst_paper", "awt", "bt", "npc", "delay", "backlog")
 
 
 def apply_smoke(cfg: TrainConfig) -> TrainConfig:
@@ -92,7 +92,7 @@ class Run:
             adjacency = lane_adjacency(cfg.env.sim)
             layout = SumoSession(cfg.env.sim).layout  # read from the network; SUMO not started
             self.actor, self.learner = build_learner(
-                cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule
+                cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule, cfg.mtfc
             )
             self.iteration = 0
             self.frames = 0

@@ -69,3 +69,14 @@ def test_episode_metrics_on_a_hand_made_window():
     assert m.npc == 2
     assert m.delay == pytest.approx(8.0)
     assert set(m.as_dict()) >= {"tst", "awt", "bt", "npc", "delay", "backlog"}
+
+
+def test_system_totals_count_queued_vehicles_and_decision_instants():
+    m = EpisodeMetrics(window_seconds=3)
+    for present, arrived in ((10, 1), (12, 0), (14, 2)):
+        m.add_system(present, arrived)
+    m.add_decision(4)
+    m.add_decision(6)
+    d = m.as_dict()
+    assert d["tts_system"] == pytest.approx(36 / 3600)
+    assert d["trips"] == 3 and d["tst_paper"] == 10

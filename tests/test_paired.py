@@ -22,7 +22,7 @@ def test_differences_pair_by_seed_average_the_runs_and_count_the_better_seeds():
     (entry,) = paired_differences(rows, ("return", "awt"))
     assert entry["method"] == "rg" and entry["seeds"] == 3
     assert entry["return_diff"] == pytest.approx(2.0)
-    half = 4.303 * 1.0 / math.sqrt(3)  # diffs 1, 2, 3: sample std 1, t(2)
+    half = 4.302653 * 1.0 / math.sqrt(3)  # diffs 1, 2, 3: sample std 1, t(2) = 4.302653
     assert entry["return_lo"] == pytest.approx(2.0 - half) and entry["return_hi"] == pytest.approx(2.0 + half)
     assert entry["return_diff_%"] == pytest.approx(100 * 2.0 / 52.0)
     assert entry["return_better"] == 3  # higher return is better
@@ -38,7 +38,11 @@ def test_without_the_baseline_there_is_nothing_to_pair():
 
 
 def test_t_quantiles():
-    assert t95(1) == pytest.approx(12.706) and t95(7) == pytest.approx(2.365) and t95(100) == 1.96
+    assert (
+        t95(1) == pytest.approx(12.7062, abs=1e-4)
+        and t95(7) == pytest.approx(2.3646, abs=1e-4)
+        and t95(100) == pytest.approx(1.984, abs=1e-3)
+    )
     assert math.isnan(t95(0))
 
 

@@ -16,13 +16,20 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build", help="write the network, the routes of one seed and a .sumocfg")
     build.add_argument("--scenario", default="merge", help=f"one of {sorted(SCENARIOS)}")
+    build.add_argument("--preset", default=None, help="a preset of conf/scenario/ (demand, drivers); overrides --scenario")
     build.add_argument("--seed", type=int, default=0, help="demand and SUMO seed (>= 0)")
     build.add_argument("--out", type=Path, required=True, help="output folder")
     args = parser.parse_args(argv)
     try:
         if args.seed < 0:
             raise ConfigError(f"seed={args.seed} is not allowed: a whole number >= 0")
-        paths = write_scenario(get_scenario(args.scenario), args.seed, args.out)
+        if args.preset is not None:
+            from dvs_rg.headroom import scenario_preset
+
+            spec = scenario_preset(args.preset)[1].spec()
+        else:
+            spec = get_scenario(args.scenario)
+        paths = write_scenario(spec, args.seed, args.out)
     except ConfigError as exc:
         parser.error(str(exc))
     for kind, path in paths.items():

@@ -47,9 +47,29 @@ def sample_departures(spec: ScenarioSpec, seed: int, end: float | None = None) -
     return departures
 
 
+def vehicle_types(spec: ScenarioSpec) -> ET.Element:
+    """The scenario's vehicle-type file, with its variant's heavy share and driver model."""
+    from dvs_rg.scenario.variant import DRIVERS
+
+    root = ET.parse(spec.source("vtypes")).getroot()
+    vtypes = list(root.iter("vType"))
+    if spec.heavy_share is not None:
+        heavy = [t for t in vtypes if t.get("id") in spec.heavy_types]
+        light = [t for t in vtypes if t.get("id") not in spec.heavy_types]
+        for group, total in ((heavy, spec.heavy_share), (light, 1.0 - spec.heavy_share)):
+            mass = sum(float(t.get("probability", "1")) for t in group)
+            for t in group:
+                share = float(t.get("probability", "1")) / mass if mass else 1.0 / len(group)
+                t.set("probability", f"{total * share:.6g}")
+    for t in vtypes:
+        for key, value in DRIVERS[spec.driver].items():
+            t.set(key, value)
+    return root
+
+
 def route_xml(spec: ScenarioSpec, departures: list[Departure]) -> str:
     """A SUMO route file: the scenario's vehicle types, its routes, then the vehicles."""
-    vtypes = ET.parse(spec.source("vtypes")).getroot()
+    vtypes = vehicle_types(spec)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>', "<routes>"]
     for element in vtypes:
         lines.append("    " + ET.tostring(element, encoding="unicode").strip())
@@ -67,7 +87,10 @@ def route_xml(spec: ScenarioSpec, departures: list[Departure]) -> str:
 
 def build_demand(spec: ScenarioSpec, seed: int, out: Path | None = None) -> Path:
     """Path of the route file for ``seed`` (cached by scenario, seed and generator version)."""
-    key = content_hash([spec.source("vtypes"), repr(spec.origins), str(seed), DEMAND_VERSION])
+    parts = [spec.source("vtypes"), repr(spec.origins), str(seed), DEMAND_VERSION]
+    if spec.heavy_share is not None or spec.driver != "paper":  # the paper's keys stay as they were
+        parts.append(f"heavy={spec.heavy_share} driver={spec.driver}")
+    key = content_hash(parts)
     path = Path(out) if out is not None else cache_dir() / "demand" / key / f"{spec.name}.rou.xml"
     if out is not None or not path.exists():
         atomic_write_text(path, route_xml(spec, sample_departures(spec, seed)))

@@ -49,6 +49,16 @@ class ScenarioSpec:
     throughput_edges: tuple[str, ...]
     origins: tuple[Origin, ...]
     vehicle_type: str = "mix"
+    #: The origin whose volumes ``onramp_scale`` scales, and the route whose share of its
+    #: origin ``offramp_share`` sets (None: the scenario has none).
+    onramp_origin: str | None = None
+    offramp_route: str | None = None
+    #: The vehicle types that count as heavy (``heavy_share``).
+    heavy_types: tuple[str, ...] = ()
+    #: Set by :func:`dvs_rg.scenario.variant.scenario_variant`: the heavy types' total
+    #: probability (None: as in the vtypes file) and the driver-model variant.
+    heavy_share: float | None = None
+    driver: str = "paper"
     road_speed_limit: float = 33.33
     files: dict[str, str] = field(
         default_factory=lambda: {
@@ -90,9 +100,38 @@ MERGE = ScenarioSpec(
             routes=(Route("On2M", ("rin2", "rin3", "m7", "m8", "m9"), 1.0),),
         ),
     ),
+    onramp_origin="onramp",
+    offramp_route="M2Off",
+    heavy_types=("type1", "type2"),
 )
 
-SCENARIOS: dict[str, ScenarioSpec] = {"merge": MERGE}
+#: A lane-drop bottleneck (after Wu et al. 2020, differential VSL by actor-critic on SUMO):
+#: four lanes, the leftmost ending at the end of MA (``sumo/lanedrop/README.md``).
+LANEDROP = ScenarioSpec(
+    name="lanedrop",
+    source_dir=SUMO_SOURCES / "lanedrop",
+    areas={"MI": ("m4",), "DSA": ("m5",), "AA": ("m6",), "MA": ("m7",)},
+    controlled_area="DSA",
+    merge_area="MA",
+    throughput_edges=("m8",),
+    origins=(
+        Origin(
+            name="mainline",
+            hourly_volumes=(3600, 6300, 5900, 6100, 5800),
+            routes=(Route("M2M", ("m2", "m3", "m4", "m5", "m6", "m7", "m8", "m9"), 1.0),),
+        ),
+    ),
+    heavy_types=("type1", "type2"),
+    files={
+        "nodes": "lanedrop.nod.xml",
+        "edges": "lanedrop.edg.xml",
+        "connections": "lanedrop.con.xml",
+        "types": "lanedrop.typ.xml",
+        "vtypes": "../merge/merge.vtypes.xml",
+    },
+)
+
+SCENARIOS: dict[str, ScenarioSpec] = {"merge": MERGE, "lanedrop": LANEDROP}
 
 
 def get_scenario(name: str) -> ScenarioSpec:

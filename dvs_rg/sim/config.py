@@ -39,15 +39,26 @@ class SimConfig:
     #: Areas whose lanes get one limit each, in action order; None: the scenario's
     #: controlled area (DSA). TD3LVSL controls ["MI", "DSA", "AA"]: 15 limits.
     controlled_areas: list[str] | None = None
+    # -- the scenario family (dvs_rg/scenario/variant.py); defaults: the scenario as it is --
+    #: Every origin's hourly volumes × this.
+    demand_scale: float = 1.0
+    #: The on-ramp's volumes × this (on top of demand_scale).
+    onramp_scale: float = 1.0
+    #: The off-ramp route's share of the mainline; None: the scenario's (0.25 on the merge).
+    offramp_share: float | None = None
+    #: The heavy vehicles' share of the mix; None: the scenario's (0.2 on the merge).
+    heavy_share: float | None = None
+    #: Driver model: "paper" (Table I) or "eidm" (a capacity-drop variant, never the default).
+    driver: str = "paper"
 
     def __post_init__(self) -> None:
         from dvs_rg.scenario.spec import get_scenario
 
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "controlled_areas":
+            if f.name == "controlled_areas" or (value is None and "None" in f.type):
                 continue
-            kind = {"int": int, "float": (int, float), "str": str}[f.type]
+            kind = {"int": int, "float": (int, float), "str": str}[f.type.split(" | ")[0]]
             check(
                 isinstance(value, kind) and not isinstance(value, bool),
                 f.name,
@@ -110,6 +121,24 @@ class SimConfig:
             self.time_to_teleport,
             "-1 (off) or a number of seconds > 0",
         )
+
+        for key in ("demand_scale", "onramp_scale"):
+            value = getattr(self, key)
+            check(math.isfinite(value) and 0 < value <= 5, key, value, "a scale in (0, 5]")
+        for key in ("offramp_share", "heavy_share"):
+            value = getattr(self, key)
+            check(value is None or 0 <= value <= 1, key, value, "null (the scenario's) or a share in [0, 1]")
+        self.spec()  # the variant exists for this scenario (an on-ramp to scale, a known driver)
+
+    def spec(self):
+        """The scenario of this config: the named one with its demand and driver variant."""
+        from dvs_rg.scenario.spec import get_scenario
+        from dvs_rg.scenario.variant import scenario_variant
+
+        return scenario_variant(
+            get_scenario(self.scenario), self.demand_scale, self.onramp_scale,
+            self.offramp_share, self.heavy_share, self.driver,
+        )  # fmt: skip
 
     def controlled(self, default: str) -> tuple[str, ...]:
         """The controlled areas; ``default`` (the scenario's) when none are set."""

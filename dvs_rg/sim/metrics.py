@@ -54,10 +54,16 @@ class IntervalReward:
 
 @dataclass
 class EpisodeMetrics:
-    """TST, AWT, BT, NPC, delay and the insertion backlog over one window."""
+    """TST, AWT, BT, NPC, delay and the insertion backlog over one window, and the
+    system's totals: ``tts_system`` (veh·h spent by every vehicle in the network or
+    waiting to be inserted), ``trips`` (arrivals) and ``tst_paper`` (stopped vehicles
+    summed over the decision instants, the paper's TST)."""
 
     window_seconds: int
     tst: float = 0.0
+    tts_system_s: float = 0.0
+    trips: int = 0
+    tst_paper: float = 0.0
     npc: float = 0.0
     vehicles_seen: int = 0
     throughput: int = 0
@@ -76,6 +82,15 @@ class EpisodeMetrics:
         self.vehicles_seen += departed
         self.throughput += entered
         self.seconds += 1
+
+    def add_system(self, present: int, arrived: int) -> None:
+        """One simulated second: vehicles in the network or queued for insertion, arrivals."""
+        self.tts_system_s += present
+        self.trips += arrived
+
+    def add_decision(self, stopped: int) -> None:
+        """One decision instant: the vehicles standing (< 0.1 m/s) in the network."""
+        self.tst_paper += stopped
 
     def add_delay(self, time_loss: float, depart_delay: float) -> None:
         """A vehicle that departed in the window: its time loss and its depart delay."""
@@ -103,6 +118,9 @@ class EpisodeMetrics:
             "npc": self.npc,
             "delay": self.delay,
             "backlog": float(self.backlog),
+            "tts_system": self.tts_system_s / 3600.0,
+            "trips": float(self.trips),
+            "tst_paper": self.tst_paper,
             "teleports": float(self.teleports),
             "clipped_actions": float(self.clipped_actions),
         }

@@ -21,7 +21,6 @@ from dvs_rg.files import atomic_path, cache_dir, content_hash
 from dvs_rg.scenario.demand import build_demand
 from dvs_rg.scenario.layout import Layout, read_layout
 from dvs_rg.scenario.network import build_network
-from dvs_rg.scenario.spec import get_scenario
 from dvs_rg.sim.binaries import import_libsumo, sumo_binary
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
@@ -67,7 +66,7 @@ class SumoSession:
 
     def __init__(self, config: SimConfig) -> None:
         self.config = config
-        self.spec = get_scenario(config.scenario)
+        self.spec = config.spec()
         self.net_file = build_network(self.spec)
         self.layout: Layout = read_layout(self.spec, self.net_file)
         #: The lanes that get one limit each, in action order.
@@ -186,6 +185,7 @@ class SumoSession:
         self._bt_seen: set[str] = set()
         for edge in layout.throughput_edges:
             self._bt_seen.update(lib.edge.getLastStepVehicleIDs(edge))
+        self._halting = 0
         self._tracked: dict[str, list[float]] = {}  # departed in window: [depart delay, time loss]
         self._lengths: dict[str, float] = {}
         self._min_gaps: dict[str, float] = {}
@@ -228,6 +228,7 @@ class SumoSession:
                 safe_share(vehicles, conflicts),
             )
             self._account_second(conflicts)
+        self.metrics.add_decision(self._halting)
         self.time = int(lib.simulation.getTime())
         done = self.time >= c.window_end
         if done:
@@ -298,7 +299,7 @@ class SumoSession:
         lib = self._lib
         sim = lib.simulation
         halting_number = _raw(lib, "edge", "getLastStepHaltingNumber")
-        halting = sum([halting_number(e) for e in self._all_edges])
+        halting = self._halting = sum([halting_number(e) for e in self._all_edges])
         departed = sim.getDepartedIDList()
         for v in departed:
             self._tracked[v] = [lib.vehicle.getDepartDelay(v), 0.0]
@@ -320,6 +321,9 @@ class SumoSession:
             self._lengths.pop(v, None)
             self._min_gaps.pop(v, None)
         self.metrics.teleports += sim.getStartingTeleportNumber()
+        self.metrics.add_system(
+            lib.vehicle.getIDCount() + len(sim.getPendingVehicles()), sim.getArrivedNumber()
+        )
         self.metrics.add_second(halting, conflicts, len(departed), entered)
 
     def _end_episode(self) -> None:

@@ -1,0 +1,109 @@
+"""The headroom instrument: plans, paired statistics, presets, and a resumable study on a
+short window."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from dvs_rg.config import EnvConfig
+from dvs_rg.errors import ConfigError
+from dvs_rg.headroom import (
+    Budget,
+    PiecewisePlan,
+    Study,
+    meets_bar,
+    objective_value,
+    paired_change,
+    scenario_preset,
+    write_summary,
+)
+
+
+def test_piecewise_plan_splits_the_window_into_equal_segments():
+    plan = PiecewisePlan(((30.0,), (20.0,), (15.0,)), begin=3000, end=3090)
+    assert [plan.segment(t) for t in (3000, 3029, 3030, 3060, 3089, 3090)] == [0, 0, 1, 2, 2, 2]
+
+
+def test_paired_change_is_the_mean_difference_in_percent_of_the_base_with_a_t_interval():
+    base = [{"m": 100.0}, {"m": 200.0}, {"m": 300.0}]
+    rows = [{"m": 99.0}, {"m": 198.0}, {"m": 297.0}]  # differences -1, -2, -3: mean -2, std 1
+    mean, lo, hi = paired_change(rows, base, "m")
+    half = 4.302653 / math.sqrt(3)
+    assert mean == pytest.approx(-1.0)  # -2 of a base mean of 200
+    assert (lo, hi) == (pytest.approx(100 * (-2 - half) / 200), pytest.approx(100 * (-2 + half) / 200))
+
+
+def test_objectives_score_relative_changes_and_penalise_a_slower_system_in_safety():
+    base = [{"tts_system": 100.0, "npc": 1000.0}]
+    better_flow = [{"tts_system": 90.0, "npc": 1000.0}]
+    safer_but_slower = [{"tts_system": 110.0, "npc": 800.0}]
+    assert objective_value(better_flow, base, "efficiency") == pytest.approx(-0.1)
+    assert objective_value(safer_but_slower, base, "safety") == pytest.approx(-0.2 + 4 * 0.1)
+
+
+def test_the_bar_needs_a_ci_that_excludes_zero():
+    row = {"kind": "fixed", "tts_system_change_pct": -6.0, "ci_low_pct": -9.0, "ci_high_pct": -3.0,
+           "npc_change_pct": 0.0, "npc_ci_low_pct": -1.0, "npc_ci_high_pct": 1.0}  # fmt: skip
+    assert meets_bar(row) == "efficiency"
+    assert meets_bar({**row, "ci_high_pct": 0.5}) is None
+    safety = {**row, "tts_system_change_pct": 0.5, "ci_low_pct": -1.0, "ci_high_pct": 2.0,
+              "npc_change_pct": -12.0, "npc_ci_low_pct": -15.0, "npc_ci_high_pct": -9.0}  # fmt: skip
+    assert meets_bar(safety) == "safety"
+    assert meets_bar({**safety, "ci_low_pct": 0.2}) is None  # TTS significantly worse
+    assert meets_bar({**row, "kind": "per_seed"}) is None  # a bound, not a controller
+
+
+def test_presets_and_overrides_are_validated():
+    label, sim, values = scenario_preset("lanedrop", ["demand_scale=1.1"])
+    assert label == "lanedrop@demand_scale=1.1" and sim.scenario == "lanedrop" and sim.demand_scale == 1.1
+    with pytest.raises(ConfigError, match="known presets are"):
+        scenario_preset("ring")
+    with pytest.raises(ConfigError, match="vmax=30"):
+        scenario_preset("paper", ["vmax=30"])
+    with pytest.raises(ConfigError, match="demand_scale"):
+        scenario_preset("paper", ["demand_scale=-1"])
+    with pytest.raises(ConfigError, match="--segments"):
+        Budget(segments=0)
+
+
+def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, short_config):
+    budget = Budget(fixed=2, piecewise=2, feedback=1, per_seed_seeds=1, per_seed_evals=2, segments=2)
+
+    def study():
+        return Study("short", EnvConfig(sim=short_config), {"window_end": 3120}, tmp_path, budget,
+                     val_seeds=[10001], test_seeds=[20001, 20002], objectives=("efficiency",),
+                     jobs=1, progress=False)  # fmt: skip
+
+    first = study()
+    rows = first.run()
+    kinds = [r["kind"] for r in rows]
+    assert kinds == ["fixed", "piecewise", "feedback", "feedback", "feedback", "per_seed"]
+    assert [r.get("method") for r in rows if r["kind"] == "feedback"] == [
+        "rule",
+        "mtfc_uniform",
+        "mtfc_lanes",
+    ]
+    fixed = rows[0]
+    assert len(fixed["plan"]) == 1 and len(fixed["plan"][0]) == 5 and fixed["evaluations"] == 2
+    assert all(math.isfinite(r["tts_system_change_pct"]) for r in rows)
+    assert rows[-1]["ci_low_pct"] is None  # one seed: no interval, written as null (valid JSON)
+    assert first.episodes.computed > 0
+    again = study()
+    drop = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    assert [{k: v for k, v in r.items() if k != "wall_s"} for r in again.run()] == drop
+    assert again.episodes.computed == 0  # every episode and every trial came from disk
+    summary = write_summary(tmp_path)
+    assert json.loads((tmp_path / "summary.json").read_text()) == summary and len(summary) == len(rows)
+    text = (tmp_path / "summary.md").read_text()
+    assert "| short | fixed |" in text and "No-VSL on the test seeds" in text
+    baseline = json.loads((tmp_path / "short" / "baseline.json").read_text())
+    assert baseline["seeds"] == 2 and baseline["tst_paper"] <= baseline["tst"]
+    # a later part replaces its own rows and keeps the others
+    Study("short", EnvConfig(sim=short_config), {}, tmp_path, budget, val_seeds=[10001],
+          test_seeds=[20001, 20002], objectives=("efficiency",), kinds=("fixed",), jobs=1,
+          progress=False).run()  # fmt: skip
+    assert len(json.loads((tmp_path / "short" / "rows.json").read_text())) == len(rows)
+    assert (tmp_path / "headroom.png").stat().st_size > 0
