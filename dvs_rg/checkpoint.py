@@ -28,8 +28,31 @@ def save_checkpoint(path: Path, state: dict[str, Any]) -> Path:
     return Path(path)
 
 
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Read a checkpoint; a missing, truncated or foreign file gets a clear error."""
+#: What every checkpoint holds (``best.pt`` too), and what ``checkpoint.pt`` adds for resuming.
+REQUIRED: dict[str, type | tuple[type, ...]] = {
+    "actor": dict,
+    "iteration": int,
+    "frames": int,
+    "config": dict,
+}
+RESUME: dict[str, type | tuple[type, ...]] = {"learner": dict, "history": list}
+#: The saved config's keys that evaluation and resuming read.
+CONFIG: dict[str, type | tuple[type, ...]] = {
+    "env": dict,
+    "model": dict,
+    "algo": dict,
+    "experiment": str,
+    "seed": int,
+}
+
+
+def load_checkpoint(path: Path, resume: bool = False) -> dict[str, Any]:
+    """Read a checkpoint; a missing, truncated, foreign or unsafe file gets a clear error.
+
+    Only tensors and plain data are unpickled (``torch.load(weights_only=True)``): a file
+    that holds anything else, such as an object that would run code when loaded, is
+    refused before any of it runs. With ``resume`` the learner's state must be there too.
+    """
     path = Path(path)
     if path.is_dir():
         path = path / "checkpoint.pt"
@@ -38,8 +61,17 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
             f"resume={str(path)!r}: no checkpoint there (a run folder or its checkpoint.pt)"
         )
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-    except (EOFError, RuntimeError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as exc:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        if "weights_only" in str(exc) or "Weights only" in str(exc):
+            found = [line for line in str(exc).splitlines() if "GLOBAL" in line or "Unsupported" in line]
+            raise CheckpointError(
+                f"{path} was refused: it holds objects other than tensors and plain data, which "
+                "could run code when loaded (dvs-rg loads with torch.load(weights_only=True))"
+                + (f": {found[0].strip()}" if found else "")
+            ) from None
+        raise CheckpointError(f"{path} is not a readable checkpoint (truncated or corrupt): {exc}") from None
+    except (EOFError, RuntimeError, zipfile.BadZipFile, ValueError) as exc:
         raise CheckpointError(f"{path} is not a readable checkpoint (truncated or corrupt): {exc}") from None
     if not isinstance(state, dict) or state.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a dvs-rg checkpoint (no format tag {FORMAT!r})")
@@ -47,4 +79,20 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
         raise CheckpointError(
             f"{path} has checkpoint version {state.get('version')}; this dvs-rg reads {VERSION}"
         )
+    _require(path, state, {**REQUIRED, **(RESUME if resume else {})}, "")
+    _require(path, state["config"], CONFIG, "config.")
     return state
+
+
+def _require(path: Path, state: dict, keys: dict, prefix: str) -> None:
+    """Each of ``keys`` is in ``state`` with its type, else a :class:`CheckpointError` naming it."""
+    for key, kind in keys.items():
+        if key not in state:
+            raise CheckpointError(
+                f"{path}: key {prefix + key!r} is missing; a dvs-rg checkpoint holds "
+                f"{', '.join(prefix + k for k in keys)}"
+            )
+        value = state[key]
+        if not isinstance(value, kind) or isinstance(value, bool):
+            names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+            raise CheckpointError(f"{path}: key {prefix + key!r} is a {type(value).__name__}, not a {names}")

@@ -359,7 +359,7 @@ def run(cfg: DictConfig) -> dict:
     if typed.resume:  # a resumed run goes on in its own folder, TensorBoard curves included
         folder = Path(typed.resume)
         typed = dataclasses.replace(typed, out_dir=str(folder if folder.is_dir() else folder.parent))
-        resumed = load_checkpoint(folder)  # fails clearly before SUMO starts
+        resumed = load_checkpoint(folder, resume=True)  # fails clearly before SUMO starts
         if resumed["iteration"] >= typed.algo.iterations:
             print(f"[dvs_rg] {typed.out_dir} is complete ({resumed['iteration']} iterations): nothing to do")
             return resumed["history"][-1]

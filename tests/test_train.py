@@ -71,8 +71,12 @@ def _learning(history: list[dict]) -> list[dict]:
     return [{k: r[k] for k in keep if k in r} for r in history]
 
 
+GOOD = {"actor": {}, "iteration": 3, "frames": 0,
+        "config": {"env": {}, "model": {}, "algo": {}, "experiment": "rg", "seed": 0}}  # fmt: skip
+
+
 def test_truncated_and_foreign_checkpoints_get_clear_errors(tmp_path):
-    good = save_checkpoint(tmp_path / "checkpoint.pt", {"iteration": 3})
+    good = save_checkpoint(tmp_path / "checkpoint.pt", GOOD)
     assert load_checkpoint(good)["iteration"] == 3
     truncated = tmp_path / "truncated.pt"
     truncated.write_bytes(good.read_bytes()[:100])
