@@ -323,7 +323,9 @@ class Study:
         from dvs_rg.algorithms.mtfc import MtfcConfig
         from dvs_rg.evaluate import mtfc_policy, rule_policy
 
-        rows = []
+        rows: list[dict] = []
+        if self.env_cfg.sim.controlled_areas:  # DVS-Rule and MTFC set the DSA lanes only
+            return rows
         started = time.perf_counter()
         rows.append(self._score("feedback", objective, rule_policy, 0, started, {"method": "rule"}))
         for variant in ("uniform", "lanes"):

@@ -17,7 +17,10 @@ from dvs_rg.sim.config import SimConfig, sim_config
 @pytest.mark.parametrize(
     ("values", "message"),
     [
-        ({"scenario": "ring"}, r"scenario='ring' is not allowed: known scenarios are \['lanedrop', 'merge'\]"),
+        (
+            {"scenario": "ring"},
+            r"scenario='ring' is not allowed: known scenarios are \['lanedrop', 'merge'\]",
+        ),
         ({"bogus": 1}, r"unknown simulation parameter 'bogus': allowed keys are \[.*'v_min'"),
         ({"v_min": 31.0}, r"v_min=31.0 is not allowed: a speed below v_max=30.76"),
         ({"v_min": 20.0, "v_max": 20.0}, r"v_min=20.0 is not allowed"),

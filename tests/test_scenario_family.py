@@ -112,3 +112,14 @@ def test_every_scenario_preset_composes(preset):
     assert cfg.env.sim.spec().name == cfg.env.sim.scenario
     if preset == "paper":
         assert cfg.env.sim == SimConfig()
+
+
+def test_scenario_cli_builds_a_preset(tmp_path, capsys):
+    from dvs_rg.scenario.__main__ import main
+
+    assert main(["build", "--preset", "lanedrop_eidm", "--seed", "1", "--out", str(tmp_path)]) == 0
+    routes = (tmp_path / "lanedrop.rou.xml").read_text()
+    assert 'carFollowModel="EIDM"' in routes and (tmp_path / "lanedrop.net.xml").stat().st_size > 0
+    with pytest.raises(SystemExit):
+        main(["build", "--preset", "ring", "--out", str(tmp_path)])
+    assert "known presets are" in capsys.readouterr().err

@@ -16,7 +16,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build", help="write the network, the routes of one seed and a .sumocfg")
     build.add_argument("--scenario", default="merge", help=f"one of {sorted(SCENARIOS)}")
-    build.add_argument("--preset", default=None, help="a preset of conf/scenario/ (demand, drivers); overrides --scenario")
+    build.add_argument(
+        "--preset", default=None, help="a preset of conf/scenario/ (demand, drivers); overrides --scenario"
+    )
     build.add_argument("--seed", type=int, default=0, help="demand and SUMO seed (>= 0)")
     build.add_argument("--out", type=Path, required=True, help="output folder")
     args = parser.parse_args(argv)
