@@ -29,18 +29,29 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _grid(plt, n: int, cols: int, width: float, row_height: float):
+    """A grid of ``n`` panels, ``cols`` wide at most; unused panels are hidden."""
+    cols = max(1, min(cols, n))
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width, row_height * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, axes
+
+
 def box_plots(rows: list[dict], out: Path) -> Path:
-    """One box per method for each metric, over the evaluation episodes."""
+    """One box per method for each metric, over the evaluation episodes (a 3-wide grid)."""
     plt = _pyplot()
     by_method: dict[str, list[dict]] = defaultdict(list)
     for row in rows:
         by_method[row["method"]].append(row)
     methods = list(by_method)
-    fig, axes = plt.subplots(1, len(BOX_METRICS), figsize=(4 * len(BOX_METRICS), 4))
-    for ax, (key, label) in zip(axes, BOX_METRICS, strict=True):
+    metrics = [(k, label) for k, label in BOX_METRICS if all(k in r for r in rows)]
+    fig, axes = _grid(plt, len(metrics), 3, 11, 3.6)
+    for ax, (key, label) in zip(axes.flat, metrics, strict=False):
         ax.boxplot([[r[key] for r in by_method[m]] for m in methods], tick_labels=methods)
         ax.set_title(label)
-        ax.tick_params(axis="x", rotation=45)
+        ax.tick_params(axis="x", rotation=45, labelsize=8)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     path = _save(fig, out / "boxplots.png")
@@ -49,24 +60,41 @@ def box_plots(rows: list[dict], out: Path) -> Path:
 
 
 def time_space(speeds: dict[str, np.ndarray], lane_ids: list[str], interval: int, begin: int,
-               out: Path, areas: dict[str, list[int]]) -> Path:  # fmt: skip
-    """Lane speed over time along MI → DSA → AA → MA, one panel per method.
+               out: Path, areas: dict[str, list[int]], v_max: float = 33.33) -> Path:  # fmt: skip
+    """Lane speed over time along MI → DSA → AA → MA, one panel per method in a grid.
 
     ``speeds[method]`` is ``[decisions, lanes]`` (interval means, m/s) in state-lane order;
-    rows run upstream (bottom) to downstream (top), each edge's lanes right to left.
+    rows run upstream (bottom) to downstream (top), each edge's lanes right to left. The
+    y axis names each area once and marks its lanes; one colour bar in m/s serves all.
     """
     plt = _pyplot()
-    order = [i for area in ("MI", "DSA", "AA", "MA") for i in areas.get(area, [])]
-    fig, axes = plt.subplots(1, len(speeds), figsize=(5 * len(speeds), 5), squeeze=False)
-    for ax, (method, values) in zip(axes[0], speeds.items(), strict=True):
+    shown = [a for a in ("MI", "DSA", "AA", "MA") if areas.get(a)]
+    order = [i for area in shown for i in areas[area]]
+    fig, axes = _grid(plt, len(speeds), 3, 11, 3.4)
+    image = None
+    for ax, (method, values) in zip(axes.flat, speeds.items(), strict=False):
         image = ax.imshow(
-            values[:, order].T, aspect="auto", origin="lower", cmap="RdYlGn", vmin=0, vmax=33.33,
-            extent=(begin, begin + interval * values.shape[0], -0.5, len(order) - 0.5),
+            values[:, order].T, aspect="auto", origin="lower", cmap="RdYlGn", vmin=0, vmax=v_max,
+            extent=(begin, begin + interval * values.shape[0], -0.5, len(order) - 0.5), interpolation="nearest",
         )  # fmt: skip
-        ax.set_yticks(range(len(order)), [lane_ids[i] for i in order], fontsize=6)
-        ax.set_title(method)
-        ax.set_xlabel("time (s)")
-    fig.colorbar(image, ax=axes[0].tolist(), label="mean lane speed (m/s)")
+        edge = -0.5
+        centres, labels = [], []
+        for area in shown:
+            n = len(areas[area])
+            centres.append(edge + n / 2)
+            labels.append(f"{area}\nlanes 0-{n - 1}" if n > 1 else f"{area}\nlane 0")
+            edge += n
+            ax.axhline(edge, color="black", lw=0.6)
+        ax.set_yticks(centres, labels, fontsize=8)
+        ax.set_yticks(range(len(order)), minor=True)
+        ax.tick_params(axis="y", which="minor", length=2)
+        ax.set_title(method, fontsize=10)
+        ax.set_xlabel("time (s)", fontsize=9)
+        ax.tick_params(axis="x", labelsize=8)
+    fig.tight_layout(rect=(0, 0, 0.92, 1))
+    if image is not None:
+        bar = fig.add_axes((0.935, 0.15, 0.015, 0.7))
+        fig.colorbar(image, cax=bar, label="mean lane speed (m/s)")
     path = _save(fig, out / "timespace.png")
     plt.close(fig)
     return path

@@ -80,7 +80,7 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))  # readable at the README width
     panels = [("train", "paper_return", "training return (paper reward, episode)"), ("eval", "return", "held-out return"),
               ("eval", "awt", "held-out AWT (s)")]  # fmt: skip
     for ax, (section, key, title) in zip(axes, panels, strict=True):
