@@ -196,8 +196,15 @@ class LoggerConfig:
     eval_jobs: int = 2
     checkpoint_every: int = 5
     progress: bool = True
+    #: The main logger (torchrl's classes): "tensorboard", "wandb", "mlflow" or "csv".
+    backend: str = "tensorboard"
+    #: Also write every scalar to CSV (``RUN/csv/scalars/``).
+    csv: bool = True
 
     def __post_init__(self) -> None:
+        from dvs_rg.logger import check_backend
+
+        check_backend(self.backend)
         check(self.eval_every >= 1, "logger.eval_every", self.eval_every, "a number >= 1")
         check(self.eval_jobs >= 1, "logger.eval_jobs", self.eval_jobs, "a number >= 1")
         check(self.checkpoint_every >= 1, "logger.checkpoint_every", self.checkpoint_every, "a number >= 1")

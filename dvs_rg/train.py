@@ -24,7 +24,6 @@ import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
-from torch.utils.tensorboard import SummaryWriter
 from torchrl.collectors import Collector
 from tqdm import tqdm
 
@@ -36,6 +35,7 @@ from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
 from dvs_rg.evaluate import COLUMNS, run_all
 from dvs_rg.files import atomic_write_text
+from dvs_rg.logger import RunLogger
 from dvs_rg.sim.session import SumoSession
 
 register_configs()
@@ -99,7 +99,8 @@ class Run:
             self.history: list[dict] = []
             if resumed is not None:
                 self._restore(resumed)
-            self.writer = SummaryWriter(str(self.out / "tensorboard"))
+            c = cfg.logger
+            self.writer = RunLogger(self.out, c.backend, c.csv, f"{cfg.experiment}_seed{cfg.seed}")
         except BaseException:
             self.env.close(raise_if_closed=False)  # never leave SUMO workers behind
             raise
@@ -267,8 +268,7 @@ class Run:
             bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")
             if self.iteration % cfg.logger.checkpoint_every == 0 or self.iteration == cfg.algo.iterations:
                 self.checkpoint()
-        self.writer.add_hparams(_hparams(self.raw), {"hparam/final_eval_return": self._final("return")})
-        self.writer.flush()
+        self.writer.hparams(_hparams(self.raw), {"hparam/final_eval_return": self._final("return")})
         return self.history[-1]
 
     def _final(self, key: str) -> float:
@@ -313,7 +313,7 @@ class Run:
 
     def _log(self, group: str, values: dict, step: int) -> None:
         for key, value in values.items():
-            self.writer.add_scalar(f"{group}/{key}", value, step)
+            self.writer.scalar(f"{group}/{key}", value, step)
 
     def close(self) -> None:
         self.writer.close()

@@ -40,6 +40,14 @@ def test_training_writes_tensorboard_events_checkpoint_and_history(full_run):
                 "losses/explained_variance", "timing/steps_per_s", "eval/return", "eval/awt",
                 "eval_no_control/awt"]:  # fmt: skip
         assert tag in tags, tag
+    for tag in ["charts/tts_system", "charts/trips", "charts/tst_paper", "eval/tts_system"]:
+        assert tag in tags, tag
+    # one TensorBoard run per job: the hparams live in the run's own folder, no sub-run
+    assert [p for p in (full_run / "tensorboard").iterdir() if p.is_dir()] == []
+    assert "hparam/final_eval_return" in tags
+    # the same scalars in CSV (torchrl's CSVLogger)
+    lines = (full_run / "csv" / "scalars" / "charts" / "tts_system.csv").read_text().splitlines()
+    assert [int(line.split(",")[0]) for line in lines] == [1, 2]
     state = load_checkpoint(full_run)
     assert state["iteration"] == 2 and state["config"]["experiment"] == "rg"
     history = json.loads((full_run / "history.json").read_text())
@@ -117,6 +125,19 @@ def test_multirun_puts_one_job_per_experiment_and_seed_in_one_sweep_folder(tmp_p
         state = load_checkpoint(sweep / job)
         assert state["config"]["seed"] == int(job[-1])
         assert list((sweep / job / "tensorboard").glob("events.out.tfevents.*"))
+
+
+def test_an_unknown_or_missing_logger_backend_is_named():
+    from dvs_rg.config import LoggerConfig
+    from dvs_rg.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"logger.backend='neptune' is not allowed: one of \('tensorboard'"):
+        LoggerConfig(backend="neptune")
+    import importlib.util
+
+    if importlib.util.find_spec("wandb") is None:
+        with pytest.raises(ConfigError, match="needs the wandb package"):
+            LoggerConfig(backend="wandb")
 
 
 def test_resume_from_a_missing_checkpoint_fails_clearly(tmp_path):
