@@ -134,7 +134,10 @@ def headroom_figure(rows: list[dict], path: Path) -> Path:
         ax.grid(alpha=0.3, axis="x")
     axes[0].set_yticks(range(len(scenarios)), scenarios)
     axes[0].invert_yaxis()
-    axes[1].legend(loc="best", fontsize=8)
+    handles = {label: h for ax in axes for h, label in zip(*ax.get_legend_handles_labels(), strict=True)}
+    if handles:
+        fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=len(handles), fontsize=8)
+        fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)

@@ -54,7 +54,9 @@ KINDS = ("fixed", "piecewise", "feedback", "per_seed")
 OBJECTIVES = ("efficiency", "safety")
 #: Weight of a TTS increase in the safety objective (NPC change + w · max(0, TTS change)).
 SAFETY_TTS_WEIGHT = 4.0
-VAL_SEEDS = tuple(range(10001, 10009))
+#: The defaults (6 validation seeds and the :class:`Budget`) keep a study of both objectives
+#: under an hour a scenario on 2 cores: about 800 episodes of 3-5 s in 2 processes.
+VAL_SEEDS = tuple(range(10001, 10007))
 TEST_SEEDS = tuple(range(20001, 20025))
 
 
@@ -186,11 +188,11 @@ def objective_value(rows: list[dict], base: list[dict], objective: str) -> float
 class Budget:
     """Evaluations per search (each on every validation seed) and the sizes of the study."""
 
-    fixed: int = 40
-    piecewise: int = 60
-    feedback: int = 20
-    per_seed_seeds: int = 4
-    per_seed_evals: int = 30
+    fixed: int = 16
+    piecewise: int = 12
+    feedback: int = 8
+    per_seed_seeds: int = 2
+    per_seed_evals: int = 8
     segments: int = 4
 
     def __post_init__(self) -> None:
@@ -348,19 +350,26 @@ class Study:
                                     {"method": f"mtfc_{variant}", "gains": params}))  # fmt: skip
         return rows
 
-    def per_seed(self, objective: str) -> dict:
-        """Each of the first seeds: a piecewise plan fitted on it; the change on that seed."""
+    def per_seed(self, objective: str, scored: list[dict] = ()) -> dict:
+        """Each of the first test seeds: a piecewise plan fitted on that very seed; the
+        seed's best is the better of it and every controller of ``scored`` (rows of this
+        study) on the seed, since each of their runs is an open-loop sequence too."""
         started = time.perf_counter()
         segments = self.budget.segments
         space, x0 = self._lane_space(segments)
         seeds = self.test_seeds[: self.budget.per_seed_seeds]
-        best_rows, base_rows, done = [], [], 0
+        others = [f for f in (self.factory_of(r) for r in scored) if f is not None]
+        best_rows, search_rows, base_rows, done = [], [], [], 0
         for seed in seeds:
             params, _, n = self._search(f"per_seed{seed}-{objective}", space, x0, self._plan_builder(segments),
                                         [seed], self.budget.per_seed_evals, objective)  # fmt: skip
             done += n
-            best_rows += self._run(self._plan_builder(segments)(params), [seed])
-            base_rows += self._run(None, [seed])
+            base = self._run(None, [seed])
+            found = self._run(self._plan_builder(segments)(params), [seed])
+            candidates = [found] + [self._run(f, [seed]) for f in others]
+            best_rows += min(candidates, key=lambda rows: objective_value(rows, base, objective))
+            search_rows += found
+            base_rows += base
         tts = paired_change(best_rows, base_rows, "tts_system")
         npc = paired_change(best_rows, base_rows, "npc")
         return {
@@ -368,8 +377,23 @@ class Study:
             "seeds": len(seeds),
             "tts_system_change_pct": tts[0], "ci_low_pct": tts[1], "ci_high_pct": tts[2],
             "npc_change_pct": npc[0], "npc_ci_low_pct": npc[1], "npc_ci_high_pct": npc[2],
-            "evaluations": done, "wall_s": round(time.perf_counter() - started, 1),
+            "search_tts_system_change_pct": paired_change(search_rows, base_rows, "tts_system")[0],
+            "candidates": 1 + len(others), "evaluations": done, "wall_s": round(time.perf_counter() - started, 1),
         }  # fmt: skip
+
+    def factory_of(self, row: dict):
+        """The controller a row of this study scored, rebuilt from the row (None: a bound)."""
+        from dvs_rg.algorithms.mtfc import MtfcConfig
+        from dvs_rg.evaluate import mtfc_policy, rule_policy
+
+        sim = self.env_cfg.sim
+        if "plan" in row:
+            return PiecewisePlan(tuple(tuple(seg) for seg in row["plan"]), sim.window_begin, sim.window_end)
+        if row.get("method") == "rule":
+            return rule_policy
+        if str(row.get("method", "")).startswith("mtfc_"):
+            return mtfc_policy(replace(MtfcConfig(variant=row["method"][5:]), **row["gains"]))
+        return None
 
     def total_evaluations(self) -> int:
         b = self.budget
@@ -416,7 +440,7 @@ class Study:
                     elif kind == "feedback":
                         keep(self.feedback(objective))
                     else:
-                        keep([self.per_seed(objective)])
+                        keep([self.per_seed(objective, [r for r in rows if r["scenario"] == self.name])])
         finally:
             self._bar.close()
             self._bar = None

@@ -91,6 +91,12 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     assert all(math.isfinite(r["tts_system_change_pct"]) for r in rows)
     assert rows[-1]["ci_low_pct"] is None  # one seed: no interval, written as null (valid JSON)
     assert first.episodes.computed > 0
+    # the per-seed best also weighs every controller the study scored (their runs are
+    # open-loop sequences too), each rebuilt from its row
+    assert rows[-1]["candidates"] == 1 + 5
+    from dvs_rg.headroom import describe
+
+    assert [describe(first.factory_of(r)) for r in rows[:-1]] == [r["controller"] for r in rows[:-1]]
     again = study()
     drop = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
     assert [{k: v for k, v in r.items() if k != "wall_s"} for r in again.run()] == drop

@@ -40,3 +40,16 @@ def import_libsumo():
             f"libsumo could not be imported ({exc}): install the libsumo package ({_INSTALL})"
         ) from exc
     return libsumo
+
+
+def import_traci():
+    """The TraCI module (it drives ``sumo-gui``, which libsumo cannot), or an error naming the
+    package to install. Its ``getLeader`` answers ``("", -1)`` without a leader, as libsumo's."""
+    try:
+        import traci
+    except ImportError as exc:
+        raise SumoNotFoundError(
+            f"traci could not be imported ({exc}): install the traci package (pip install 'traci==1.28.*')"
+        ) from exc
+    traci.setLegacyGetLeader(False)
+    return traci

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import subprocess
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from dvs_rg.files import atomic_path, cache_dir, content_hash
 from dvs_rg.scenario.demand import build_demand
 from dvs_rg.scenario.layout import Layout, read_layout
 from dvs_rg.scenario.network import build_network
-from dvs_rg.sim.binaries import import_libsumo, sumo_binary
+from dvs_rg.sim.binaries import import_libsumo, import_traci, sumo_binary
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
 
@@ -62,10 +63,17 @@ class IntervalResult:
 
 
 class SumoSession:
-    """The simulation of one scenario, episode after episode, in this process."""
+    """The simulation of one scenario, episode after episode, in this process.
 
-    def __init__(self, config: SimConfig) -> None:
+    With ``gui`` the episodes run in ``sumo-gui`` driven through TraCI (libsumo cannot drive
+    the GUI; TraCI's API mirrors it), with ``gui_args`` added to its command line
+    (``--gui-settings-file``, ``--quit-on-end``, ...). Both may be set until :meth:`reset`.
+    """
+
+    def __init__(self, config: SimConfig, gui: bool = False, gui_args: Sequence[str] = ()) -> None:
         self.config = config
+        self.gui = gui
+        self.gui_args = list(gui_args)
         self.spec = config.spec()
         self.net_file = build_network(self.spec)
         self.layout: Layout = read_layout(self.spec, self.net_file)
@@ -85,8 +93,10 @@ class SumoSession:
         that interval without control so that the first observation is an interval mean too.
         """
         global _ACTIVE
-        lib = self._lib = import_libsumo()
+        lib = self._lib = import_traci() if self.gui else import_libsumo()
         command = self.episode_command(seed)
+        if self.gui:
+            command = [sumo_binary("sumo-gui"), *command[1:], *self.gui_args]
         if _ACTIVE is not None and _ACTIVE is not self:
             _ACTIVE._started = False
         self._close_lib()
