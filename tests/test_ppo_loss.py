@@ -40,7 +40,8 @@ def collect(loss: AdaptiveKLClipPPOLoss, n: int = 8, advantage: float = 1.0) -> 
     td = TensorDict({"observation": torch.randn(n, OBS)}, [n])
     with torch.no_grad():
         td = loss.actor_network(td)
-        # re-score the stored action: the sample-time log-prob differs by float error (~1e-5) from
+        # re-score the stored action (for the tests that read it, old_log_prob="stored"): the
+        # sample-time log-prob differs by float error (~1e-5) from
         # the one recovered through atanh, and the hand cases below want the ratio exactly 1
         td["action_log_prob"] = loss.actor_network.get_dist(td.copy()).log_prob(td["action"])
     td["advantage"] = torch.full((n, 1), advantage)
@@ -75,7 +76,7 @@ def normal_kl(mu0, s0, mu1, s1) -> torch.Tensor:
     ],
 )
 def test_clipped_surrogate(ratio: float, adv: float, expected: float, clipped: bool) -> None:
-    loss = make_loss(use_kl=False)
+    loss = make_loss(use_kl=False, old_log_prob="stored")
     out = loss(with_ratio(collect(loss, advantage=adv), ratio))
     assert out["loss_objective"].item() == pytest.approx(expected, rel=1e-5)
     assert out["ratio"].item() == pytest.approx(ratio, rel=1e-5)
@@ -85,7 +86,7 @@ def test_clipped_surrogate(ratio: float, adv: float, expected: float, clipped: b
 
 
 def test_clip_off_gives_the_plain_surrogate() -> None:
-    loss = make_loss(clip_epsilon=None, use_kl=False)
+    loss = make_loss(clip_epsilon=None, use_kl=False, old_log_prob="stored")
     out = loss(with_ratio(collect(loss), 1.5))
     assert out["loss_objective"].item() == pytest.approx(-1.5, rel=1e-5)
     assert out["clip_fraction"].item() == 0.0
@@ -297,3 +298,38 @@ def test_graph_actor_with_gae_on_a_time_batch() -> None:
         assert p.grad is not None and p.grad.abs().sum() > 0, name
     assert out["ratio"].item() == pytest.approx(1.0, abs=1e-4)
     assert out["kl"].item() == pytest.approx(0.0, abs=1e-6)
+
+
+class ConstantHead(nn.Module):
+    """loc on every lane set by hand, pre-tanh std about 1: a policy that saturates tanh."""
+
+    def __init__(self, loc: float) -> None:
+        super().__init__()
+        self.loc = loc
+        self.shift = nn.Parameter(torch.zeros(1))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        n = x.shape[:-1]
+        return torch.cat([torch.full((*n, 5), self.loc) + self.shift, torch.full((*n, 5), 0.0) + self.shift], -1)
+
+
+@pytest.mark.parametrize("loc", [0.0, 4.0, 6.0, 8.0])
+def test_an_unchanged_policy_has_ratio_one_and_no_clipping_even_where_tanh_saturates(loc):
+    torch.manual_seed(0)
+    actor, critic = make_actor_critic(ConstantHead(loc), FirstColumn(), "observation", SPEC)
+    td = TensorDict({"observation": torch.randn(2000, OBS)}, [2000])
+    with torch.no_grad():
+        td = actor(td)  # action_log_prob scored at the exact pre-tanh sample, as in collection
+    td["advantage"] = torch.ones(2000, 1)
+    td["value_target"] = td["observation"][:, :1].clone()
+    out = AdaptiveKLClipPPOLoss(actor, critic)(td)
+    assert out["clip_fraction"].item() == 0.0
+    assert out["ratio"].item() == pytest.approx(1.0, abs=1e-6) and out["kl"].item() == pytest.approx(0.0, abs=1e-7)
+    if loc >= 6.0:  # the collector's log-prob is not the one the loss can recover: it would clip
+        stored = AdaptiveKLClipPPOLoss(actor, critic, old_log_prob="stored")(td)
+        assert stored["clip_fraction"].item() > 0.1
+
+
+def test_old_log_prob_choice_is_validated():
+    with pytest.raises(ConfigError, match="old_log_prob='collector' is not allowed"):
+        make_loss(old_log_prob="collector")

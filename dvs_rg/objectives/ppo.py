@@ -27,6 +27,11 @@ from torchrl.objectives import LossModule
 from dvs_rg.errors import check
 
 
+#: Where π_old(a|s) comes from: "params" re-scores the stored loc/scale at the stored action
+#: (when the batch holds them), "stored" reads the collector's ``action_log_prob``.
+OLD_LOG_PROB = ("params", "stored")
+
+
 def pre_squash(dist: d.Distribution) -> d.Distribution:
     """The base of a (chain of) transformed distribution(s), e.g. the Normal under a TanhNormal."""
     while isinstance(dist, d.TransformedDistribution):
@@ -74,6 +79,9 @@ class AdaptiveKLClipPPOLoss(LossModule):
         normalize_advantage: standardise the advantage over the (mini)batch.
         samples_mc_entropy: samples of the Monte-Carlo entropy estimate used when the policy has
             no analytic entropy (TanhNormal has none).
+        old_log_prob: "params" (default): π_old(a|s) from the stored ``loc``/``scale`` at the
+            stored action, exactly as π(a|s) is scored, so the ratio of an unchanged policy is 1
+            even where tanh saturates; "stored": the collector's ``action_log_prob``.
 
     Output (scalars): ``loss_objective``, ``loss_critic``, ``loss_entropy`` (sum them to train), and
     detached diagnostics ``kl`` (mean analytic KL, the input of :meth:`update_kl_coef`, present
@@ -120,8 +128,11 @@ class AdaptiveKLClipPPOLoss(LossModule):
         half_mse: bool = False,
         normalize_advantage: bool = False,
         samples_mc_entropy: int = 1,
+        old_log_prob: str = "params",
     ) -> None:
         check(clip_epsilon is None or 0 < clip_epsilon < 1, "clip_epsilon", clip_epsilon, "None or in (0, 1)")
+        check(old_log_prob in OLD_LOG_PROB, "old_log_prob", old_log_prob, f"one of {OLD_LOG_PROB}")
+        self.old_log_prob = old_log_prob
         check(kl_coef >= 0, "kl_coef", kl_coef, ">= 0")
         check(kl_target > 0, "kl_target", kl_target, "> 0")
         check(
@@ -232,6 +243,12 @@ class AdaptiveKLClipPPOLoss(LossModule):
                 f"use_kl needs the old distribution parameters {self.actor_network.dist_params_keys} in the batch"
             )
         old_dist = self.actor_network.build_dist_from_params(tensordict) if params_stored else None
+        if old_dist is not None and self.old_log_prob == "params":
+            # Score π_old at the same stored action as π: both go through one atanh of the
+            # float32 limit, so an unchanged policy has r = 1 even where tanh saturates. The
+            # collector's log-prob scores the exact pre-tanh sample; atanh of the rounded
+            # action misses it by up to several units near ±1 (clip fraction 0.57 at loc 6).
+            old_log_prob = old_dist.log_prob(action).detach()
 
         work = tensordict.copy()  # shallow: the actor and critic overwrite loc/scale/state_value in it
         dist = self.actor_network.get_dist(work)
