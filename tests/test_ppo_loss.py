@@ -310,7 +310,9 @@ class ConstantHead(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         n = x.shape[:-1]
-        return torch.cat([torch.full((*n, 5), self.loc) + self.shift, torch.full((*n, 5), 0.0) + self.shift], -1)
+        return torch.cat(
+            [torch.full((*n, 5), self.loc) + self.shift, torch.full((*n, 5), 0.0) + self.shift], -1
+        )
 
 
 @pytest.mark.parametrize("loc", [0.0, 4.0, 6.0, 8.0])
@@ -324,7 +326,9 @@ def test_an_unchanged_policy_has_ratio_one_and_no_clipping_even_where_tanh_satur
     td["value_target"] = td["observation"][:, :1].clone()
     out = AdaptiveKLClipPPOLoss(actor, critic)(td)
     assert out["clip_fraction"].item() == 0.0
-    assert out["ratio"].item() == pytest.approx(1.0, abs=1e-6) and out["kl"].item() == pytest.approx(0.0, abs=1e-7)
+    assert out["ratio"].item() == pytest.approx(1.0, abs=1e-6) and out["kl"].item() == pytest.approx(
+        0.0, abs=1e-7
+    )
     if loc >= 6.0:  # the collector's log-prob is not the one the loss can recover: it would clip
         stored = AdaptiveKLClipPPOLoss(actor, critic, old_log_prob="stored")(td)
         assert stored["clip_fraction"].item() > 0.1

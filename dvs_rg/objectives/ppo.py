@@ -26,7 +26,6 @@ from torchrl.objectives import LossModule
 
 from dvs_rg.errors import check
 
-
 #: Where π_old(a|s) comes from: "params" re-scores the stored loc/scale at the stored action
 #: (when the batch holds them), "stored" reads the collector's ``action_log_prob``.
 OLD_LOG_PROB = ("params", "stored")
