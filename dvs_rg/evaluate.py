@@ -5,7 +5,9 @@
 No control (every lane at v_max), DVS-Rule and every trained run run the same episodes
 (one per seed) through the same environment; a trained run's deterministic policy is read
 from its ``best.pt`` (the best validation return during training; ``--checkpoint last``:
-``checkpoint.pt``, the final policy). Writes
+``checkpoint.pt``, the final policy). ``--policy FILE ...`` adds shared policy files
+(``policy.pt``, :mod:`dvs_rg.policy`), each refused unless its scenario and lanes are the
+ones its config builds here. Writes
 ``episodes.csv`` (one row per method and seed), ``table.csv`` and ``table.md`` (TST, AWT,
 BT, NPC, delay, backlog and return as mean ± std, and the change against No-VSL in percent:
 the shape of the paper's Table II), and ``paired.md``/``.csv``: each method's per-seed
@@ -44,6 +46,7 @@ from dvs_rg.errors import ConfigError
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.paired import paired_differences, paired_markdown
+from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.sim.session import SumoSession
 
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
@@ -81,7 +84,27 @@ def load_run(run_dir: Path, checkpoint: str = "best") -> tuple[str, str, torch.n
     """A trained run's name, experiment, deterministic policy and environment config;
     ``checkpoint`` picks its policy (:func:`policy_file`)."""
     state = load_checkpoint(policy_file(run_dir, checkpoint))
-    raw = state["config"]
+    return _method(state["config"], state["actor"], run_dir)
+
+
+def check_policy(path: Path) -> dict:
+    """A policy file's contents, refused (:class:`CheckpointError`) unless the scenario
+    that its config builds here is the one it was trained on (name, lanes, network hash)."""
+    state = load_policy(path)
+    env_cfg: EnvConfig = _typed(EnvConfig, state["config"]["env"])
+    check_fingerprint(path, state["fingerprint"], fingerprint(env_cfg.sim))
+    return state
+
+
+def load_policy_method(path: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """A policy file's name, experiment, deterministic policy and environment config, as
+    :func:`load_run` gives them for a run; checked against this scenario (:func:`check_policy`)."""
+    state = check_policy(path)
+    return _method(state["config"], state["actor"], path)
+
+
+def _method(raw: dict, actor_state: dict, source: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """The method of a saved config and actor: ``(name, experiment, policy, env_cfg)``."""
     env_cfg: EnvConfig = _typed(EnvConfig, raw["env"])
     model: ModelConfig = _typed(ModelConfig, raw["model"])
     name = raw["algo"]["name"]
@@ -96,9 +119,9 @@ def load_run(run_dir: Path, checkpoint: str = "best") -> tuple[str, str, torch.n
     finally:
         env.close()
     try:
-        actor.load_state_dict(state["actor"])
+        actor.load_state_dict(actor_state)
     except RuntimeError as exc:
-        raise CheckpointError(f"{run_dir}: the saved actor does not fit its config ({exc})") from None
+        raise CheckpointError(f"{source}: the saved actor does not fit its config ({exc})") from None
     return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], actor, env_cfg
 
 
@@ -270,13 +293,17 @@ def evaluate(
     jobs: int = 1,
     checkpoint: str = "best",
     controllers: list[tuple[str, object]] = (),
+    policies: list[Path] = (),
 ) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
     profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table
     and the figures (box plots; time-space diagram of the first seed per method).
     ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last".
-    ``controllers``: more ``(name, policy factory)`` methods (``mtfc_policy()``)."""
-    runs = _unique_names([load_run(d, checkpoint) for d in run_dirs], run_dirs)
+    ``controllers``: more ``(name, policy factory)`` methods (``mtfc_policy()``);
+    ``policies``: policy files (``policy.pt``), evaluated like runs (:func:`load_policy_method`)."""
+    sources = [*run_dirs, *policies]
+    loaded = [load_run(d, checkpoint) for d in run_dirs] + [load_policy_method(p) for p in policies]
+    runs = _unique_names(loaded, sources)
     base = _baseline_env(runs)
     trained = {r[1] for r in runs}
     methods = [(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
@@ -306,7 +333,7 @@ def evaluate(
     record = {
         "seeds": seeds,
         "runs": [str(d) for d in run_dirs],
-        "policies": [str(policy_file(d, checkpoint)) for d in run_dirs],
+        "policies": [str(policy_file(d, checkpoint)) for d in run_dirs] + [str(p) for p in policies],
         "faults": asdict(faults or FaultConfig()),
     }
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
@@ -361,6 +388,8 @@ def robustness(tables: dict[str, list[dict]], keys=("return", "awt", "tst")) -> 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.evaluate", description=__doc__)
     parser.add_argument("runs", nargs="*", type=Path, help="run folders or sweep folders")
+    parser.add_argument("--policy", nargs="+", type=Path, default=[], metavar="FILE",
+                        help="policy files (policy.pt), evaluated like runs, with or without them")  # fmt: skip
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--seeds", type=int, nargs="+", default=None, help=f"default {TEST_SEEDS}")
     parser.add_argument("--episodes", type=int, default=None, help="the first N test seeds")
@@ -392,6 +421,11 @@ def main(argv: list[str] | None = None) -> None:
     run_dirs = find_run_dirs(args.runs)
     if args.runs and not run_dirs:
         parser.error(f"no checkpoint.pt under {[str(p) for p in args.runs]}")
+    for path in args.policy:
+        try:
+            check_policy(path)  # a foreign, unsafe or mismatched file fails before SUMO starts
+        except CheckpointError as exc:
+            parser.error(f"--policy {path}: {exc}")
     try:
         fixed = [[float(v) for v in plan.split(",")] for plan in args.fixed]
     except ValueError:
@@ -401,7 +435,16 @@ def main(argv: list[str] | None = None) -> None:
         controllers.append(("mtfc_lanes", mtfc_policy(MtfcConfig(variant="lanes"))))
     if not profiles:
         entries = evaluate(
-            run_dirs, seeds, args.out, not args.per_run, fixed, None, args.jobs, args.checkpoint, controllers
+            run_dirs,
+            seeds,
+            args.out,
+            not args.per_run,
+            fixed,
+            None,
+            args.jobs,
+            args.checkpoint,
+            controllers,
+            args.policy,
         )
         print(markdown(entries))
         return
@@ -409,7 +452,16 @@ def main(argv: list[str] | None = None) -> None:
     for name, profile in profiles.items():
         folder = args.out / Path(name).stem
         tables[name] = evaluate(
-            run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs, args.checkpoint, controllers
+            run_dirs,
+            seeds,
+            folder,
+            not args.per_run,
+            fixed,
+            profile,
+            args.jobs,
+            args.checkpoint,
+            controllers,
+            args.policy,
         )
         print(f"## {name}\n\n{markdown(tables[name])}")
     text, rows = robustness(tables)

@@ -36,6 +36,7 @@ from dvs_rg.envs.setup import configure
 from dvs_rg.evaluate import COLUMNS, run_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
+from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.sim.session import SumoSession
 
 register_configs()
@@ -162,6 +163,8 @@ class Run:
                 "config": self.raw,
             },
         )
+        # the same actor for sharing: weights, the config that rebuilds it, the scenario's fingerprint
+        save_policy(self.out / POLICY, self.actor.state_dict(), self.raw, fingerprint(self.cfg.env.sim))
 
     def _collect(self, i: int):
         """One iteration's batch. A crashed or hung worker restarts the workers and the

@@ -1,0 +1,406 @@
+"""Replay one episode of a policy, a run or a baseline, interval by interval; watch it in sumo-gui.
+
+``python -m dvs_rg.replay POLICY_OR_RUN --seed S [--window-end T] [--gui] [--snapshot DIR] [--every K]``
+
+POLICY_OR_RUN is a policy file (``policy.pt``), a run folder (its ``policy.pt``, else its
+``best.pt`` or ``checkpoint.pt``), a ``best.pt``/``checkpoint.pt``, or one of the controllers
+that do not learn: ``no_vsl``, ``rule``, ``mtfc``, ``mtfc_lanes`` (on the default scenario).
+The episode on demand seed S runs through evaluation's environment and action path (shared
+limit, limit steps; the deterministic policy); one line per control interval gives its
+time, the posted limit of every controlled lane (m/s), the interval's reward and the
+running ``tts_system``, ``tst`` and ``npc``; the episode's metrics close the output.
+
+``--gui`` runs the episode in sumo-gui (through TraCI; libsumo cannot drive the GUI):
+lanes are coloured by their allowed speed (red at v_min, yellow, green at v_max; cyan: the
+road's own limit) and each controlled lane's posted limit is written beside the road; the
+window closes at the episode's end (``--delay MS`` slows each simulated second down).
+``--snapshot DIR`` runs the GUI headless under Xvfb and writes a PNG frame every K
+intervals (``--every``; frame k: the limits of interval k at its start, plus the final
+state) and ``replay.gif`` of the frames.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import os
+import select
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Iterator
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
+from tqdm import tqdm
+
+from dvs_rg.algorithms.baselines import no_control_policy
+from dvs_rg.algorithms.mtfc import MtfcConfig
+from dvs_rg.checkpoint import BEST, CheckpointError
+from dvs_rg.config import EnvConfig
+from dvs_rg.errors import ConfigError, SumoNotFoundError
+from dvs_rg.evaluate import COLUMNS, _env, load_policy_method, load_run, mtfc_policy, rule_policy
+from dvs_rg.policy import POLICY
+
+#: The controllers that do not learn, by name (their policy factories; None: no control).
+BASELINES = {
+    "no_vsl": lambda: None,
+    "rule": lambda: rule_policy,
+    "mtfc": lambda: mtfc_policy(),
+    "mtfc_lanes": lambda: mtfc_policy(MtfcConfig(variant="lanes")),
+}
+#: sumo-gui's first view, the one TraCI's ``gui`` domain addresses.
+VIEW = "View #0"
+#: The virtual screen of ``--snapshot`` and the sumo-gui window on it.
+SCREEN = (1280, 720)
+#: The running metrics of each interval's line.
+RUNNING = ("tts_system", "tst", "npc")
+XVFB_MISSING = "Xvfb is not installed: apt-get install xvfb"
+
+
+class ReplayError(RuntimeError):
+    """What the user asked for cannot be replayed (the message says why)."""
+
+
+def resolve(target: str) -> tuple[str, str, object, EnvConfig]:
+    """``(name, experiment, policy, env_cfg)`` of POLICY_OR_RUN (see the module's doc)."""
+    if target in BASELINES:
+        return target, target, BASELINES[target](), EnvConfig()
+    path = Path(target)
+    if path.is_dir():
+        if (path / POLICY).is_file():
+            return load_policy_method(path / POLICY)
+        if (path / BEST).is_file() or (path / "checkpoint.pt").is_file():
+            return load_run(path)
+        raise ReplayError(f"{target!r} is a folder without {POLICY}, {BEST} or checkpoint.pt")
+    if path.is_file():
+        if path.name in (BEST, "checkpoint.pt"):
+            return load_run(path.parent, "best" if path.name == BEST else "last")
+        return load_policy_method(path)
+    raise ReplayError(
+        f"POLICY_OR_RUN {target!r} is neither a policy file, a run folder nor one of {', '.join(BASELINES)}"
+    )
+
+
+def _line(start: int, end: int, lanes, limits, reward: float, metrics) -> str:
+    posted = " ".join(f"{lane}={v:5.2f}" for lane, v in zip(lanes, limits, strict=True))
+    running = "  ".join(f"{k} {float(metrics[k]):{'.3f' if k == 'tts_system' else '.0f'}}" for k in RUNNING)
+    return f"{start}-{end} s  limits (m/s) {posted}  reward {reward:.4f}  {running}"
+
+
+def _gui_settings(sim, road_speed: float) -> str:
+    """sumo-gui's view settings: lanes by allowed speed, the limit labels (POI types) shown."""
+    mid = 0.5 * (sim.v_min + sim.v_max)
+    entries = [("red", sim.v_min), ("yellow", mid), ("green", sim.v_max)]
+    if road_speed > sim.v_max:
+        entries.append(("cyan", road_speed))
+    colours = "\n".join(f'        <entry color="{c}" threshold="{v:.2f}"/>' for c, v in entries)
+    # laneEdgeMode 3 is sumo-gui's "by allowed speed (lanewise)" lane colouring
+    return f"""<viewsettings>
+  <scheme name="dvs-rg replay">
+    <background backgroundColor="white" showGrid="0"/>
+    <edges laneEdgeMode="3" laneShowBorders="1">
+      <colorScheme name="by allowed speed (lanewise)" interpolated="1">
+{colours}
+      </colorScheme>
+    </edges>
+    <vehicles vehicleMode="1" vehicleExaggeration="2">
+      <colorScheme name="uniform">
+        <entry color="0,0,160"/>
+      </colorScheme>
+    </vehicles>
+    <pois poiType_show="1" poiType_size="60" poiType_color="black" poiType_constantSize="1"/>
+  </scheme>
+</viewsettings>
+"""
+
+
+class _GuiView:
+    """The limit labels beside the road and the frames of ``--snapshot``."""
+
+    def __init__(self, traci, session, frames: Path | None, every: int) -> None:
+        self.traci = traci
+        self.session = session
+        self.frames = frames
+        self.every = every
+        self.written: list[Path] = []
+        sim, layout = session.config, session.layout
+        shapes = [traci.lane.getShape(lane) for lane in layout.lane_ids]
+        xs = [x for shape in shapes for x, _ in shape]
+        ys = [y for shape in shapes for _, y in shape]
+        x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+        # at zoom 100 the whole network fits the view: zoom in onto the state lanes
+        (bx0, _), (bx1, _) = traci.gui.getBoundary(VIEW)
+        wanted = 1.06 * (x1 - x0)
+        zoom = 100.0 * max((bx1 - bx0) / wanted, 1.0)
+        per_px = (bx1 - bx0) / SCREEN[0] * 100.0 / zoom  # metres per pixel, about
+        lanes = session.controlled_lanes
+        lx = [x for lane in lanes for x, _ in traci.lane.getShape(lane)]
+        x = 0.5 * (min(lx) + max(lx))
+        step = 20 * per_px
+        top = y1 + 30 * per_px
+        transparent = (0, 0, 0, 0)
+        for i, lane in enumerate(lanes):  # lane 0 (rightmost) lowest, as on the road
+            traci.poi.add(self._poi(lane), x, top + i * step, transparent, poiType=lane, layer=20)
+        self.clock = "dvs-rg-clock"
+        centre = 0.5 * (x0 + x1)
+        traci.poi.add(self.clock, centre, top + (len(lanes) + 1) * step, transparent, layer=20)
+        legend = f"lane colour = allowed speed: red {sim.v_min:.2f}, yellow, green {sim.v_max:.2f} m/s" + (
+            f", cyan {layout.road_speed_limit:.2f} m/s (the road's limit)"
+            if layout.road_speed_limit > sim.v_max
+            else ""
+        )
+        traci.poi.add("dvs-rg-legend", centre, y0 - 3 * step, transparent, poiType=legend, layer=20)
+        traci.gui.setZoom(VIEW, zoom)
+        traci.gui.setOffset(VIEW, centre, 0.5 * (y0 - 3 * step + top + (len(lanes) + 1) * step))
+        self.interval = 0
+
+    @staticmethod
+    def _poi(lane: str) -> str:
+        return f"dvs-rg-limit-{lane}"
+
+    def show(self, limits: np.ndarray) -> None:
+        """Label the limits of the interval about to run; request its frame when one is due."""
+        c = self.session.config
+        start = self.session.time
+        for lane, v in zip(self.session.controlled_lanes, limits, strict=True):
+            self.traci.poi.setType(self._poi(lane), f"{lane}: {float(v):.2f} m/s")
+        self.traci.poi.setType(self.clock, f"{start}-{start + c.control_interval} s")
+        if self.frames is not None and self.interval % self.every == 0:
+            self._screenshot(f"frame_{self.interval:04d}.png")  # written during the next step
+        self.interval += 1
+
+    def finish(self) -> None:
+        """The final state's frame: one more simulation step writes it (after the episode)."""
+        if self.frames is None:
+            return
+        self.traci.poi.setType(self.clock, f"{self.session.time} s (end)")
+        self._screenshot(f"frame_{self.interval:04d}.png")
+        self.traci.simulationStep()
+
+    def _screenshot(self, name: str) -> None:
+        path = self.frames / name
+        self.traci.gui.screenshot(VIEW, str(path))
+        self.written.append(path)
+
+
+@contextlib.contextmanager
+def virtual_display() -> Iterator[str]:
+    """An Xvfb display for the duration; DISPLAY points at it. Killed at the end, on errors too."""
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        raise ReplayError(f"--snapshot needs a virtual display: {XVFB_MISSING}")
+    read, write = os.pipe()
+    width, height = SCREEN
+    proc = subprocess.Popen(
+        [xvfb, "-displayfd", str(write), "-screen", "0", f"{width}x{height}x24", "-nolisten", "tcp"],
+        pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    os.close(write)
+    old = os.environ.get("DISPLAY")
+    try:
+        number = b""
+        while not number.endswith(b"\n"):  # Xvfb picks a free display and writes its number
+            ready, _, _ = select.select([read], [], [], 15.0)
+            chunk = os.read(read, 16) if ready else b""
+            if not chunk:
+                proc.kill()
+                err = proc.communicate()[1].decode(errors="replace").strip()
+                raise ReplayError(
+                    f"Xvfb did not start: {err.splitlines()[-1] if err else 'no display number'}"
+                )
+            number += chunk
+        display = f":{int(number)}"
+        os.environ["DISPLAY"] = display
+        yield display
+    finally:
+        os.close(read)
+        if old is None:
+            os.environ.pop("DISPLAY", None)
+        else:
+            os.environ["DISPLAY"] = old
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+def write_gif(frames: list[Path], target: Path, ms_per_frame: int = 500) -> Path | None:
+    """An animated GIF of the PNG ``frames`` (None without Pillow or frames)."""
+    try:
+        from PIL import Image
+    except ImportError:
+        return None
+    images = [Image.open(p).convert("RGB") for p in frames if p.is_file() and p.stat().st_size]
+    if not images:
+        return None
+    palette = [im.quantize(colors=128) for im in images]
+    palette[0].save(target, save_all=True, append_images=palette[1:], duration=ms_per_frame, loop=0)
+    return target
+
+
+def replay(
+    method: tuple[str, str, object, EnvConfig],
+    seed: int,
+    window_end: int | None = None,
+    gui: bool = False,
+    snapshot: Path | None = None,
+    every: int = 1,
+    delay: int = 0,
+    progress: bool = True,
+) -> dict:
+    """One episode of ``method`` (:func:`resolve`) on demand ``seed``; prints a line per
+    interval. Returns ``{"rows": [...], "metrics": {...}, "frames": [...], "gif": path}``."""
+    name, experiment, policy, env_cfg = method
+    sim = env_cfg.sim if window_end is None else replace(env_cfg.sim, window_end=window_end)
+    env_cfg = replace(env_cfg, sim=sim)
+    if every < 1:
+        raise ConfigError(f"--every={every} is not allowed: a number of intervals >= 1")
+    with contextlib.ExitStack() as stack:  # closed in reverse: SUMO, then Xvfb, on errors too
+        if snapshot is not None:
+            snapshot = Path(snapshot)
+            snapshot.mkdir(parents=True, exist_ok=True)
+            stack.enter_context(virtual_display())
+            gui = True
+        elif gui and not os.environ.get("DISPLAY"):
+            raise ReplayError(
+                "--gui needs a display (DISPLAY is not set): use --snapshot DIR to run it under Xvfb"
+            )
+        env = _env(env_cfg, [seed])
+        stack.callback(env.close, raise_if_closed=False)
+        session = env.base_env.session
+        view: _GuiView | None = None
+        if gui:
+            folder = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="dvs-rg-gui-")))
+            settings = folder / "view.xml"
+            settings.write_text(_gui_settings(sim, session.layout.road_speed_limit))
+            session.gui = True
+            width, height = SCREEN
+            session.gui_args = ["--gui-settings-file", str(settings), "--start", "--quit-on-end",
+                                "--window-size", f"{width},{height}", "--window-pos", "0,0",
+                                "--delay", str(delay)]  # fmt: skip
+        posted: list[np.ndarray] = []
+        advance = session.advance
+
+        def post(limits: np.ndarray):  # the limits as SUMO gets them, after every action transform
+            posted.append(np.asarray(limits, dtype=float))
+            if view is not None:
+                view.show(limits)
+            return advance(limits)
+
+        session.advance = post
+        if policy is None:
+            policy = no_control_policy(env)
+        elif not isinstance(policy, torch.nn.Module):
+            policy = policy(env)
+        lanes = session.controlled_lanes
+        tqdm.write(
+            f"replay {name} ({experiment}) on scenario {sim.scenario!r}, demand seed {seed}: "
+            f"{sim.window_begin}-{sim.window_end} s, {sim.steps_per_episode} intervals of "
+            f"{sim.control_interval} s; limits on {', '.join(lanes)}" + (" in sumo-gui" if gui else "")
+        )
+        rows = []
+        total = 0.0
+        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+            if gui:
+                with contextlib.redirect_stdout(io.StringIO()):  # TraCI's "Retrying" while sumo-gui loads
+                    td = env.reset()
+                view = _GuiView(session._lib, session, snapshot, every)
+            else:
+                td = env.reset()
+            bar = tqdm(
+                total=sim.steps_per_episode, desc=name, unit="interval", disable=not progress, leave=False
+            )
+            stack.callback(bar.close)
+            for _ in range(sim.steps_per_episode):
+                start = session.time
+                td = env.step(policy(td))
+                nxt = td["next"]
+                reward = float(nxt["reward"])
+                total += reward
+                metrics = {k: float(v) for k, v in nxt["metrics"].items()}
+                row = {"start": start, "end": session.time, "limits": posted[-1].tolist(), "reward": reward,
+                       **{k: metrics[k] for k in RUNNING}}  # fmt: skip
+                rows.append(row)
+                tqdm.write(_line(start, session.time, lanes, posted[-1], reward, metrics))
+                bar.update()
+                if bool(nxt["done"]):
+                    break
+                td = step_mdp(td)
+            final = {k: metrics[k] for k in COLUMNS if k != "return"}
+            final["return"] = total
+            if view is not None:
+                view.finish()
+        env.close(raise_if_closed=False)  # waits for sumo-gui to quit: the frames are complete then
+        result = {"rows": rows, "metrics": final, "frames": [], "gif": None}
+        if snapshot is not None:
+            result["frames"] = [p for p in view.written if p.is_file() and p.stat().st_size]
+            result["gif"] = write_gif(result["frames"], snapshot / "replay.gif")
+        tqdm.write(
+            "episode: "
+            + "  ".join(f"{k} {v:.4f}" if k == "return" else f"{k} {v:.2f}" for k, v in final.items())
+        )
+        if snapshot is not None:
+            gif = f" and {result['gif']}" if result["gif"] else " (no GIF: Pillow is not installed)"
+            tqdm.write(f"wrote {len(result['frames'])} frames to {snapshot}{gif}")
+        return result
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(
+        prog="python -m dvs_rg.replay",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("target", metavar="POLICY_OR_RUN",
+                        help=f"a policy.pt, a run folder, best.pt, checkpoint.pt or {', '.join(BASELINES)}")  # fmt: skip
+    parser.add_argument("--seed", type=int, required=True, help="the demand seed of the episode")
+    parser.add_argument("--window-end", type=int, default=None, metavar="T",
+                        help="end the episode at T s (default: the config's window end)")  # fmt: skip
+    parser.add_argument("--gui", action="store_true", help="watch the episode in sumo-gui")
+    parser.add_argument("--snapshot", type=Path, default=None, metavar="DIR",
+                        help="run sumo-gui headless under Xvfb; PNG frames and replay.gif into DIR")  # fmt: skip
+    parser.add_argument(
+        "--every", type=int, default=1, metavar="K", help="a frame every K intervals (default 1)"
+    )
+    parser.add_argument("--delay", type=int, default=0, metavar="MS",
+                        help="sumo-gui's delay per simulated second in ms (default 0)")  # fmt: skip
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if not 0 <= args.seed < 2**31:
+        parser.error(f"--seed={args.seed} is not allowed: a demand seed in [0, 2**31)")
+    if args.every < 1:
+        parser.error(f"--every={args.every} is not allowed: a number of intervals >= 1")
+    if args.delay < 0:
+        parser.error(f"--delay={args.delay} is not allowed: milliseconds >= 0")
+    try:
+        method = resolve(args.target)
+    except (ReplayError, CheckpointError, ConfigError) as exc:
+        parser.error(str(exc))
+    if args.window_end is not None:
+        try:
+            replace(method[3].sim, window_end=args.window_end)  # checked before SUMO starts
+        except ConfigError as exc:
+            parser.error(f"--window-end={args.window_end}: {exc}")
+    try:
+        return replay(method, args.seed, args.window_end, args.gui, args.snapshot, args.every, args.delay,
+                      not args.no_progress)  # fmt: skip
+    except (ReplayError, ConfigError, SumoNotFoundError) as exc:
+        parser.error(str(exc))
+    except Exception as exc:  # a SUMO or TraCI failure mid-episode: one line, not a traceback
+        if os.environ.get("DVS_RG_DEBUG"):
+            raise
+        print(f"error: the replay failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
