@@ -101,24 +101,22 @@ def time_space(speeds: dict[str, np.ndarray], lane_ids: list[str], interval: int
 
 
 def headroom_figure(rows: list[dict], path: Path) -> Path:
-    """Headroom per scenario: the change against No-VSL (95 % CI) of each kind's fitted
-    controller, ``tts_system`` for the efficiency search and NPC for the safety search."""
+    """Headroom per scenario: each kind's best change against No-VSL (95 % CI) on the test
+    seeds, in ``tts_system`` (left) and in NPC (right), over the rows of either search."""
     plt = _pyplot()
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
     kinds = list(dict.fromkeys(r["kind"] for r in rows))
-    panels = (("efficiency", "tts_system_change_pct", "ci_low_pct", "ci_high_pct", "tts_system change (%)"),
-              ("safety", "npc_change_pct", "npc_ci_low_pct", "npc_ci_high_pct", "NPC change (%)"))  # fmt: skip
-    fig, axes = plt.subplots(
-        1, 2, figsize=(9, 1.2 + 0.55 * len(scenarios) * max(1, len(kinds)) / 2), sharey=True
-    )
+    panels = (("tts_system_change_pct", "ci_low_pct", "ci_high_pct", "tts_system change (%)"),
+              ("npc_change_pct", "npc_ci_low_pct", "npc_ci_high_pct", "NPC change (%)"))  # fmt: skip
+    fig, axes = plt.subplots(1, 2, figsize=(10, 1.6 + 0.3 * len(scenarios) * max(1, len(kinds))), sharey=True)
     colours = plt.get_cmap("tab10")
     height = 0.8 / max(1, len(kinds))
-    for ax, (objective, key, lo, hi, label) in zip(axes, panels, strict=True):
+    handles: dict = {}
+    for ax, (key, lo, hi, label) in zip(axes, panels, strict=True):
         for k, kind in enumerate(kinds):
             ys, xs, err = [], [], [[], []]
             for i, scenario in enumerate(scenarios):
-                group = [r for r in rows if r["scenario"] == scenario and r["kind"] == kind
-                         and r["objective"] == objective]  # fmt: skip
+                group = [r for r in rows if r["scenario"] == scenario and r["kind"] == kind]
                 if not group:
                     continue
                 best = min(group, key=lambda r: r[key])
@@ -127,18 +125,18 @@ def headroom_figure(rows: list[dict], path: Path) -> Path:
                 err[0].append(0.0 if best[lo] is None else best[key] - best[lo])
                 err[1].append(0.0 if best[hi] is None else best[hi] - best[key])
             if xs:
-                ax.errorbar(xs, ys, xerr=err, fmt="o", color=colours(k), label=kind, capsize=3)
+                handles[kind] = ax.errorbar(
+                    xs, ys, xerr=err, fmt="o", color=colours(k), label=kind, capsize=3
+                )
         ax.axvline(0.0, color="black", lw=0.8)
         ax.set_xlabel(label)
-        ax.set_title(f"{objective} search")
         ax.grid(alpha=0.3, axis="x")
     axes[0].set_yticks(range(len(scenarios)), scenarios)
     axes[0].invert_yaxis()
-    handles = {label: h for ax in axes for h, label in zip(*ax.get_legend_handles_labels(), strict=True)}
+    fig.suptitle("best of each kind against No-VSL on the test seeds (95 % CI)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     if handles:
         fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=len(handles), fontsize=8)
-        fig.tight_layout(rect=(0, 0.08, 1, 1))
-    fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
     return path
