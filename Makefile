@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench learning reproduce robustness scenario clean
+.PHONY: install train test lint bench learning reproduce robustness scenario headroom clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -56,6 +56,23 @@ robustness: $(STAMP)
 	$(PY) -m dvs_rg.evaluate $(wildcard runs/reproduction/rg_seed*) $(wildcard runs/reproduction/ppo_seed*) \
 		--out benchmarks/results/robustness \
 		--faults none dropout10 dropout30 frozen --jobs 2
+
+# The headroom study: what a controller that does not learn can gain on each scenario preset
+# (python -m dvs_rg.headroom; benchmarks/results/headroom/). Episodes and Optuna studies are
+# kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~2.5 h on
+# 2 cores). These are the commands, in the order, that made the committed results.
+HEADROOM := benchmarks/results/headroom
+HEADROOM_RUN := --out $(HEADROOM) --jobs 2 --val-seeds 10001 10002 10003 10004 10005 10006
+HEADROOM_SCREEN := $(HEADROOM_RUN) --objectives efficiency --kinds fixed feedback per_seed \
+	--fixed 16 --feedback 8 --per-seed-seeds 2 --per-seed-evals 8
+headroom: $(STAMP)
+	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN)
+	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives efficiency --kinds piecewise feedback \
+		--piecewise 12 --feedback 16
+	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives safety --kinds fixed feedback --fixed 16 --feedback 8
+	$(PY) -m dvs_rg.headroom lanedrop_eidm merge_eidm $(HEADROOM_SCREEN)
+	$(PY) -m dvs_rg.headroom paper $(HEADROOM_SCREEN) --kinds fixed
+	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

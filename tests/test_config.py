@@ -23,7 +23,21 @@ EXPERIMENTS = {
     "td3lvsl": ("density", False, "td3"),
     "no_vsl": (None, False, "no_vsl"),
     "rule": (None, False, "rule"),
+    "mtfc": (None, False, "mtfc"),
+    "mtfc_lanes": (None, False, "mtfc"),
+    "mtfc_lanedrop": (None, False, "mtfc"),
 }
+
+
+def test_every_experiment_file_is_listed():
+    files = {p.stem for p in (Path(CONF) / "experiment").glob("*.yaml")}
+    assert files == set(EXPERIMENTS)
+
+
+def test_the_tuned_mtfc_runs_on_the_lane_drop():
+    cfg = to_dataclass(_compose(["+experiment=mtfc_lanedrop"]))
+    assert cfg.env.sim.scenario == "lanedrop" and cfg.mtfc.variant == "lanes"
+    assert cfg.mtfc.occupancy_target == pytest.approx(0.1417)
 
 
 def _compose(overrides: list[str]):
