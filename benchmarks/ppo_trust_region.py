@@ -1,0 +1,92 @@
+"""How fast the PPO defaults reach the trust region on one synthetic batch (no SUMO steps).
+
+One iteration's batch (2 workers × 80 decisions) of random lane readings is collected from
+a fresh DVS-RG policy (the default model), with a clear advantage: +1 where the sampled
+mean limit is below the batch's median, −1 elsewhere. The update then runs as
+``dvs_rg.algorithms.ppo.PPO.update`` does (epochs of shuffled minibatches, the clipped +
+KL loss, per-group gradient clipping, Adam at the full learning rate), and after every
+gradient step the analytic KL(π_old ‖ π) and the clip fraction are measured on the whole
+batch. Printed per setting: the gradient step at which the KL passes the target (0.01) and
+ten times it, and the KL and clip fraction at a few steps.
+
+``python -m benchmarks.ppo_trust_region``
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict
+
+from benchmarks.common import write_result
+from dvs_rg.algorithms.ppo import PPO, build_actor_critic
+from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.envs.merge_env import lane_adjacency, make_env
+from dvs_rg.sim.config import SimConfig
+
+SETTINGS = {"defaults (30 epochs of 20)": (30, 20), "previous (10 epochs of 40)": (10, 40),
+            "10 epochs of 80": (10, 80), "4 epochs of 40": (4, 40)}  # fmt: skip
+STEPS = (1, 5, 10, 20, 50, 100, 240)
+
+
+def batch_of(actor, n: int, lanes: int, generator: torch.Generator) -> TensorDict:
+    nodes = torch.rand(n, lanes, 2, generator=generator)
+    td = TensorDict({"lane_nodes": nodes}, [n])
+    with torch.no_grad():
+        td = actor(td)
+    mean = td["action"].mean(-1, keepdim=True)
+    td["advantage"] = torch.where(mean < mean.median(), 1.0, -1.0)
+    td["value_target"] = torch.zeros(n, 1)
+    return td
+
+
+def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
+    torch.manual_seed(seed)
+    sim = SimConfig()
+    env = make_env(sim, demand_seeds=[0])
+    actor, critic = build_actor_critic(ModelConfig(), env, lane_adjacency(sim))
+    config = AlgoConfig(epochs=epochs, minibatch_size=minibatch)
+    ppo = PPO.build(actor, critic, config)
+    generator = torch.Generator().manual_seed(seed)
+    batch = batch_of(actor, 2 * sim.steps_per_episode, env.base_env.layout.num_lanes, generator)
+    trace = []
+    for _ in range(epochs):
+        order = torch.randperm(batch.shape[0], generator=generator)
+        for start in range(0, batch.shape[0], minibatch):
+            out = ppo.loss(batch[order[start : start + minibatch]])
+            total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+            ppo.optimizer.zero_grad()
+            total.backward()
+            for group in ppo.optimizer.param_groups:
+                torch.nn.utils.clip_grad_norm_(group["params"], config.max_grad_norm)
+            ppo.optimizer.step()
+            with torch.no_grad():
+                full = ppo.loss(batch)
+            trace.append((float(full["kl"]), float(full["clip_fraction"])))
+    env.close()
+    first = {f"step_kl_over_{m}x": next((i + 1 for i, (kl, _) in enumerate(trace) if kl > m * config.kl_target), None)
+             for m in (1, 10)}  # fmt: skip
+    at = {
+        f"step{s}": {"kl": trace[s - 1][0], "clip_fraction": trace[s - 1][1]}
+        for s in STEPS
+        if s <= len(trace)
+    }
+    return {
+        "gradient_steps": len(trace),
+        **first,
+        **at,
+        "final": {"kl": trace[-1][0], "clip_fraction": trace[-1][1]},
+    }
+
+
+def main() -> None:
+    figures = {name: measure(*setting) for name, setting in SETTINGS.items()}
+    for name, f in figures.items():
+        steps = ", ".join(f"{k[4:]}: KL {v['kl']:.3f} / clip {v['clip_fraction']:.2f}" for k, v in f.items()
+                          if k.startswith("step") and isinstance(v, dict))  # fmt: skip
+        print(f"{name}: {f['gradient_steps']} steps; KL > target at step {f['step_kl_over_1x']}, "
+              f"> 10x target at step {f['step_kl_over_10x']}; {steps}")  # fmt: skip
+    write_result("ppo_trust_region", figures)
+
+
+if __name__ == "__main__":
+    main()
