@@ -79,3 +79,10 @@ def test_missing_sumo_binary_names_the_package(monkeypatch):
 def test_defaults_are_valid():
     config = SimConfig()
     assert config.steps_per_episode == 80
+
+
+def test_an_unknown_simulation_key_is_a_config_error_naming_it():
+    with pytest.raises(
+        ConfigError, match=r"unknown simulation parameter 'vmax': allowed keys are \[.*'v_max'"
+    ):
+        SimConfig(vmax=30)

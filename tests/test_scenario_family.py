@@ -120,6 +120,12 @@ def test_scenario_cli_builds_a_preset(tmp_path, capsys):
     assert main(["build", "--preset", "lanedrop_eidm", "--seed", "1", "--out", str(tmp_path)]) == 0
     routes = (tmp_path / "lanedrop.rou.xml").read_text()
     assert 'carFollowModel="EIDM"' in routes and (tmp_path / "lanedrop.net.xml").stat().st_size > 0
+    import os
+
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in ("lanedrop.rou.xml", "lanedrop.net.xml", "lanedrop.sumocfg"):  # as open() would make them
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
     with pytest.raises(SystemExit):
         main(["build", "--preset", "ring", "--out", str(tmp_path)])
     assert "known presets are" in capsys.readouterr().err

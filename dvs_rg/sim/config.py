@@ -149,6 +149,22 @@ class SimConfig:
         return (self.window_end - self.window_begin) // self.control_interval
 
 
+_dataclass_init = SimConfig.__init__
+
+
+def _checked_init(self: SimConfig, *args: object, **values: object) -> None:
+    allowed = sorted(f.name for f in fields(SimConfig))
+    for key in values:
+        if key not in allowed:
+            raise ConfigError(f"unknown simulation parameter {key!r}: allowed keys are {allowed}")
+    _dataclass_init(self, *args, **values)
+
+
+_checked_init.__doc__ = _dataclass_init.__doc__
+#: ``SimConfig(vmax=30)`` names the unknown key (a ConfigError) rather than a bare TypeError.
+SimConfig.__init__ = _checked_init  # type: ignore[method-assign]
+
+
 def sim_config(**values: object) -> SimConfig:
     """A :class:`SimConfig` from keyword values; an unknown key is named with the allowed ones."""
     allowed = sorted(f.name for f in fields(SimConfig))
