@@ -70,9 +70,10 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives efficiency --kinds piecewise feedback \
 		--piecewise 12 --feedback 16
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives safety --kinds fixed feedback --fixed 16 --feedback 8
-	$(PY) -m dvs_rg.headroom lanedrop_eidm merge_eidm $(HEADROOM_SCREEN)
+	$(PY) -m dvs_rg.headroom lanedrop_eidm $(HEADROOM_SCREEN)
 	$(PY) -m dvs_rg.headroom paper $(HEADROOM_SCREEN) --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
+	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge
