@@ -122,11 +122,14 @@ def headroom_figure(rows: list[dict], path: Path) -> Path:
                 best = min(group, key=lambda r: r[key])
                 ys.append(i + (k - (len(kinds) - 1) / 2) * height)
                 xs.append(best[key])
-                err[0].append(0.0 if best[lo] is None else best[key] - best[lo])
-                err[1].append(0.0 if best[hi] is None else best[hi] - best[key])
+                bound = kind == "per_seed" or best[lo] is None  # a few seeds: no interval drawn
+                err[0].append(0.0 if bound else best[key] - best[lo])
+                err[1].append(0.0 if bound else best[hi] - best[key])
             if xs:
-                handles[kind] = ax.errorbar(
-                    xs, ys, xerr=err, fmt="o", color=colours(k), label=kind, capsize=3
+                name = "per seed (best found, no CI)" if kind == "per_seed" else kind
+                marker = "x" if kind == "per_seed" else "o"
+                handles[name] = ax.errorbar(
+                    xs, ys, xerr=err, fmt=marker, color=colours(k), label=name, capsize=3
                 )
         ax.axvline(0.0, color="black", lw=0.8)
         ax.set_xlabel(label)
