@@ -46,6 +46,24 @@ CONFIG: dict[str, type | tuple[type, ...]] = {
 }
 
 
+def safe_load(path: Path, what: str = "checkpoint") -> Any:
+    """``torch.load`` of tensors and plain data only; an unsafe, truncated or corrupt file is a
+    :class:`CheckpointError` (``what`` names the kind of file in the message)."""
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        if "weights_only" in str(exc) or "Weights only" in str(exc):
+            found = [line for line in str(exc).splitlines() if "GLOBAL" in line or "Unsupported" in line]
+            raise CheckpointError(
+                f"{path} was refused: it holds objects other than tensors and plain data, which "
+                "could run code when loaded (dvs-rg loads with torch.load(weights_only=True))"
+                + (f": {found[0].strip()}" if found else "")
+            ) from None
+        raise CheckpointError(f"{path} is not a readable {what} (truncated or corrupt): {exc}") from None
+    except (EOFError, RuntimeError, zipfile.BadZipFile, ValueError) as exc:
+        raise CheckpointError(f"{path} is not a readable {what} (truncated or corrupt): {exc}") from None
+
+
 def load_checkpoint(path: Path, resume: bool = False) -> dict[str, Any]:
     """Read a checkpoint; a missing, truncated, foreign or unsafe file gets a clear error.
 
@@ -60,19 +78,7 @@ def load_checkpoint(path: Path, resume: bool = False) -> dict[str, Any]:
         raise CheckpointError(
             f"resume={str(path)!r}: no checkpoint there (a run folder or its checkpoint.pt)"
         )
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as exc:
-        if "weights_only" in str(exc) or "Weights only" in str(exc):
-            found = [line for line in str(exc).splitlines() if "GLOBAL" in line or "Unsupported" in line]
-            raise CheckpointError(
-                f"{path} was refused: it holds objects other than tensors and plain data, which "
-                "could run code when loaded (dvs-rg loads with torch.load(weights_only=True))"
-                + (f": {found[0].strip()}" if found else "")
-            ) from None
-        raise CheckpointError(f"{path} is not a readable checkpoint (truncated or corrupt): {exc}") from None
-    except (EOFError, RuntimeError, zipfile.BadZipFile, ValueError) as exc:
-        raise CheckpointError(f"{path} is not a readable checkpoint (truncated or corrupt): {exc}") from None
+    state = safe_load(path, "checkpoint")
     if not isinstance(state, dict) or state.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a dvs-rg checkpoint (no format tag {FORMAT!r})")
     if state.get("version") != VERSION:

@@ -18,8 +18,6 @@ read with ``torch.load(weights_only=True)``, so a crafted pickle is refused befo
 
 from __future__ import annotations
 
-import pickle
-import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +25,7 @@ import torch
 
 from dvs_rg.algorithms.registry import CONTROLLERS
 from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
-from dvs_rg.checkpoint import CheckpointError, _require
+from dvs_rg.checkpoint import CheckpointError, _require, safe_load
 from dvs_rg.files import atomic_path
 from dvs_rg.scenario.network import network_hash
 from dvs_rg.sim.config import SimConfig
@@ -109,19 +107,7 @@ def load_policy(path: Path) -> dict[str, Any]:
         path = path / POLICY
     if not path.is_file():
         raise CheckpointError(f"{path}: no policy file there (a {POLICY} or a run folder holding one)")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as exc:
-        if "weights_only" in str(exc) or "Weights only" in str(exc):
-            found = [line for line in str(exc).splitlines() if "GLOBAL" in line or "Unsupported" in line]
-            raise CheckpointError(
-                f"{path} was refused: it holds objects other than tensors and plain data, which "
-                "could run code when loaded (dvs-rg loads with torch.load(weights_only=True))"
-                + (f": {found[0].strip()}" if found else "")
-            ) from None
-        raise CheckpointError(f"{path} is not a readable policy file (truncated or corrupt): {exc}") from None
-    except (EOFError, RuntimeError, zipfile.BadZipFile, ValueError) as exc:
-        raise CheckpointError(f"{path} is not a readable policy file (truncated or corrupt): {exc}") from None
+    state = safe_load(path, "policy file")
     if not isinstance(state, dict) or state.get("format") != FORMAT:
         tag = state.get("format") if isinstance(state, dict) else None
         hint = (
