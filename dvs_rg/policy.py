@@ -24,8 +24,8 @@ from typing import Any
 import torch
 
 from dvs_rg.algorithms.registry import CONTROLLERS
+from dvs_rg.checkpoint import CONFIG, CheckpointError, _require, safe_load
 from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
-from dvs_rg.checkpoint import CheckpointError, _require, safe_load
 from dvs_rg.files import atomic_path
 from dvs_rg.scenario.network import network_hash
 from dvs_rg.sim.config import SimConfig
@@ -37,13 +37,6 @@ VERSION = 1
 POLICY = "policy.pt"
 
 REQUIRED: dict[str, type | tuple[type, ...]] = {"actor": dict, "config": dict, "fingerprint": dict}
-CONFIG: dict[str, type | tuple[type, ...]] = {
-    "env": dict,
-    "model": dict,
-    "algo": dict,
-    "experiment": str,
-    "seed": int,
-}
 FINGERPRINT: dict[str, type | tuple[type, ...]] = {
     "scenario": str,
     "network_hash": str,
