@@ -424,6 +424,9 @@ class Study:
         rows: list[dict] = json.loads(rows_file.read_text()) if rows_file.exists() else []
 
         def keep(new: list[dict]) -> None:  # a part's rows replace that part's earlier rows
+            before = {_row_id(r): r for r in rows}
+            for r in new:  # wall time adds up over the invocations that ran the part
+                r["wall_s"] = round(r["wall_s"] + before.get(_row_id(r), {}).get("wall_s", 0.0), 1)
             ids = {_row_id(r) for r in new}
             rows[:] = [r for r in rows if _row_id(r) not in ids] + new
             atomic_write_text(rows_file, json.dumps(rows, indent=1))

@@ -101,6 +101,8 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     drop = [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
     assert [{k: v for k, v in r.items() if k != "wall_s"} for r in again.run()] == drop
     assert again.episodes.computed == 0  # every episode and every trial came from disk
+    stored = json.loads((tmp_path / "short" / "rows.json").read_text())
+    assert all(r["wall_s"] >= first_r["wall_s"] for r, first_r in zip(stored, rows, strict=True))  # summed
     summary = write_summary(tmp_path)
     assert json.loads((tmp_path / "summary.json").read_text()) == summary and len(summary) == len(rows)
     text = (tmp_path / "summary.md").read_text()
