@@ -433,36 +433,17 @@ def main(argv: list[str] | None = None) -> None:
     controllers = [("mtfc", mtfc_policy())] if args.mtfc else []
     if args.mtfc_lanes:
         controllers.append(("mtfc_lanes", mtfc_policy(MtfcConfig(variant="lanes"))))
+
+    def table_for(folder: Path, profile: FaultConfig | None) -> list[dict]:
+        return evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs,
+                        args.checkpoint, controllers, args.policy)  # fmt: skip
+
     if not profiles:
-        entries = evaluate(
-            run_dirs,
-            seeds,
-            args.out,
-            not args.per_run,
-            fixed,
-            None,
-            args.jobs,
-            args.checkpoint,
-            controllers,
-            args.policy,
-        )
-        print(markdown(entries))
+        print(markdown(table_for(args.out, None)))
         return
     tables = {}
     for name, profile in profiles.items():
-        folder = args.out / Path(name).stem
-        tables[name] = evaluate(
-            run_dirs,
-            seeds,
-            folder,
-            not args.per_run,
-            fixed,
-            profile,
-            args.jobs,
-            args.checkpoint,
-            controllers,
-            args.policy,
-        )
+        tables[name] = table_for(args.out / Path(name).stem, profile)
         print(f"## {name}\n\n{markdown(tables[name])}")
     text, rows = robustness(tables)
     atomic_write_text(args.out / "robustness.md", text)

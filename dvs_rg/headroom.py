@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import math
 import multiprocessing
 import time
 import warnings
@@ -46,7 +45,7 @@ from tensordict import TensorDictBase
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError, check
 from dvs_rg.files import atomic_write_text
-from dvs_rg.paired import t95
+from dvs_rg.paired import ci_half_width
 from dvs_rg.sim.config import SimConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "conf" / "scenario"
@@ -101,11 +100,11 @@ def describe(factory) -> str:
 
 # -- episodes: a pool of SUMO processes and a cache on disk ------------------------------------
 def _episode(task: tuple) -> dict:
-    from dvs_rg.evaluate import run_episodes
+    """One episode's row (evaluate's picklable unit of work, without faults or speeds)."""
+    from dvs_rg.evaluate import _episode as evaluate_episode
 
     factory, env_cfg, seed = task
-    policy = None if factory is None else factory
-    return run_episodes(policy, env_cfg, [seed])[0]
+    return evaluate_episode((factory, env_cfg, seed, None))[0]
 
 
 class Episodes:
@@ -169,7 +168,7 @@ def paired_change(
     mean = float(diffs.mean())
     if len(diffs) < 2:
         return 100 * mean / scale, None, None
-    half = t95(len(diffs) - 1) * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
+    half = ci_half_width(diffs)
     return 100 * mean / scale, 100 * (mean - half) / scale, 100 * (mean + half) / scale
 
 

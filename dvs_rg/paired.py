@@ -31,6 +31,13 @@ def t95(df: int) -> float:
     return float(t.ppf(0.975, df))
 
 
+def ci_half_width(diffs: np.ndarray) -> float:
+    """Half-width of the 95 % Student-t interval of the mean of ``diffs`` (NaN for one value)."""
+    if len(diffs) < 2:
+        return math.nan
+    return t95(len(diffs) - 1) * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
+
+
 def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str = "no_vsl") -> list[dict]:
     """One entry per method other than ``baseline``: for each metric, ``{m}_diff`` (mean of
     method − baseline), ``{m}_lo``/``{m}_hi`` (95 % CI), ``{m}_diff_%`` (against the
@@ -48,11 +55,7 @@ def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str
         for m in metrics:
             diffs = np.array([np.mean([r[m] for r in group]) - base[s][m] for s, group in seeds.items()])
             mean = float(diffs.mean())
-            half = (
-                t95(len(diffs) - 1) * float(diffs.std(ddof=1)) / math.sqrt(len(diffs))
-                if len(diffs) > 1
-                else math.nan
-            )
+            half = ci_half_width(diffs)
             scale = abs(float(np.mean([base[s][m] for s in seeds])))
             sign = 1.0 if m in HIGHER_IS_BETTER else -1.0
             entry[f"{m}_diff"] = mean

@@ -167,8 +167,4 @@ SimConfig.__init__ = _checked_init  # type: ignore[method-assign]
 
 def sim_config(**values: object) -> SimConfig:
     """A :class:`SimConfig` from keyword values; an unknown key is named with the allowed ones."""
-    allowed = sorted(f.name for f in fields(SimConfig))
-    for key in values:
-        if key not in allowed:
-            raise ConfigError(f"unknown simulation parameter {key!r}: allowed keys are {allowed}")
     return SimConfig(**values)

@@ -324,16 +324,15 @@ class SumoSession:
                 record = self._tracked.get(v)
                 if record is not None:
                     record[1] = lib.vehicle.getTimeLoss(v)
-        for v in sim.getArrivedIDList():
+        arrived = sim.getArrivedIDList()
+        for v in arrived:
             record = self._tracked.pop(v, None)
             if record is not None:
                 self.metrics.add_delay(record[1], record[0])
             self._lengths.pop(v, None)
             self._min_gaps.pop(v, None)
         self.metrics.teleports += sim.getStartingTeleportNumber()
-        self.metrics.add_system(
-            lib.vehicle.getIDCount() + len(sim.getPendingVehicles()), sim.getArrivedNumber()
-        )
+        self.metrics.add_system(lib.vehicle.getIDCount() + len(sim.getPendingVehicles()), len(arrived))
         self.metrics.add_second(halting, conflicts, len(departed), entered)
 
     def _end_episode(self) -> None:
