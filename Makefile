@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench learning reproduce robustness scenario headroom clean
+.PHONY: install train test lint bench learning reproduce robustness scenario headroom congested clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -74,6 +74,13 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom paper $(HEADROOM_SCREEN) --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
+
+# DVS-RG, DVS-PPO and DVS-TD3 on the congested preset (lanedrop_eidm), 3 training seeds of
+# 100 episodes each (~11 min a run on 2 cores; finished runs are skipped), then all of them,
+# No-VSL, DVS-Rule, lane MTFC and the fitted open-loop plan on 24 test seeds, paired
+# against No-VSL: benchmarks/results/congested/ and policies/lanedrop_eidm/.
+congested: $(STAMP)
+	$(PY) -m benchmarks.congested
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

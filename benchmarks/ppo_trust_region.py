@@ -7,7 +7,10 @@ mean limit is below the batch's median, −1 elsewhere. The update then runs as
 KL loss, per-group gradient clipping, Adam at the full learning rate), and after every
 gradient step the analytic KL(π_old ‖ π) and the clip fraction are measured on the whole
 batch. Printed per setting: the gradient step at which the KL passes the target (0.01) and
-ten times it, and the KL and clip fraction at a few steps.
+ten times it, and the KL and clip fraction at a few steps (no early stop). Then the update as
+it runs now, ``PPO.epochs`` with its early stop (``algo.kl_stop``: the epochs end once a
+minibatch's KL passes kl_stop × kl_target), at the default and at lower learning rates: the
+gradient steps it takes, and the KL and clip fraction it ends at.
 
 ``python -m benchmarks.ppo_trust_region``
 """
@@ -39,15 +42,32 @@ def batch_of(actor, n: int, lanes: int, generator: torch.Generator) -> TensorDic
     return td
 
 
-def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
+def setup(config: AlgoConfig, seed: int = 0) -> tuple[PPO, TensorDict, torch.Generator]:
+    """A fresh default DVS-RG PPO and its synthetic batch."""
     torch.manual_seed(seed)
     sim = SimConfig()
     env = make_env(sim, demand_seeds=[0])
     actor, critic = build_actor_critic(ModelConfig(), env, lane_adjacency(sim))
-    config = AlgoConfig(epochs=epochs, minibatch_size=minibatch)
     ppo = PPO.build(actor, critic, config)
     generator = torch.Generator().manual_seed(seed)
     batch = batch_of(actor, 2 * sim.steps_per_episode, env.base_env.layout.num_lanes, generator)
+    env.close()
+    return ppo, batch, generator
+
+
+def measure_update(lr: float, kl_stop: float | None = 1.5, seed: int = 0) -> dict:
+    """``PPO.epochs`` as training runs it: its gradient steps and where it ends."""
+    ppo, batch, generator = setup(AlgoConfig(lr=lr, kl_stop=kl_stop), seed)
+    stats = ppo.epochs(batch, generator)
+    with torch.no_grad():
+        full = ppo.loss(batch)
+    return {"lr": lr, "kl_stop": kl_stop, "gradient_steps": int(stats["gradient_steps"]),
+            "kl": float(full["kl"]), "clip_fraction": float(full["clip_fraction"])}  # fmt: skip
+
+
+def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
+    config = AlgoConfig(epochs=epochs, minibatch_size=minibatch, kl_stop=None)
+    ppo, batch, generator = setup(config, seed)
     trace = []
     for _ in range(epochs):
         order = torch.randperm(batch.shape[0], generator=generator)
@@ -62,7 +82,6 @@ def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
             with torch.no_grad():
                 full = ppo.loss(batch)
             trace.append((float(full["kl"]), float(full["clip_fraction"])))
-    env.close()
     first = {f"step_kl_over_{m}x": next((i + 1 for i, (kl, _) in enumerate(trace) if kl > m * config.kl_target), None)
              for m in (1, 10)}  # fmt: skip
     at = {
@@ -85,6 +104,12 @@ def main() -> None:
                           if k.startswith("step") and isinstance(v, dict))  # fmt: skip
         print(f"{name}: {f['gradient_steps']} steps; KL > target at step {f['step_kl_over_1x']}, "
               f"> 10x target at step {f['step_kl_over_10x']}; {steps}")  # fmt: skip
+    figures["with the early stop (PPO.epochs, 30 epochs of 20)"] = updates = [
+        measure_update(lr) for lr in (3e-4, 1e-4, 3e-5)
+    ] + [measure_update(3e-4, kl_stop=None)]
+    for u in updates:
+        print(f"PPO.epochs at lr {u['lr']:g}, kl_stop {u['kl_stop']}: {u['gradient_steps']} steps, "
+              f"KL {u['kl']:.4f} (target 0.01), clip {u['clip_fraction']:.2f}")  # fmt: skip
     write_result("ppo_trust_region", figures)
 
 

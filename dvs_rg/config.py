@@ -16,7 +16,11 @@ from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
 ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule", "mtfc")
-REWARDS = ("paper", "hybrid")
+REWARDS = ("paper", "hybrid", "system")
+#: Validation scores that can pick best.pt, and the sign that makes higher better.
+SELECT = {"return": 1.0, "tts_system": -1.0}
+#: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
+ADVANTAGE_NORMS = ("batch", "seed")
 
 
 @dataclass
@@ -35,14 +39,18 @@ class FaultConfig:
 
 @dataclass
 class RewardConfig:
-    """The training reward: "paper" (Eq. 5-9) or "hybrid" (TD3LVSL: w_e·v̄_MA − w_r·risk)."""
+    """The training reward: "paper" (Eq. 5-9), "hybrid" (TD3LVSL: w_e·v̄_MA − w_r·risk) or
+    "system" (−vehicles in the system per interval / ``system_ref``: it sums to −TTS_system)."""
 
     form: str = "paper"
     w_efficiency: float = 0.5
     w_risk: float = 0.5
+    #: Vehicles that the "system" reward scores as −1 (about the lane drop's mean load).
+    system_ref: float = 200.0
 
     def __post_init__(self) -> None:
         check(self.form in REWARDS, "env.reward.form", self.form, f"one of {REWARDS}")
+        check(self.system_ref > 0, "env.reward.system_ref", self.system_ref, "a number of vehicles > 0")
 
 
 @dataclass
@@ -55,6 +63,9 @@ class EnvConfig:
     demand_pool: int = 16
     #: Held-out demand seeds for evaluation; training never draws small seeds like these.
     eval_demand_seeds: list[int] = field(default_factory=lambda: list(range(10001, 10009)))
+    #: Every worker of an iteration runs the same demand seed, so that the differences
+    #: between their episodes are the policy's (common random numbers).
+    paired_demand: bool = False
     #: One limit for all controlled lanes (VS-PPO) instead of one per lane.
     shared_limit: bool = False
     #: Post limits in steps of this size (m/s) from v_min; None: continuous. 2.2352 = 5 mph.
@@ -147,6 +158,12 @@ class AlgoConfig:
     entropy_coeff: float = 0.0
     critic_coeff: float = 0.5
     normalize_advantage: bool = True
+    #: "batch": standardise over each minibatch; "seed": over the episodes of each demand
+    #: seed of the iteration (removes what the demand alone adds to an advantage).
+    advantage_norm: str = "batch"
+    #: Stop an iteration's epochs once a minibatch's KL(π_old‖π) exceeds kl_stop × kl_target
+    #: (as Stable-Baselines3's target_kl); null: run every epoch.
+    kl_stop: float | None = 1.5
     #: Advantages and value targets use (r - reward_loc) / reward_scale: centring the
     #: rewards (about 0.65 a step) keeps value targets near 0 (std ~3 with γ = 0.99), which
     #: the critic fits in a few epochs; a small scale inflates them and stalls it.
@@ -185,6 +202,10 @@ class AlgoConfig:
             check(0 < getattr(self, key) <= 1, f"algo.{key}", getattr(self, key), "a number in (0, 1]")
         check(self.clip_epsilon is None or self.clip_epsilon > 0, "algo.clip_epsilon", self.clip_epsilon,
               "null (no clipping) or a number > 0")  # fmt: skip
+        check(self.advantage_norm in ADVANTAGE_NORMS, "algo.advantage_norm", self.advantage_norm,
+              f"one of {ADVANTAGE_NORMS}")  # fmt: skip
+        check(self.kl_stop is None or self.kl_stop > 0, "algo.kl_stop", self.kl_stop,
+              "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
 
 
 @dataclass
@@ -200,6 +221,9 @@ class LoggerConfig:
     backend: str = "tensorboard"
     #: Also write every scalar to CSV (``RUN/csv/scalars/``).
     csv: bool = True
+    #: The validation score that picks ``best.pt``: "return" (the paper's reward, higher
+    #: is better) or "tts_system" (the system's total time, lower is better).
+    select: str = "return"
 
     def __post_init__(self) -> None:
         from dvs_rg.logger import check_backend
@@ -208,6 +232,7 @@ class LoggerConfig:
         check(self.eval_every >= 1, "logger.eval_every", self.eval_every, "a number >= 1")
         check(self.eval_jobs >= 1, "logger.eval_jobs", self.eval_jobs, "a number >= 1")
         check(self.checkpoint_every >= 1, "logger.checkpoint_every", self.checkpoint_every, "a number >= 1")
+        check(self.select in SELECT, "logger.select", self.select, f"one of {tuple(SELECT)}")
 
 
 @dataclass

@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
-from dvs_rg.config import TrainConfig, register_configs, to_dataclass
+from dvs_rg.config import SELECT, TrainConfig, register_configs, to_dataclass
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
@@ -145,13 +145,17 @@ class Run:
         )
         atomic_write_text(self.out / "history.json", json.dumps(self.history, indent=1))
 
-    def _best_return(self) -> float:
-        """The best validation return of the evaluations so far (``-inf`` before the first)."""
-        returns = [r["eval"]["return"] for r in self.history if "eval" in r]
-        return max(returns, default=float("-inf"))
+    def _score(self, scores: dict) -> float:
+        """A validation result as one number, higher better (``logger.select``)."""
+        key = self.cfg.logger.select
+        return SELECT[key] * scores[key]
+
+    def _best_score(self) -> float:
+        """The best validation score of the evaluations so far (``-inf`` before the first)."""
+        return max((self._score(r["eval"]) for r in self.history if "eval" in r), default=float("-inf"))
 
     def save_best(self, scores: dict) -> None:
-        """Keep the policy of the best validation return so far in ``best.pt`` (model
+        """Keep the policy of the best validation score so far in ``best.pt`` (model
         selection on the validation seeds; the test seeds stay unseen)."""
         save_checkpoint(
             self.out / BEST,
@@ -176,7 +180,9 @@ class Run:
             collector = None
             try:
                 # demand repeats every demand_pool iterations: a bounded number of warm-ups
-                self.env.set_seed(iteration_seed(cfg.seed, i % cfg.env.demand_pool, 1))
+                # paired_demand: every worker gets the same seed (torchrl's static_seed)
+                demand = iteration_seed(cfg.seed, i % cfg.env.demand_pool, 1)
+                self.env.set_seed(demand, static_seed=cfg.env.paired_demand)
                 collector = Collector(
                     self.env, self.learner.policy, frames_per_batch=self.frames_per_iteration,
                     total_frames=-1, reset_at_each_iter=True, auto_register_policy_transforms=False,
@@ -265,7 +271,7 @@ class Run:
                 with torch.no_grad():
                     record["eval"] = evaluate(self.actor, cfg)
                 self._log("eval", record["eval"], self.iteration)
-                if record["eval"]["return"] > self._best_return():
+                if self._score(record["eval"]) > self._best_score():
                     self.save_best(record["eval"])
             self.history.append(record)
             bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")

@@ -98,7 +98,7 @@ class PPO:
             alpha=config.alpha,
             entropy_coeff=config.entropy_coeff,
             critic_coeff=config.critic_coeff,
-            normalize_advantage=config.normalize_advantage,
+            normalize_advantage=config.normalize_advantage and config.advantage_norm == "batch",
         )
         advantage = GAE(gamma=config.gamma, lmbda=config.gae_lambda, value_network=critic, average_gae=False)
         critic_params = list(critic.parameters())
@@ -108,6 +108,36 @@ class PPO:
             [{"params": actor_params, "lr": config.lr}, {"params": critic_params, "lr": config.critic_lr}]
         )
         return cls(loss, advantage, optimizer, config, actor)
+
+    def epochs(self, flat: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
+        """The minibatch epochs on a flat batch that holds its advantages; the mean losses,
+        and ``gradient_steps`` (fewer than epochs × minibatches once ``kl_stop`` binds)."""
+        c = self.config
+        n = flat.shape[0]
+        sums: dict[str, float] = {}
+        count = 0
+        for _ in range(c.epochs):
+            order = torch.randperm(n, generator=generator)
+            for start in range(0, n, c.minibatch_size):
+                out = self.loss(flat[order[start : start + c.minibatch_size]])
+                kl = float(out.get("kl", out["kl_approx"]))
+                if c.kl_stop is not None and kl > c.kl_stop * c.kl_target:
+                    # this minibatch is already outside the trust region: stop the iteration
+                    return _means(sums, count)
+                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                self.optimizer.zero_grad()
+                total.backward()
+                # actor and critic are clipped apart: the critic's large early gradients must
+                # not shrink the policy's step
+                grad = 0.0
+                for group in self.optimizer.param_groups:
+                    grad += float(nn.utils.clip_grad_norm_(group["params"], c.max_grad_norm))
+                self.optimizer.step()
+                for key, value in out.items():
+                    sums[key] = sums.get(key, 0.0) + float(value.detach())
+                sums["grad_norm"] = sums.get("grad_norm", 0.0) + float(grad)
+                count += 1
+        return _means(sums, count)
 
     @property
     def policy(self):
@@ -129,38 +159,37 @@ class PPO:
             group["lr"] = frac * lr
 
     def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
-        """Minibatch epochs on one iteration's batch; λ adapts once from the mean KL."""
+        """Minibatch epochs on one iteration's batch; λ adapts once from the mean KL. The
+        epochs stop early once a minibatch's KL passes ``kl_stop`` × ``kl_target``."""
         c = self.config
         batch = batch.clone()
         batch["next", "reward"] = (batch["next", "reward"] - c.reward_loc) / c.reward_scale
         with torch.no_grad():
             self.advantage(batch)
+        if c.advantage_norm == "seed":
+            batch["advantage"] = normalize_per_seed(batch["advantage"], batch["demand_seed"])
         flat = batch.reshape(-1)
-        n = flat.shape[0]
-        sums: dict[str, float] = {}
-        count = 0
-        for _ in range(c.epochs):
-            order = torch.randperm(n, generator=generator)
-            for start in range(0, n, c.minibatch_size):
-                mb = flat[order[start : start + c.minibatch_size]]
-                out = self.loss(mb)
-                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
-                self.optimizer.zero_grad()
-                total.backward()
-                # actor and critic are clipped apart: the critic's large early gradients must
-                # not shrink the policy's step
-                grad = 0.0
-                for group in self.optimizer.param_groups:
-                    grad += float(nn.utils.clip_grad_norm_(group["params"], c.max_grad_norm))
-                self.optimizer.step()
-                for key, value in out.items():
-                    sums[key] = sums.get(key, 0.0) + float(value.detach())
-                sums["grad_norm"] = sums.get("grad_norm", 0.0) + float(grad)
-                count += 1
-        stats = {k: v / count for k, v in sums.items()}
+        stats = self.epochs(flat, generator)
         with torch.no_grad():
             final = self.loss(flat)  # KL of the updated policy against the collecting one
         stats["kl_iteration"] = float(final.get("kl", final["kl_approx"]))
         stats["kl_coef"] = self.loss.update_kl_coef(stats["kl_iteration"]) if c.use_kl else 0.0
         stats["lr"] = self.optimizer.param_groups[0]["lr"]
         return stats
+
+
+def _means(sums: dict[str, float], count: int) -> dict[str, float]:
+    return {**{k: v / max(count, 1) for k, v in sums.items()}, "gradient_steps": float(count)}
+
+
+def normalize_per_seed(advantage: torch.Tensor, demand_seed: torch.Tensor) -> torch.Tensor:
+    """``advantage`` standardised within the steps of each demand seed (one seed's episodes
+    share a mean and a spread that come from the demand, not from the policy)."""
+    out = advantage.clone()
+    seeds = demand_seed.expand_as(advantage)
+    for seed in torch.unique(seeds):
+        mask = seeds == seed
+        values = advantage[mask]
+        std = values.std() if values.numel() > 1 else values.new_tensor(1.0)
+        out[mask] = (values - values.mean()) / (std + 1e-8)
+    return out

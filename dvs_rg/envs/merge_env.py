@@ -28,7 +28,7 @@ class MergeEnv(EnvBase):
     """One SUMO simulation of the merge; each step is one control interval.
 
     Observation: ``lane_occupancy`` and ``lane_speed`` ``[lanes]`` (interval means), the
-    reward terms ``v_ma`` and ``npc_share``, ``time`` (s), ``sumo_wall_s`` (wall seconds
+    reward terms ``v_ma`` and ``npc_share``, ``time`` (s), the episode's ``demand_seed``, ``sumo_wall_s`` (wall seconds
     inside SUMO's step this episode, for profiling), and ``metrics`` (TST, AWT, BT,
     NPC, delay, backlog, teleports, clipped actions) for the episode so far: at the final
     step, the episode's. Action: one limit (m/s) per controlled lane in [v_min, v_max];
@@ -68,6 +68,7 @@ class MergeEnv(EnvBase):
             v_ma=unit(shape=(1,)),
             npc_share=unit(shape=(1,)),
             time=Unbounded(shape=(1,), dtype=torch.int64, device=self.device),
+            demand_seed=Unbounded(shape=(1,), dtype=torch.int64, device=self.device),
             sumo_wall_s=Unbounded(shape=(1,), dtype=f32, device=self.device),
             metrics=Composite(
                 {name: Unbounded(shape=(1,), dtype=f32, device=self.device) for name in METRIC_NAMES}
@@ -94,6 +95,7 @@ class MergeEnv(EnvBase):
                 "v_ma": torch.tensor([v_ma], dtype=f32, device=dev),
                 "npc_share": torch.tensor([npc_share], dtype=f32, device=dev),
                 "time": torch.tensor([self.session.time], dtype=torch.int64, device=dev),
+                "demand_seed": torch.tensor([self.demand_seed], dtype=torch.int64, device=dev),
                 "sumo_wall_s": torch.tensor([self.session.sumo_wall_s], dtype=f32, device=dev),
                 "metrics": TensorDict(
                     {k: torch.tensor([v], dtype=f32, device=dev) for k, v in metrics.items()}, []

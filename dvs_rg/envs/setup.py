@@ -11,7 +11,7 @@ from torchrl.envs import TransformedEnv
 from dvs_rg.config import EnvConfig, FaultConfig
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import with_faults, with_shared_limit
-from dvs_rg.envs.transforms import HybridReward, QuantizeLimits
+from dvs_rg.envs.transforms import HybridReward, QuantizeLimits, SystemTimeReward
 
 
 def fault_transform(faults: FaultConfig) -> LaneSensorFaults | None:
@@ -25,7 +25,7 @@ def configure(
     env: TransformedEnv, cfg: EnvConfig, *, training: bool, faults: FaultConfig | None = None
 ) -> TransformedEnv:
     """``env`` with the run's transforms. ``faults`` overrides ``cfg.faults``; the hybrid
-    reward applies in training only (evaluation scores every method by the paper's reward)."""
+    and system rewards apply in training only (evaluation scores every method by the paper's reward)."""
     corrupt = fault_transform(faults if faults is not None else cfg.faults)
     if corrupt is not None:
         with_faults(env, corrupt)
@@ -35,4 +35,6 @@ def configure(
         env.append_transform(QuantizeLimits(cfg.sim.v_min, cfg.sim.v_max, cfg.action_step))
     if training and cfg.reward.form == "hybrid":
         env.append_transform(HybridReward(cfg.reward.w_efficiency, cfg.reward.w_risk))
+    if training and cfg.reward.form == "system":
+        env.append_transform(SystemTimeReward(cfg.sim.control_interval, cfg.reward.system_ref))
     return env

@@ -153,3 +153,26 @@ class HybridReward(Transform):
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         return tensordict_reset
+
+
+class SystemTimeReward(Transform):
+    """A reward that tracks the system's total time: r = −N̄ / ``ref``, N̄ the mean number of
+    vehicles in the network or waiting to be inserted over the interval, read as the step's
+    growth of ``metrics.tts_system``. The episode's return is −TTS_system·3600 / (Δt·ref),
+    so a policy that holds traffic outside the network gains nothing by it.
+    Replaces ``reward``; evaluation always scores the paper's reward.
+    """
+
+    def __init__(self, control_interval: float, ref: float) -> None:
+        check(ref > 0, "env.reward.system_ref", ref, "a number of vehicles > 0")
+        super().__init__(in_keys=[("metrics", "tts_system")], out_keys=["reward"])
+        self.scale = 3600.0 / (float(control_interval) * float(ref))
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        key = ("metrics", "tts_system")
+        grown = next_tensordict.get(key) - tensordict.get(key)
+        next_tensordict.set("reward", -self.scale * grown)
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return tensordict_reset
