@@ -1,0 +1,159 @@
+"""Tune a training config on the validation seeds: ``python -m dvs_rg.tune SPACE [OVERRIDE...]``.
+
+An Optuna study (TPE, SQLite: resumable) over Hydra's compose API. Each trial composes
+``conf/config.yaml`` with the command's overrides and the trial's values, trains with
+:func:`dvs_rg.train.run` into ``--out/trials/<values hash>``, and scores the run by its best
+validation result (``logger.select``: e.g. the lowest validation ``tts_system``, on
+``env.eval_demand_seeds``; the test seeds never enter). A study cut short continues where it
+stopped: finished trials are kept, a trial that was running is retried with the same values
+and its run resumes from its checkpoint.
+
+SPACE is a YAML file (``conf/tune/*.yaml``) of ``KEY: {type: float|int|categorical, ...}``
+(``low``/``high``/``log`` or ``choices``). Why not ``hydra/sweeper=optuna``: see the README
+("Tuning"); in short, hydra-optuna-sweeper 1.3 pins optuna < 3, and that optuna's SQLite
+storage fails on SQLAlchemy 2, so its studies cannot be resumed.
+
+Writes ``--out/study.db``, ``--out/trials.csv`` and ``--out/best.json`` (the chosen values).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import io
+import json
+import sys
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from dvs_rg.checkpoint import CheckpointError
+from dvs_rg.config import SELECT
+from dvs_rg.errors import ConfigError
+from dvs_rg.files import atomic_write_text
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+TYPES = ("float", "int", "categorical")
+
+
+def load_space(path: Path) -> dict[str, dict]:
+    """The search space of a YAML file, each entry checked."""
+    if not path.is_file():
+        raise ConfigError(f"search space {str(path)!r} does not exist: give a YAML file such as conf/tune/ppo.yaml")
+    space = OmegaConf.to_container(OmegaConf.load(path))
+    if not isinstance(space, dict) or not space:
+        raise ConfigError(f"{path}: expected a mapping of KEY: {{type: ..., ...}}")
+    for key, spec in space.items():
+        kind = spec.get("type") if isinstance(spec, dict) else None
+        if kind not in TYPES:
+            raise ConfigError(f"{path}: {key}.type={kind!r} is not allowed: one of {TYPES}")
+        if kind == "categorical" and not spec.get("choices"):
+            raise ConfigError(f"{path}: {key} needs a non-empty choices list")
+        if kind != "categorical" and not (spec.get("low") is not None and spec.get("high", -1) > spec["low"]):
+            raise ConfigError(f"{path}: {key} needs low < high, got {spec.get('low')!r}, {spec.get('high')!r}")
+    return space
+
+
+def suggest(trial, space: dict[str, dict]) -> dict:
+    """The trial's value for each key of ``space``."""
+    values = {}
+    for key, spec in space.items():
+        if spec["type"] == "float":
+            values[key] = trial.suggest_float(key, spec["low"], spec["high"], log=spec.get("log", False))
+        elif spec["type"] == "int":
+            values[key] = trial.suggest_int(key, spec["low"], spec["high"], log=spec.get("log", False))
+        else:
+            values[key] = trial.suggest_categorical(key, spec["choices"])
+    return values
+
+
+def trial_folder(out: Path, values: dict) -> Path:
+    """A trial's run folder, named by its values: a retried trial finds its checkpoint."""
+    digest = hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()[:12]
+    return out / "trials" / digest
+
+
+def train_and_score(overrides: list[str], values: dict, folder: Path) -> float:
+    """Train with ``overrides`` and ``values`` into ``folder``; the best validation score,
+    higher is better (``logger.select``)."""
+    from hydra import compose, initialize_config_dir
+
+    from dvs_rg.config import register_configs, to_dataclass
+    from dvs_rg.train import run
+
+    register_configs()
+    items = [*overrides, *(f"{k}={v}" for k, v in values.items()), f"out_dir={folder}", "resume=auto",
+             "logger.progress=false"]  # fmt: skip
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("config", overrides=items)
+    typed = to_dataclass(cfg)
+    run(cfg)
+    history = json.loads((folder / "history.json").read_text())
+    scores = [SELECT[typed.logger.select] * r["eval"][typed.logger.select] for r in history if "eval" in r]
+    return max(scores)
+
+
+def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: int) -> dict:
+    """Run the study to ``trials`` finished trials; write its table and best values."""
+    import optuna
+
+    space = load_space(space_file)
+    out.mkdir(parents=True, exist_ok=True)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = f"sqlite:///{(out / 'study.db').resolve()}"
+    study = optuna.create_study(study_name="tune", storage=storage, load_if_exists=True, direction="maximize")
+    # the sampler's seed moves on with the trials so far: a resumed study draws new values
+    study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))
+    for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
+        # the process that ran it was stopped: mark it failed, retry its values (its run resumes)
+        study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(stale.params)
+    complete = optuna.trial.TrialState.COMPLETE
+    while (done := sum(t.state == complete for t in study.trials)) < trials:
+        trial = study.ask()
+        values = suggest(trial, space)
+        folder = trial_folder(out, values)
+        print(f"[dvs_rg.tune] trial {done + 1}/{trials}: {values} -> {folder}", flush=True)
+        study.tell(trial, train_and_score(overrides, values, folder))
+    finished = [t for t in study.trials if t.state == complete]
+    best = max(finished, key=lambda t: t.value)
+    result = {"space": str(space_file), "overrides": overrides, "trials": len(finished),
+              "best_value": best.value, "best": best.params}  # fmt: skip
+    atomic_write_text(out / "best.json", json.dumps(result, indent=1))
+    atomic_write_text(out / "trials.csv", _table(finished, list(space)))
+    return result
+
+
+def _table(trials: list, keys: list[str]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(["trial", "value", *keys])
+    for t in trials:
+        writer.writerow([t.number, t.value, *(t.params.get(k) for k in keys)])
+    return buffer.getvalue()
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.tune", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser.add_argument("space", type=Path, help="search space YAML (conf/tune/*.yaml)")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every trial, e.g. +experiment=rg_congested")
+    parser.add_argument("--out", type=Path, required=True, help="study folder (study.db, trials/, best.json)")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0, help="the sampler's seed")
+    args = parser.parse_args(argv)
+    if args.trials < 1:
+        parser.error(f"--trials={args.trials} is not allowed: a number >= 1")
+    if any(o.startswith(("out_dir=", "resume=", "hydra.")) for o in args.overrides):
+        parser.error("out_dir=, resume= and hydra.* are set per trial by the study: leave them out")
+    try:
+        result = study(args.space, args.overrides, args.out, args.trials, args.seed)
+    except (ConfigError, CheckpointError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main()

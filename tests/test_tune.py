@@ -1,0 +1,47 @@
+"""The tuning study over Hydra's compose API: a real (smoke) study, resumed, and bad spaces."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from dvs_rg.errors import ConfigError
+from dvs_rg.tune import load_space, study, trial_folder
+
+
+def test_a_smoke_study_trains_each_trial_and_resumes_without_repeating(tmp_path):
+    space = tmp_path / "space.yaml"
+    space.write_text("algo.lr: {type: float, low: 1.0e-4, high: 1.0e-3, log: true}\n")
+    overrides = ["+experiment=rg", "smoke=true", "env.sim.window_end=3060"]
+    first = study(space, overrides, tmp_path / "study", trials=1, seed=0)
+    assert first["trials"] == 1 and set(first["best"]) == {"algo.lr"}
+    folder = trial_folder(tmp_path / "study", first["best"])
+    history = json.loads((folder / "history.json").read_text())
+    assert first["best_value"] == max(r["eval"]["return"] for r in history if "eval" in r)
+    # asking for 2 keeps the first trial and trains one more
+    second = study(space, overrides, tmp_path / "study", trials=2, seed=0)
+    assert second["trials"] == 2
+    assert len(list((tmp_path / "study" / "trials").iterdir())) == 2
+    assert (tmp_path / "study" / "trials.csv").read_text().count("\n") == 3
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [("algo.lr: {type: normal, low: 1, high: 2}\n", "algo.lr.type='normal'"),
+     ("algo.lr: {type: float, low: 2, high: 1}\n", "low < high"),
+     ("algo.epochs: {type: categorical, choices: []}\n", "choices")],
+)  # fmt: skip
+def test_a_bad_search_space_is_named(tmp_path, text, match):
+    path = tmp_path / "space.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match):
+        load_space(path)
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_space(tmp_path / "missing.yaml")
+
+
+def test_the_shipped_space_loads():
+    from dvs_rg.tune import CONF
+
+    assert "algo.lr" in load_space(CONF / "tune" / "ppo.yaml")
