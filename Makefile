@@ -25,12 +25,22 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
+# $(call need_runs,RUN_FOLDERS,WHAT_MAKES_THEM): stop with a message, before anything is
+# written, unless every run folder holds its checkpoint.pt. Committed results are
+# regenerated whole or not at all: a table of fewer runs would replace the committed one.
+need_runs = missing=; for r in $(1); do test -f $$r/checkpoint.pt || missing="$$missing $$r"; done; \
+	if [ -n "$$missing" ]; then \
+		echo "make $@: no checkpoint.pt in$$missing" >&2; \
+		echo "make $@: these runs are made by $(2); no results were written" >&2; exit 1; fi
+
+# Regenerates the committed records in benchmarks/results/ (--force: a benchmark run by hand
+# refuses to overwrite a committed record; --out DIR writes elsewhere).
 bench: $(STAMP)
-	$(PY) -m benchmarks.env_overhead
-	$(PY) -m benchmarks.reset
-	$(PY) -m benchmarks.parallel
-	$(PY) -m benchmarks.train_iteration
-	$(PY) -m benchmarks.worker_faults
+	$(PY) -m benchmarks.env_overhead --force
+	$(PY) -m benchmarks.reset --force
+	$(PY) -m benchmarks.parallel --force
+	$(PY) -m benchmarks.train_iteration --force
+	$(PY) -m benchmarks.worker_faults --force
 
 # DVS-RG and DVS-PPO, 3 seeds each with the defaults (~70 min on 2 cores; finished runs
 # are skipped), then their learning curves and a Table II with paired differences on 24
@@ -38,8 +48,10 @@ bench: $(STAMP)
 # validation seeds; results in benchmarks/results/learning/.
 LEARNING := benchmarks/results/learning
 LEARNING_SEEDS := $(shell seq 20001 20024)
+LEARNING_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,runs/learning/$(e)_seed$(s)))
 learning: $(STAMP)
 	$(PY) -m dvs_rg.train -m +experiment=rg,ppo seed=0,1,2 resume=auto hydra.sweep.dir=runs/learning logger.progress=false
+	@$(call need_runs,$(LEARNING_RUNS),the training sweep of make learning)
 	$(PY) -m dvs_rg.report runs/learning --out $(LEARNING)
 	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --jobs 2 --seeds $(LEARNING_SEEDS) \
 		--fixed 20,20,20,23,30.76
@@ -51,9 +63,12 @@ reproduce: $(STAMP)
 	$(PY) -m benchmarks.reproduce
 
 # DVS-RG, DVS-PPO (the make-reproduce runs), DVS-Rule and no control under sensor faults:
-# none, 10 % and 30 % dropout, frozen detectors; benchmarks/results/robustness/.
+# none, 10 % and 30 % dropout, frozen detectors; benchmarks/results/robustness/. Stops with
+# a message, writing nothing, unless all six runs are there (a fresh clone has none).
+ROBUSTNESS_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,runs/reproduction/$(e)_seed$(s)))
 robustness: $(STAMP)
-	$(PY) -m dvs_rg.evaluate $(wildcard runs/reproduction/rg_seed*) $(wildcard runs/reproduction/ppo_seed*) \
+	@$(call need_runs,$(ROBUSTNESS_RUNS),make reproduce)
+	$(PY) -m dvs_rg.evaluate $(ROBUSTNESS_RUNS) \
 		--out benchmarks/results/robustness \
 		--faults none dropout10 dropout30 frozen --jobs 2
 

@@ -1,14 +1,22 @@
-"""What every benchmark shares: timing, machine facts, the JSON result file."""
+"""What every benchmark shares: timing, machine facts, the JSON result file.
+
+Every benchmark takes ``--out DIR`` (default ``benchmarks/results/``) and writes
+``DIR/<name>.json``. The records in ``benchmarks/results/`` are committed, so a benchmark
+refuses, before it runs, to overwrite one that git tracks unless given ``--force``
+(``make bench``, the documented way to regenerate them, passes it).
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from dvs_rg.files import atomic_write_text
@@ -27,11 +35,60 @@ def median(values: list[float]) -> float:
     return statistics.median(values)
 
 
-def write_result(name: str, figures: dict) -> Path:
-    """Print ``figures`` and write them, with the machine and the command, as JSON."""
+def is_committed(path: Path) -> bool:
+    """Whether git tracks ``path``; outside a git work tree, whether it is a shipped record."""
+    path = Path(path).resolve()
+    folder = path.parent if path.parent.is_dir() else RESULTS
+    try:
+        proc = subprocess.run(["git", "ls-files", "--error-unmatch", str(path)], cwd=folder,
+                              capture_output=True, text=True)  # fmt: skip
+    except OSError:  # no git: every record shipped in benchmarks/results/ counts
+        return path.exists() and path.is_relative_to(RESULTS)
+    if proc.returncode != 0 and "not a git repository" in proc.stderr:
+        return path.exists() and path.is_relative_to(RESULTS)
+    return proc.returncode == 0
+
+
+def result_path(name: str, out: Path = RESULTS, force: bool = False) -> Path:
+    """``out/<name>.json``; :class:`FileExistsError` if that is a committed record and not ``force``."""
+    path = Path(out) / f"{name}.json"
+    if not force and is_committed(path):
+        raise FileExistsError(
+            f"{path} is a committed record (tracked by git): pass --out DIR to write elsewhere, "
+            "or --force to regenerate it"
+        )
+    return path
+
+
+def parse_args(
+    parser: argparse.ArgumentParser, name: str, argv: Sequence[str] | None = None
+) -> argparse.Namespace:
+    """``parser``'s arguments with ``--out DIR`` and ``--force``, the output checked before any
+    work is done: a committed record is refused (a one-line usage error) unless ``--force``."""
+    parser.prog = f"python -m benchmarks.{name}"
+    parser.add_argument("--out", type=Path, default=RESULTS, metavar="DIR",
+                        help=f"folder for {name}.json (default: benchmarks/results/, committed records)")  # fmt: skip
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite a committed record (what `make bench` does)")  # fmt: skip
+    args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        result_path(name, args.out, args.force)
+    except FileExistsError as exc:
+        parser.error(str(exc))
+    return args
+
+
+def write_result(name: str, figures: dict, args: argparse.Namespace | None = None) -> Path:
+    """Print ``figures`` and write them, with the machine and the command, as JSON to
+    ``args.out`` (:func:`parse_args`); without ``args``, to ``benchmarks/results/`` unless
+    that record is committed (:class:`FileExistsError`)."""
+    out, force = (RESULTS, False) if args is None else (args.out, args.force)
+    path = result_path(name, out, force)
+    argv = getattr(args, "argv", sys.argv[1:])
     record = {
         "benchmark": name,
-        "command": f"python -m benchmarks.{name} " + " ".join(sys.argv[1:]),
+        "command": " ".join([f"python -m benchmarks.{name}", *argv]),
         "machine": {
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
@@ -40,7 +97,6 @@ def write_result(name: str, figures: dict) -> Path:
         "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         **figures,
     }
-    path = RESULTS / f"{name}.json"
     atomic_write_text(path, json.dumps(record, indent=2) + "\n")
     for key, value in figures.items():
         print(f"{key}: {value}")

@@ -13,7 +13,7 @@ import argparse
 
 import torch
 
-from benchmarks.common import median, timed, write_result
+from benchmarks.common import median, parse_args, timed, write_result
 from dvs_rg.envs.merge_env import make_env
 from dvs_rg.sim.binaries import import_libsumo
 from dvs_rg.sim.config import SimConfig
@@ -27,11 +27,11 @@ def plain_episode(command: list[str], end: int) -> None:
     lib.close()
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0, help="demand seed of every episode")
-    args = parser.parse_args()
+    args = parse_args(parser, "env_overhead", argv)
     config = SimConfig()
     env = make_env(config, demand_seeds=[args.seed], seed=args.seed)
     command = env.base_env.session.episode_command(args.seed)  # warms up outside the timing
@@ -59,6 +59,7 @@ def main() -> None:
             "ratio": round(env_s / plain_s, 3),
             "target_ratio": 1.25,
         },
+        args,
     )
 
 

@@ -12,16 +12,16 @@ import argparse
 
 import torch
 
-from benchmarks.common import timed, write_result
+from benchmarks.common import parse_args, timed, write_result
 from dvs_rg.envs.merge_env import make_env, make_parallel_env
 from dvs_rg.sim.config import SimConfig
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
+    args = parse_args(parser, "parallel", argv)
     config = SimConfig()
     steps = config.steps_per_episode
     seeds = [args.seed + i for i in range(args.workers)]
@@ -52,6 +52,7 @@ def main() -> None:
             "speedup": round(parallel_sps / single_sps, 3),
             "target_speedup": 1.7,
         },
+        args,
     )
 
 

@@ -12,15 +12,17 @@ it runs now, ``PPO.epochs`` with its early stop (``algo.kl_stop``: the epochs en
 minibatch's KL passes kl_stop × kl_target), at the default and at lower learning rates: the
 gradient steps it takes, and the KL and clip fraction it ends at.
 
-``python -m benchmarks.ppo_trust_region``
+``python -m benchmarks.ppo_trust_region [--out DIR] [--force]``
 """
 
 from __future__ import annotations
 
+import argparse
+
 import torch
 from tensordict import TensorDict
 
-from benchmarks.common import write_result
+from benchmarks.common import parse_args, write_result
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
 from dvs_rg.config import AlgoConfig, ModelConfig
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
@@ -97,7 +99,8 @@ def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argparse.ArgumentParser(description=__doc__), "ppo_trust_region", argv)
     figures = {name: measure(*setting) for name, setting in SETTINGS.items()}
     for name, f in figures.items():
         steps = ", ".join(f"{k[4:]}: KL {v['kl']:.3f} / clip {v['clip_fraction']:.2f}" for k, v in f.items()
@@ -110,7 +113,7 @@ def main() -> None:
     for u in updates:
         print(f"PPO.epochs at lr {u['lr']:g}, kl_stop {u['kl_stop']}: {u['gradient_steps']} steps, "
               f"KL {u['kl']:.4f} (target 0.01), clip {u['clip_fraction']:.2f}")  # fmt: skip
-    write_result("ppo_trust_region", figures)
+    write_result("ppo_trust_region", figures, args)
 
 
 if __name__ == "__main__":

@@ -11,15 +11,15 @@ import argparse
 import os
 import tempfile
 
-from benchmarks.common import median, timed, write_result
+from benchmarks.common import median, parse_args, timed, write_result
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.session import SumoSession
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rounds", type=int, default=5)
-    args = parser.parse_args()
+    args = parse_args(parser, "reset", argv)
     config = SimConfig()
     session = SumoSession(config)  # the network is built (or taken from the cache) here
     previous = os.environ.get("DVS_RG_CACHE")
@@ -46,6 +46,7 @@ def main() -> None:
             "cold_over_reset": round(median(cold) / median(warm), 1),
             "rounds": args.rounds,
         },
+        args,
     )
 
 

@@ -15,18 +15,18 @@ from pathlib import Path
 
 from hydra import compose, initialize_config_dir
 
-from benchmarks.common import write_result
+from benchmarks.common import parse_args, write_result
 from dvs_rg.config import register_configs
 from dvs_rg.train import run
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--experiment", default="rg")
     parser.add_argument("--iterations", type=int, default=3)
-    args = parser.parse_args()
+    args = parse_args(parser, "train_iteration", argv)
     register_configs()
     with tempfile.TemporaryDirectory() as out, initialize_config_dir(config_dir=CONF, version_base="1.3"):
         cfg = compose(
@@ -58,6 +58,7 @@ def main() -> None:
             "steps_per_s": mean("steps_per_s"),
             "share_outside_sumo": mean("share_outside_sumo"),
         },
+        args,
     )
 
 

@@ -14,7 +14,7 @@ import time
 
 import torch
 
-from benchmarks.common import median, write_result
+from benchmarks.common import median, parse_args, write_result
 from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.sim.config import SimConfig
@@ -40,11 +40,11 @@ def _detect(sig: int, pipe_timeout: float) -> float:
         env.close(raise_if_closed=False)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--pipe-timeout", type=float, default=5.0)
-    args = parser.parse_args()
+    args = parse_args(parser, "worker_faults", argv)
     killed = [_detect(signal.SIGKILL, args.pipe_timeout) for _ in range(args.rounds)]
     hung = [_detect(signal.SIGSTOP, args.pipe_timeout) for _ in range(args.rounds)]
     write_result(
@@ -56,6 +56,7 @@ def main() -> None:
             "hung_detect_s_median": round(median(hung), 3),
             "hung_detect_s": [round(v, 3) for v in hung],
         },
+        args,
     )
 
 

@@ -10,11 +10,12 @@ from contextlib import contextmanager
 from pathlib import Path
 
 
-def cache_dir() -> Path:
-    """Folder for built networks, demand files and warm-up states (``$DVS_RG_CACHE``)."""
-    root = os.environ.get("DVS_RG_CACHE") or Path.home() / ".cache" / "dvs-rg"
-    path = Path(root)
-    path.mkdir(parents=True, exist_ok=True)
+def cache_dir(create: bool = True) -> Path:
+    """Folder for built networks, demand files and warm-up states (``$DVS_RG_CACHE``, else
+    ``~/.cache/dvs-rg``; ``python -m dvs_rg.cache show|clear``), made unless ``create`` is false."""
+    path = Path(os.environ.get("DVS_RG_CACHE") or Path.home() / ".cache" / "dvs-rg")
+    if create:
+        path.mkdir(parents=True, exist_ok=True)
     return path
 
 
@@ -33,6 +34,20 @@ def content_hash(parts: Iterable[str | bytes | Path], length: int = 16) -> str:
     return digest.hexdigest()[:length]
 
 
+def current_umask() -> int:
+    """The process's umask, read without changing it where the system shows it (Linux)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    # elsewhere set and restore it; another thread creating a file meanwhile gets 0600, never 0666
+    umask = os.umask(0o077)
+    os.umask(umask)
+    return umask
+
+
 @contextmanager
 def atomic_path(target: Path, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path beside ``target``; rename it onto ``target`` on success.
@@ -48,9 +63,7 @@ def atomic_path(target: Path, suffix: str = ".tmp") -> Iterator[Path]:
     try:
         yield tmp_path
         if tmp_path.exists():  # mkstemp makes 0600: give the file the mode a plain open() would
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp_path, 0o666 & ~umask)
+            os.chmod(tmp_path, 0o666 & ~current_umask())
         os.replace(tmp_path, target)
     finally:
         if tmp_path.exists():

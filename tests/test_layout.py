@@ -26,7 +26,7 @@ def test_areas_hold_the_scenarios_lanes(layout):
 def test_adjacency_matches_the_listed_connections(layout):
     idx = {lane: i for i, lane in enumerate(layout.lane_ids)}
     expected = np.zeros((22, 22), dtype=np.float32)
-    # upstream -> downstream, from SCENARIO.md: i -> i on m4-m5-m6, m6 i -> m7 i+1, rin3 -> m7 0
+    # upstream -> downstream, from docs/SCENARIO.md: i -> i on m4-m5-m6, m6 i -> m7 i+1, rin3 -> m7 0
     for i in range(5):
         expected[idx[f"m4_{i}"], idx[f"m5_{i}"]] = 1
         expected[idx[f"m5_{i}"], idx[f"m6_{i}"]] = 1

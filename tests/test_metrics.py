@@ -1,4 +1,4 @@
-"""Reward terms, TTC and episode metrics on small hand-checked cases (METRICS.md)."""
+"""Reward terms, TTC and episode metrics on small hand-checked cases (docs/METRICS.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The built network against SCENARIO.md: lanes, lengths, speeds, connections; the CLI."""
+"""The built network against docs/SCENARIO.md: lanes, lengths, speeds, connections; the CLI."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from dvs_rg.scenario.network import build_network
 from dvs_rg.scenario.spec import MERGE
 from dvs_rg.sim.binaries import sumo_binary
 
-# edge: (lanes, length m) from SCENARIO.md's geometry table
+# edge: (lanes, length m) from docs/SCENARIO.md's geometry table
 GEOMETRY = {
     "m2": (5, 45.8), "m3": (5, 200.3), "m4": (5, 196.9), "m5": (5, 201.3), "m6": (5, 201.5),
     "m7": (6, 128.9), "m8": (5, 200.1), "m9": (5, 201.7), "rin2": (1, 341.9), "rin3": (1, 196.6),
@@ -21,7 +21,7 @@ GEOMETRY = {
 
 
 def _expected_connections() -> set[tuple[str, str]]:
-    """SCENARIO.md's lane connections, written out lane by lane."""
+    """docs/SCENARIO.md's lane connections, written out lane by lane."""
     conns = {("rin3_0", "m7_0"), ("m7_0", "rout1_0"), ("m7_1", "rout1_0")}
     conns |= {(f"m6_{i}", f"m7_{i + 1}") for i in range(5)}
     conns |= {(f"m7_{i}", f"m8_{i - 1}") for i in range(1, 6)}

@@ -1,4 +1,4 @@
-# The freeway merge (SCENARIO.md); every key of sim is a SimConfig field.
+# The freeway merge (docs/SCENARIO.md); every key of sim is a SimConfig field.
 sim:
   scenario: merge
   window_begin: 3000

@@ -1,3 +1,3 @@
 # @package env.sim
-# The paper's merge (SCENARIO.md), its demand and its drivers: the default scenario.
+# The paper's merge (docs/SCENARIO.md), its demand and its drivers: the default scenario.
 scenario: merge

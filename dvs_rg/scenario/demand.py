@@ -1,4 +1,4 @@
-"""Demand: one route file per seed, with Poisson hourly volumes (SCENARIO.md)."""
+"""Demand: one route file per seed, with Poisson hourly volumes (docs/SCENARIO.md)."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ REWARD_FORMS = ("gated", "dense")
 
 @dataclass
 class SimConfig:
-    """What an episode simulates and how it is scored (defaults: SCENARIO.md, METRICS.md)."""
+    """What an episode simulates and how it is scored (defaults: docs/SCENARIO.md, docs/METRICS.md)."""
 
     scenario: str = "merge"
     #: The episode's window [window_begin, window_end) in simulation seconds.

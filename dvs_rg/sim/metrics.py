@@ -1,4 +1,4 @@
-"""Reward terms and episode metrics (METRICS.md), fed one simulation second at a time.
+"""Reward terms and episode metrics (docs/METRICS.md), fed one simulation second at a time.
 
 These are pure functions and accumulators: no SUMO here, so every formula is tested on
 hand-made numbers.

@@ -1,7 +1,7 @@
 """Time-to-collision and potential collisions, computed from lane-ordered vehicles.
 
 TTC = bumper-to-bumper gap / (v_follower - v_leader), defined only when the follower is
-faster (METRICS.md). No SSM device: this costs a fraction of the simulation.
+faster (docs/METRICS.md). No SSM device: this costs a fraction of the simulation.
 """
 
 from __future__ import annotations
