@@ -84,7 +84,9 @@ def run_times(runs: Path) -> dict[str, float]:
     out = {}
     for history in sorted(runs.glob("*_seed*/history.json")):
         records = [r for r in json.loads(history.read_text()) if "timing" in r]
-        out[history.parent.name] = sum(r["timing"]["collect_s"] + r["timing"]["update_s"] for r in records) / 60
+        out[history.parent.name] = (
+            sum(r["timing"]["collect_s"] + r["timing"]["update_s"] for r in records) / 60
+        )
     return out
 
 
@@ -133,11 +135,16 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
         }
     lines = ["| method − No-VSL | tts_system (veh·h) | trips | NPC |", "|---|---|---|---|"]
     for e in entries:
-        lines.append(f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |")
+        lines.append(
+            f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |"
+        )
     g = _entry(graph, "rg_congested")
     lines += ["", f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g, 'tts_system')}, "
               f"trips {_cell(g, 'trips')}, NPC {_cell(g, 'npc')}", "", "| target | holds |", "|---|---|"]  # fmt: skip
-    lines += [f"| {k} | {v if isinstance(v, bool) else ('-' if v is None else f'{v:.3g}')} |" for k, v in targets.items()]
+    lines += [
+        f"| {k} | {v if isinstance(v, bool) else ('-' if v is None else f'{v:.3g}')} |"
+        for k, v in targets.items()
+    ]
     atomic_write_text(folder / "targets.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return targets
@@ -186,7 +193,9 @@ def main(argv: list[str] | None = None) -> None:
             "test_demand_seeds": args.test_seeds,
             "fitted_open_loop_plan": plan,
             "training_minutes": run_times(args.runs),
-            "runs": {p.parent.name: json.loads(p.read_text()) for p in sorted(args.runs.glob("*/config.json"))},
+            "runs": {
+                p.parent.name: json.loads(p.read_text()) for p in sorted(args.runs.glob("*/config.json"))
+            },
         }
     )
     atomic_write_text(record_file, json.dumps(record, indent=1, default=str))

@@ -93,7 +93,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/congested")
     parser.add_argument("--seeds", type=int, nargs="+", default=list(VALIDATION))
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--cache", type=Path, default=ROOT / "benchmarks/results/headroom" / PRESET / "episodes.jsonl")
+    parser.add_argument(
+        "--cache", type=Path, default=ROOT / "benchmarks/results/headroom" / PRESET / "episodes.jsonl"
+    )
     args = parser.parse_args(argv)
     if len(args.seeds) < 3 or min(args.seeds) < 0:
         parser.error(f"--seeds {args.seeds} is not allowed: at least 3 seeds, each >= 0")

@@ -49,6 +49,8 @@ CONFIG: dict[str, type | tuple[type, ...]] = {
 def safe_load(path: Path, what: str = "checkpoint") -> Any:
     """``torch.load`` of tensors and plain data only; an unsafe, truncated or corrupt file is a
     :class:`CheckpointError` (``what`` names the kind of file in the message)."""
+    if not _torch_file(Path(path)):
+        raise CheckpointError(f"{path} is not a {what}: not a file that torch.save wrote")
     try:
         return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
@@ -62,6 +64,17 @@ def safe_load(path: Path, what: str = "checkpoint") -> Any:
         raise CheckpointError(f"{path} is not a readable {what} (truncated or corrupt): {exc}") from None
     except (EOFError, RuntimeError, zipfile.BadZipFile, ValueError) as exc:
         raise CheckpointError(f"{path} is not a readable {what} (truncated or corrupt): {exc}") from None
+
+
+def _torch_file(path: Path) -> bool:
+    """Whether ``path`` starts as torch.save's output does: a zip archive (perhaps truncated,
+    which torch.load then reports), or a legacy pickle."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4)
+    except OSError as exc:
+        raise CheckpointError(f"{path} cannot be read: {exc.strerror}") from None
+    return head == b"PK\x03\x04" or head[:1] == b"\x80"
 
 
 def load_checkpoint(path: Path, resume: bool = False) -> dict[str, Any]:

@@ -3,15 +3,18 @@ compose time with the key's name. ``conf/`` holds the YAML that fills them."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import sys
+from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
+from hydra.experimental.callback import Callback
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
-from dvs_rg.errors import check
+from dvs_rg.errors import ConfigError, check, check_out_dir
 from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
@@ -251,9 +254,19 @@ class TrainConfig:
     seed: int = 0
     #: Shrink every budget so that any experiment finishes in under a minute.
     smoke: bool = False
-    #: A checkpoint to continue from (its folder or file).
+    #: A checkpoint to continue from (its folder or file); "auto": the run folder's own, if any.
     resume: str | None = None
+    #: Resume even where this command's settings differ from the run's (the budget, the
+    #: logging cadence and the fault handling may always change); never its experiment,
+    #: seed or smoke.
+    resume_with_changes: bool = False
     out_dir: str = MISSING
+
+    def __post_init__(self) -> None:
+        check(
+            isinstance(self.seed, int) and not isinstance(self.seed, bool) and 0 <= self.seed < 2**31,
+            "seed", self.seed, "a whole number in [0, 2**31)",
+        )  # fmt: skip
 
 
 def register_configs() -> None:
@@ -263,6 +276,32 @@ def register_configs() -> None:
 
 
 def to_dataclass(cfg: DictConfig) -> TrainConfig:
-    """The composed config as typed dataclasses (validated by SimConfig too)."""
-    obj: Any = OmegaConf.to_object(cfg)
+    """The composed config as typed dataclasses (validated by SimConfig too); a bad
+    simulation value is named by its key here (``env.sim.v_min=50.0 is not allowed: ...``)."""
+    try:
+        obj: Any = OmegaConf.to_object(cfg)
+    except ConfigError as exc:
+        text = str(exc)
+        if text.split("=", 1)[0] in {f.name for f in fields(SimConfig)}:
+            raise ConfigError(f"env.sim.{text}") from None
+        raise
     return obj
+
+
+class FolderCheck(Callback):
+    """Hydra callback (``conf/config.yaml``): a run or sweep folder that cannot be made (a
+    file in its way) is one ``error:`` line before Hydra makes any folder."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        _check_folder(config.hydra.run.dir, "hydra.run.dir")
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        _check_folder(config.hydra.sweep.dir, "hydra.sweep.dir")
+
+
+def _check_folder(path: str, key: str) -> None:
+    try:
+        check_out_dir(Path(path), key)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)

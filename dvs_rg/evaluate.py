@@ -21,6 +21,7 @@ import csv
 import io
 import json
 import multiprocessing
+import sys
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, replace
@@ -42,11 +43,12 @@ from dvs_rg.config import EnvConfig, FaultConfig, ModelConfig
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.envs.setup import configure, fault_transform
-from dvs_rg.errors import ConfigError
+from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.paired import paired_differences, paired_markdown
 from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
+from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.session import SumoSession
 
 #: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
@@ -215,6 +217,40 @@ def run_all(methods: list, seeds: list[int], faults: FaultConfig | None, jobs: i
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         return list(pool.map(_episode, tasks))
+
+
+def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:
+    """The environment that the controllers that do not learn share with these runs and
+    policy files, read from their saved configs: every file is checked (policies against
+    this scenario, :func:`check_policy`) before SUMO starts."""
+    envs = []
+    for run_dir in run_dirs:
+        raw = load_checkpoint(policy_file(run_dir, checkpoint))["config"]
+        envs.append((f"{raw['experiment']}_seed{raw['seed']}", None, None, _typed(EnvConfig, raw["env"])))
+    for path in policies:
+        try:
+            raw = check_policy(path)["config"]
+        except CheckpointError as exc:
+            raise CheckpointError(f"--policy {path}: {exc}") from None
+        envs.append((str(path), None, None, _typed(EnvConfig, raw["env"])))
+    return _baseline_env(envs)
+
+
+def check_plan(plan: str, sim: SimConfig) -> list[float]:
+    """The limits of ``--fixed PLAN`` (comma-separated m/s): one per controlled lane of
+    ``sim``, each in [v_min, v_max], else a :class:`ConfigError` naming the plan as typed."""
+    try:
+        limits = [float(v) for v in plan.split(",")]
+    except ValueError:
+        raise ConfigError(f"--fixed {plan} is not allowed: comma-separated speeds in m/s") from None
+    lanes = len(SumoSession(sim).controlled_lanes)  # read from the network; SUMO not started
+    if len(limits) != lanes:
+        raise ConfigError(
+            f"--fixed {plan} is not allowed: {lanes} speeds, one per controlled lane ({len(limits)} given)"
+        )
+    if not all(sim.v_min <= v <= sim.v_max for v in limits):
+        raise ConfigError(f"--fixed {plan} is not allowed: speeds in [{sim.v_min:g}, {sim.v_max:g}] m/s")
+    return limits
 
 
 def find_run_dirs(paths: list[Path]) -> list[Path]:
@@ -407,9 +443,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--mtfc-lanes", action="store_true",
                         help="also evaluate lane-differentiated MTFC (a PI loop per lane)")  # fmt: skip
     args = parser.parse_args(argv)
+    # every number, path and file is checked here, before SUMO starts: one line each
     if args.jobs < 1:
         parser.error(f"--jobs={args.jobs} is not allowed: a number >= 1")
+    for seed in args.seeds or []:
+        if not 0 <= seed < 2**31:
+            parser.error(f"--seeds {seed} is not allowed: demand seeds in [0, 2**31)")
     try:
+        check_out_dir(args.out)
         profiles = {name: fault_profile(name) for name in args.faults or []}
     except ConfigError as exc:
         parser.error(str(exc))
@@ -418,25 +459,33 @@ def main(argv: list[str] | None = None) -> None:
         if args.episodes < 1:
             parser.error(f"--episodes={args.episodes} is not allowed: a number >= 1")
         seeds = seeds[: args.episodes]
+    for path in args.runs:
+        if not path.exists():
+            parser.error(f"{path}: no such run or sweep folder")
     run_dirs = find_run_dirs(args.runs)
     if args.runs and not run_dirs:
         parser.error(f"no checkpoint.pt under {[str(p) for p in args.runs]}")
-    for path in args.policy:
-        try:
-            check_policy(path)  # a foreign, unsafe or mismatched file fails before SUMO starts
-        except CheckpointError as exc:
-            parser.error(f"--policy {path}: {exc}")
     try:
-        fixed = [[float(v) for v in plan.split(",")] for plan in args.fixed]
-    except ValueError:
-        parser.error(f"--fixed {args.fixed} is not allowed: comma-separated speeds in m/s")
+        base = saved_env(run_dirs, args.policy, args.checkpoint)
+    except (CheckpointError, ConfigError) as exc:
+        parser.error(str(exc))
+    fixed = []
+    for plan in args.fixed:
+        try:
+            fixed.append(check_plan(plan, base.sim))
+        except ConfigError as exc:
+            parser.error(str(exc))
     controllers = [("mtfc", mtfc_policy())] if args.mtfc else []
     if args.mtfc_lanes:
         controllers.append(("mtfc_lanes", mtfc_policy(MtfcConfig(variant="lanes"))))
 
     def table_for(folder: Path, profile: FaultConfig | None) -> list[dict]:
-        return evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs,
-                        args.checkpoint, controllers, args.policy)  # fmt: skip
+        try:
+            return evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs,
+                            args.checkpoint, controllers, args.policy)  # fmt: skip
+        except (CheckpointError, ConfigError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            sys.exit(2)
 
     if not profiles:
         print(markdown(table_for(args.out, None)))

@@ -43,7 +43,7 @@ from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig
-from dvs_rg.errors import ConfigError, SumoNotFoundError
+from dvs_rg.errors import ConfigError, SumoNotFoundError, check_out_dir
 from dvs_rg.evaluate import COLUMNS, _env, load_policy_method, load_run, mtfc_policy, rule_policy
 from dvs_rg.policy import POLICY
 
@@ -381,6 +381,11 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error(f"--every={args.every} is not allowed: a number of intervals >= 1")
     if args.delay < 0:
         parser.error(f"--delay={args.delay} is not allowed: milliseconds >= 0")
+    if args.snapshot is not None:
+        try:
+            check_out_dir(args.snapshot, "--snapshot")
+        except ConfigError as exc:
+            parser.error(str(exc))
     try:
         method = resolve(args.target)
     except (ReplayError, CheckpointError, ConfigError) as exc:

@@ -12,9 +12,11 @@ import argparse
 import json
 from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.files import atomic_path, atomic_write_text
 
 EVAL_KEYS = ("return", "awt", "tst", "bt", "npc", "delay")
@@ -24,18 +26,35 @@ def find_runs(folders: list[Path]) -> dict[str, list[dict]]:
     """Runs by experiment: each with its seed and history."""
     runs: dict[str, list[dict]] = defaultdict(list)
     for folder in folders:
+        if not Path(folder).is_dir():
+            raise ConfigError(f"{folder}: no such run or sweep folder")
         for history_file in sorted(Path(folder).rglob("history.json")):
-            config = json.loads((history_file.parent / "config.json").read_text())
+            config = _read_json(history_file.parent / "config.json", dict)
+            if not isinstance(config.get("experiment"), str) or not isinstance(config.get("seed"), int):
+                raise ConfigError(f"{history_file.parent / 'config.json'}: no experiment and seed in it")
             runs[config["experiment"]].append(
                 {
                     "seed": config["seed"],
                     "path": str(history_file.parent),
-                    "history": json.loads(history_file.read_text()),
+                    "history": _read_json(history_file, list),
                 }
             )
     if not runs:
         raise SystemExit(f"no run folders (with history.json) under {[str(f) for f in folders]}")
     return dict(runs)
+
+
+def _read_json(path: Path, kind: type) -> Any:
+    """The JSON value of ``path``, a ``kind``; else a :class:`ConfigError` naming the file."""
+    try:
+        value = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path} is missing: a run folder holds history.json and config.json") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path} is not readable JSON: {exc}") from None
+    if not isinstance(value, kind):
+        raise ConfigError(f"{path} holds a {type(value).__name__}, not a {kind.__name__}")
+    return value
 
 
 def _series(run: dict, section: str, key: str) -> tuple[np.ndarray, np.ndarray]:
@@ -53,12 +72,20 @@ def _mean_std(runs: list[dict], section: str, key: str):
     return x, values.mean(0), values.std(0)
 
 
+def _final_eval(run: dict) -> dict:
+    """The run's last held-out evaluation; a :class:`ConfigError` names a run without one."""
+    for record in reversed(run["history"]):
+        if "eval" in record:
+            return record["eval"]
+    raise ConfigError(f"{run['path']} has no held-out evaluation yet (history.json holds none)")
+
+
 def summarise(runs: dict[str, list[dict]]) -> dict:
     """Final held-out evaluation per experiment (mean, std over seeds) and no control."""
     summary: dict = {}
     baseline = []
     for experiment, group in sorted(runs.items()):
-        finals = [next(r for r in reversed(run["history"]) if "eval" in r)["eval"] for run in group]
+        finals = [_final_eval(run) for run in group]
         summary[experiment] = {
             "seeds": sorted(run["seed"] for run in group),
             **{
@@ -124,9 +151,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("folders", nargs="+", type=Path, help="run or sweep folders")
     parser.add_argument("--out", type=Path, required=True, help="folder for curves.png and summary.*")
     args = parser.parse_args(argv)
-    runs = find_runs(args.folders)
+    try:
+        check_out_dir(args.out)
+        runs = find_runs(args.folders)
+        summary = summarise(runs)
+    except ConfigError as exc:
+        parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)
-    summary = summarise(runs)
     atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(args.out / "summary.md", summary_markdown(summary))
     print(summary_markdown(summary))

@@ -9,13 +9,18 @@ restarts the workers and repeats the iteration (``env.max_worker_restarts``). Ev
 every ``checkpoint_every`` iterations and at the end a checkpoint is written atomically,
 and the policy of the best validation return so far goes to ``best.pt``.
 ``resume=PATH`` continues exactly where the checkpoint stopped: each iteration's demand
-and sampling depend only on the seed and the iteration's index.
+and sampling depend only on the seed and the iteration's index. A resume goes on in the
+run's own folder and is checked before anything is written (:func:`check_resume`): a
+run's experiment, seed and smoke are what it is; its other settings may change only with
+``resume_with_changes=true``. Every run prints its folder when it starts and ends.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import logging
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -33,6 +38,7 @@ from dvs_rg.config import SELECT, TrainConfig, register_configs, to_dataclass
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
+from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.evaluate import COLUMNS, run_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
@@ -40,6 +46,9 @@ from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.sim.session import SumoSession
 
 register_configs()
+
+#: ``[dvs_rg] ...`` lines: on the console and in the run's train.log (conf/config.yaml).
+log = logging.getLogger("dvs_rg")
 
 METRICS = ("tts_system", "trips", "tst", "tst_paper", "awt", "bt", "npc", "delay", "backlog")
 
@@ -351,41 +360,217 @@ def _task_overrides() -> list[str]:
         return []
 
 
+#: What a run is: resuming it under another experiment, seed or smoke is refused.
+IDENTITY = ("experiment", "seed", "smoke")
+#: What a resume may always change: the budget, the logging cadence, the fault handling.
+RESUMABLE = frozenset(
+    {"resume", "resume_with_changes", "out_dir", "algo.iterations", "logger.progress", "logger.eval_every",
+     "logger.eval_jobs", "logger.checkpoint_every", "env.pipe_timeout", "env.max_worker_restarts"}
+)  # fmt: skip
+
+
+def _flat(values: dict, prefix: str = "") -> dict:
+    """``{"algo": {"lr": 1}}`` as ``{"algo.lr": 1}``; tuples as lists."""
+    flat: dict = {}
+    for key, value in values.items():
+        if isinstance(value, dict):
+            flat.update(_flat(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = list(value) if isinstance(value, tuple) else value
+    return flat
+
+
+def _value(value: object) -> str:
+    """A value as an override writes it: ``true``, ``null``, ``[64, 64]``, ``rg``."""
+    return value if isinstance(value, str) else json.dumps(value, default=str)
+
+
+def _override(key: str, value: object) -> str:
+    return f"+experiment={value}" if key == "experiment" else f"{key}={_value(value)}"
+
+
+def check_resume(where: str, saved: dict, cfg: TrainConfig) -> list[str]:
+    """Refuse (:class:`ConfigError`) to resume the run whose saved config is ``saved`` with
+    ``cfg`` unless it is the same run: the same experiment, seed and smoke, always, and the
+    same settings but for :data:`RESUMABLE` ones unless ``cfg.resume_with_changes``. A key
+    that the run's config lacks (it predates the key) counts as its default. Returns the
+    changed settings (``key=new (the run: old)``) that ``resume_with_changes`` let through."""
+    here = _flat(dataclasses.asdict(cfg))
+    defaults = _flat(dataclasses.asdict(TrainConfig(out_dir="")))
+    then = {**defaults, **_flat(saved)}
+    other = [k for k in IDENTITY if then.get(k) != here[k]]
+    if other:
+        differs = ", ".join(
+            f"{_override(k, then.get(k))} (this command: {_override(k, here[k])})" for k in other
+        )
+        same = " ".join(_override(k, then.get(k)) for k in IDENTITY)
+        raise ConfigError(
+            f"resume={where} is another run: it was started with {differs}; a run keeps its experiment, "
+            f"seed and smoke: resume it with {same} resume={where}"
+        )
+    changed = [
+        f"{k}={_value(v)} (the run: {_value(then[k]) if k in then else 'not set'})"
+        for k, v in here.items()
+        if k not in RESUMABLE and (k not in then or then[k] != v)
+    ]
+    if changed and not cfg.resume_with_changes:
+        shown = ", ".join(changed[:6]) + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
+        raise ConfigError(
+            f"resume={where}: this command changes the run's settings: {shown}; drop those overrides to "
+            "resume the run as it was, or add resume_with_changes=true to go on with this command's"
+        )
+    return changed
+
+
+def _iterations(n: int) -> str:
+    return f"{n} iteration" + "s" * (n != 1)
+
+
+def _say(message: str) -> None:
+    """``[dvs_rg] message`` on the console, and in train.log under Hydra."""
+    if log.isEnabledFor(logging.INFO) and log.hasHandlers():
+        log.info(message)
+    else:
+        print(f"[dvs_rg] {message}", flush=True)
+
+
+def _hydra_output_dir() -> Path | None:
+    """The folder Hydra made for this job (``hydra.runtime.output_dir``); None without Hydra."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        return Path(HydraConfig.get().runtime.output_dir)
+    except Exception:  # not under @hydra.main (compose, a test): no folder of Hydra's
+        return None
+
+
+def _remove_if_empty(folder: Path | None) -> None:
+    """Remove ``folder`` if it holds nothing but what Hydra writes before a job runs
+    (``.hydra/``, ``train.log``), and then its parents that this left empty below
+    ``outputs/`` (``outputs/rg/seed-1/``, ``outputs/``): a refused or relocated job leaves
+    no folder."""
+    if folder is None or not folder.is_dir() or folder in (Path.cwd(), *Path.cwd().parents):
+        return
+    if not {p.name for p in folder.iterdir()} <= {".hydra", "train.log"}:
+        return
+    shutil.rmtree(folder)
+    root = (Path.cwd() / "outputs").absolute()
+    parent = folder.absolute().parent
+    while (parent == root or root in parent.parents) and not any(parent.iterdir()):
+        parent.rmdir()
+        parent = parent.parent
+
+
+def _adopt_hydra_output(out_dir: Path) -> None:
+    """A run that goes on in ``out_dir`` while Hydra made another folder for the job (a
+    resume given ``hydra.run.dir``): train.log moves to ``out_dir`` and Hydra's folder goes."""
+    made = _hydra_output_dir()
+    if made is None or made.absolute() == out_dir.absolute():
+        return
+    root = logging.getLogger()
+    for handler in list(root.handlers):
+        if isinstance(handler, logging.FileHandler) and Path(handler.baseFilename).parent == made.absolute():
+            moved = logging.FileHandler(out_dir / Path(handler.baseFilename).name, delay=True)
+            moved.setFormatter(handler.formatter)
+            moved.setLevel(handler.level)
+            root.removeHandler(handler)
+            handler.close()
+            root.addHandler(moved)
+    _remove_if_empty(made)
+
+
+def _resume_folder(resume: str | None) -> Path | None:
+    """The run folder that ``resume=PATH`` names (PATH or the folder of its file), if it
+    holds a checkpoint.pt; None for no resume, ``auto`` or anything else."""
+    if not resume or resume == "auto":
+        return None
+    path = Path(resume)
+    folder = path if path.is_dir() else path.parent
+    return folder if (folder / "checkpoint.pt").is_file() else None
+
+
+def hydra_run_dir(resume: str | None, default: str) -> str:
+    """``hydra.run.dir``: a resumed run's own folder, else ``default`` (conf/config.yaml)."""
+    folder = _resume_folder(resume)
+    return default if folder is None else str(folder)
+
+
+def hydra_output_subdir(resume: str | None, output_dir: str) -> str | None:
+    """``hydra.output_subdir``: none when resuming in a folder that holds a checkpoint, so
+    that a resume keeps the run's ``.hydra/`` as it was; else ``.hydra``."""
+    return None if resume and (Path(output_dir) / "checkpoint.pt").is_file() else ".hydra"
+
+
+OmegaConf.register_new_resolver("dvs_rg.run_dir", hydra_run_dir, replace=True)
+OmegaConf.register_new_resolver("dvs_rg.output_subdir", hydra_output_subdir, replace=True)
+
+
 def run(cfg: DictConfig) -> dict:
     """Train with a composed config; returns the last history record.
 
     ``resume=PATH`` continues the checkpoint in PATH (a folder or its ``checkpoint.pt``) in
     its own folder; ``resume=auto`` continues the run folder's own checkpoint if there is
-    one (a sweep re-run then finishes what a crash left and skips finished runs).
+    one (a sweep re-run then finishes what a crash left and skips finished runs). A resume
+    checks the checkpoint, the run's identity and settings (:func:`check_resume`) and the
+    budget before it writes anything; a refusal is a :class:`ConfigError` or
+    :class:`CheckpointError` that leaves the run folder as it was.
     """
     typed = to_dataclass(cfg)
     if typed.smoke:
         typed = apply_smoke(typed)
-    resumed = None
+    resumed, changed = None, []
     if typed.resume == "auto":
         own = Path(typed.out_dir) / "checkpoint.pt"
         typed = dataclasses.replace(typed, resume=str(own) if own.exists() else None)
     if typed.resume:  # a resumed run goes on in its own folder, TensorBoard curves included
-        folder = Path(typed.resume)
-        typed = dataclasses.replace(typed, out_dir=str(folder if folder.is_dir() else folder.parent))
-        resumed = load_checkpoint(folder, resume=True)  # fails clearly before SUMO starts
+        where = typed.resume
+        folder = Path(where)
+        try:
+            resumed = load_checkpoint(folder, resume=True)  # fails clearly before SUMO starts
+        except CheckpointError as exc:
+            text = str(exc)  # named as typed: resume=PATH ...
+            raise CheckpointError(text if text.startswith("resume=") else f"resume={text}") from None
+        changed = check_resume(where, resumed["config"], typed)
+        typed = dataclasses.replace(
+            typed, out_dir=str((folder if folder.is_dir() else folder.parent).absolute())
+        )
+        _adopt_hydra_output(Path(typed.out_dir))
         if resumed["iteration"] >= typed.algo.iterations:
-            print(f"[dvs_rg] {typed.out_dir} is complete ({resumed['iteration']} iterations): nothing to do")
+            _say(
+                f"run folder: {typed.out_dir} is complete ({_iterations(resumed['iteration'])}): nothing to do"
+            )
             return resumed["history"][-1]
+    out = Path(typed.out_dir)
+    check_out_dir(out, "out_dir")
+    start = resumed["iteration"] if resumed else 0
+    what = f"resuming at iteration {start} of" if resumed else "training for"
+    smoke = ", smoke" if typed.smoke else ""
     raw = dataclasses.asdict(typed)
-    atomic_write_text(Path(typed.out_dir) / "config.json", json.dumps(raw, indent=1, default=str))
-    trainer = Run(typed, raw, resumed)
+    trainer = Run(typed, raw, resumed)  # a checkpoint that does not fit is refused here, before any write
     try:
-        return trainer.train()
+        _say(
+            f"run folder: {out} ({typed.experiment}, seed {typed.seed}{smoke}: {what} {typed.algo.iterations})"
+        )
+        if changed:
+            _say(f"resuming with changed settings (resume_with_changes=true): {', '.join(changed)}")
+        atomic_write_text(out / "config.json", json.dumps(raw, indent=1, default=str))
+        last = trainer.train()
     finally:
         trainer.close()
+    _say(f"run folder: {out} (complete: {_iterations(trainer.iteration)})")
+    return last
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
+    """``python -m dvs_rg.train``: bad input is one ``error:`` line (exit 2), no traceback."""
     OmegaConf.resolve(cfg)
     try:
         run(cfg)
+    except (ConfigError, CheckpointError) as exc:
+        _remove_if_empty(_hydra_output_dir())  # a refused job leaves no folder behind
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
     except WorkerFailure as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(3)

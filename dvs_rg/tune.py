@@ -40,7 +40,9 @@ TYPES = ("float", "int", "categorical")
 def load_space(path: Path) -> dict[str, dict]:
     """The search space of a YAML file, each entry checked."""
     if not path.is_file():
-        raise ConfigError(f"search space {str(path)!r} does not exist: give a YAML file such as conf/tune/ppo.yaml")
+        raise ConfigError(
+            f"search space {str(path)!r} does not exist: give a YAML file such as conf/tune/ppo.yaml"
+        )
     space = OmegaConf.to_container(OmegaConf.load(path))
     if not isinstance(space, dict) or not space:
         raise ConfigError(f"{path}: expected a mapping of KEY: {{type: ..., ...}}")
@@ -51,7 +53,9 @@ def load_space(path: Path) -> dict[str, dict]:
         if kind == "categorical" and not spec.get("choices"):
             raise ConfigError(f"{path}: {key} needs a non-empty choices list")
         if kind != "categorical" and not (spec.get("low") is not None and spec.get("high", -1) > spec["low"]):
-            raise ConfigError(f"{path}: {key} needs low < high, got {spec.get('low')!r}, {spec.get('high')!r}")
+            raise ConfigError(
+                f"{path}: {key} needs low < high, got {spec.get('low')!r}, {spec.get('high')!r}"
+            )
     return space
 
 
@@ -138,7 +142,9 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.tune", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("space", type=Path, help="search space YAML (conf/tune/*.yaml)")
-    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every trial, e.g. +experiment=rg_congested")
+    parser.add_argument(
+        "overrides", nargs="*", help="Hydra overrides for every trial, e.g. +experiment=rg_congested"
+    )
     parser.add_argument("--out", type=Path, required=True, help="study folder (study.db, trials/, best.json)")
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0, help="the sampler's seed")

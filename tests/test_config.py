@@ -26,6 +26,9 @@ EXPERIMENTS = {
     "mtfc": (None, False, "mtfc"),
     "mtfc_lanes": (None, False, "mtfc"),
     "mtfc_lanedrop": (None, False, "mtfc"),
+    "rg_congested": ("graph", False, "ppo"),
+    "ppo_congested": ("flat", False, "ppo"),
+    "td3_congested": ("flat", False, "td3"),
 }
 
 

@@ -31,9 +31,10 @@ class fixed_limits_policy:  # noqa: N801 (used like the function it replaced)
         limits = self.limits
         spec = env.full_action_spec_unbatched["action"]
         check(len(limits) == spec.shape[-1], "fixed limits", limits, f"{spec.shape[-1]} values, one per lane")
-        low, high = float(spec.space.low.min()), float(spec.space.high.max())
-        check(all(low <= v <= high for v in limits), "fixed limits", limits, f"speeds in [{low}, {high}] m/s")
-        action = torch.tensor(limits, dtype=spec.dtype)
+        low, high = spec.space.low.min(), spec.space.high.max()
+        action = torch.tensor(limits, dtype=spec.dtype)  # compared as posted: 12.88 is at the bound
+        check(bool(((action >= low) & (action <= high)).all()), "fixed limits", limits,
+              f"speeds in [{float(low):g}, {float(high):g}] m/s")  # fmt: skip
 
         def policy(td: TensorDictBase) -> TensorDictBase:
             td["action"] = action.expand(*td.batch_size, *action.shape).clone()

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.scenario.export import write_scenario
 from dvs_rg.scenario.spec import SCENARIOS, get_scenario
 
@@ -23,8 +23,9 @@ def main(argv: list[str] | None = None) -> int:
     build.add_argument("--out", type=Path, required=True, help="output folder")
     args = parser.parse_args(argv)
     try:
-        if args.seed < 0:
-            raise ConfigError(f"seed={args.seed} is not allowed: a whole number >= 0")
+        if not 0 <= args.seed < 2**31:
+            raise ConfigError(f"--seed={args.seed} is not allowed: a whole number in [0, 2**31)")
+        check_out_dir(args.out)
         if args.preset is not None:
             from dvs_rg.headroom import scenario_preset
 
