@@ -180,7 +180,8 @@ def main(argv: list[str] | None = None) -> None:
         evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out / "eval"),
                     "--jobs", str(args.jobs), "--mtfc-lanes", "--fixed", ",".join(f"{v:g}" for v in plan),
                     "--seeds", *map(str, args.test_seeds)]  # fmt: skip
-        record["wall_s"]["report"] = _run([py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out)])
+        record["wall_s"]["report"] = _run([py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out),
+                                           "--metric", "tts_system"])  # fmt: skip
         record["wall_s"]["evaluate"] = _run(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
         record["targets"] = write_targets(args.out / "eval", plan)

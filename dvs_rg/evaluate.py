@@ -20,10 +20,8 @@ import argparse
 import csv
 import io
 import json
-import multiprocessing
 import sys
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, replace
 from functools import partial
 from pathlib import Path
@@ -40,6 +38,7 @@ from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_contr
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint
 from dvs_rg.config import EnvConfig, FaultConfig, ModelConfig
+from dvs_rg.distributed import map_tasks
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.envs.setup import configure, fault_transform
@@ -204,9 +203,13 @@ def _episode(task: tuple) -> tuple[dict, np.ndarray]:
     return row, speeds[0]
 
 
-def run_all(methods: list, seeds: list[int], faults: FaultConfig | None, jobs: int) -> list:
-    """``[(row, speeds)]`` for every method and seed, in order; ``jobs`` processes."""
-    if jobs <= 1:
+def run_all(
+    methods: list, seeds: list[int], faults: FaultConfig | None, jobs: int, ray: str | None = None
+) -> list:
+    """``[(row, speeds)]`` for every method and seed, in order; in this process, in ``jobs``
+    processes, or as Ray tasks on the cluster at ``ray`` ("local": a local instance). Each
+    episode depends only on its method and seed, so all three give the same rows."""
+    if jobs <= 1 and ray is None:
         results = []
         for _, _, policy, env_cfg in methods:
             speeds: list = []
@@ -214,9 +217,7 @@ def run_all(methods: list, seeds: list[int], faults: FaultConfig | None, jobs: i
             results += list(zip(rows, speeds, strict=True))
         return results
     tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        return list(pool.map(_episode, tasks))
+    return map_tasks(_episode, tasks, jobs, ray)
 
 
 def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:
@@ -330,9 +331,10 @@ def evaluate(
     checkpoint: str = "best",
     controllers: list[tuple[str, object]] = (),
     policies: list[Path] = (),
+    ray: str | None = None,
 ) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
-    profile ``faults`` (default none), in ``jobs`` processes; write the episodes, the table
+    profile ``faults`` (default none), in ``jobs`` processes (or as Ray tasks on ``ray``); write the episodes, the table
     and the figures (box plots; time-space diagram of the first seed per method).
     ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last".
     ``controllers``: more ``(name, policy factory)`` methods (``mtfc_policy()``);
@@ -350,7 +352,7 @@ def evaluate(
     methods += runs
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
-    results = iter(run_all(methods, seeds, faults, jobs))
+    results = iter(run_all(methods, seeds, faults, jobs, ray))
     for name, method, _, _ in methods:
         label = method if group else name
         for _ in seeds:
@@ -433,6 +435,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fixed", action="append", default=[], metavar="V1,V2,...",
                         help="also evaluate a fixed plan of limits (m/s, one per lane); repeatable")  # fmt: skip
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes (one episode each)")
+    parser.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                        help="run the episodes as Ray tasks: on a local Ray instance, or on the cluster at "
+                             "ADDRESS (needs the [ray] extra); the rows equal a serial run's")  # fmt: skip
     parser.add_argument("--checkpoint", choices=CHECKPOINTS, default="best",
                         help="each run's policy: the best on the validation seeds (best.pt, "
                              "else the last) or the last (checkpoint.pt); default best")  # fmt: skip
@@ -482,7 +487,7 @@ def main(argv: list[str] | None = None) -> None:
     def table_for(folder: Path, profile: FaultConfig | None) -> list[dict]:
         try:
             return evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs,
-                            args.checkpoint, controllers, args.policy)  # fmt: skip
+                            args.checkpoint, controllers, args.policy, args.ray)  # fmt: skip
         except (CheckpointError, ConfigError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(2)

@@ -43,6 +43,7 @@ from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 
 from dvs_rg.config import EnvConfig
+from dvs_rg.distributed import map_tasks
 from dvs_rg.errors import ConfigError, check
 from dvs_rg.files import atomic_write_text
 from dvs_rg.paired import ci_half_width
@@ -111,9 +112,10 @@ class Episodes:
     """Episode results by (controller, scenario, seed), computed in ``jobs`` processes and
     appended to ``path`` one JSON line each (a torn last line is ignored on reading)."""
 
-    def __init__(self, path: Path, jobs: int) -> None:
+    def __init__(self, path: Path, jobs: int, ray: str | None = None) -> None:
         self.path = path
         self.jobs = jobs
+        self.ray = ray
         self.done: dict[str, dict] = {}
         self.computed = 0
         if path.exists():
@@ -135,7 +137,9 @@ class Episodes:
         todo = [(k, s) for k, s in zip(keys, seeds, strict=True) if k not in self.done]
         if todo:
             tasks = [(factory, env_cfg, s) for _, s in todo]
-            if self.jobs <= 1 or len(tasks) == 1:
+            if self.ray is not None:  # Ray tasks: the rows equal a serial run's
+                rows = map_tasks(_episode, tasks, ray_address=self.ray)
+            elif self.jobs <= 1 or len(tasks) == 1:
                 rows = [_episode(t) for t in tasks]
             else:
                 if self._pool is None:
@@ -220,11 +224,13 @@ class Study:
     kinds: tuple[str, ...] = KINDS
     jobs: int = 2
     progress: bool = True
+    #: Run the episodes as Ray tasks on this cluster ("local": a local instance); None: processes.
+    ray: str | None = None
 
     def __post_init__(self) -> None:
         self.folder = self.out / self.name
         self.folder.mkdir(parents=True, exist_ok=True)
-        self.episodes = Episodes(self.folder / "episodes.jsonl", self.jobs)
+        self.episodes = Episodes(self.folder / "episodes.jsonl", self.jobs, self.ray)
         from dvs_rg.sim.session import SumoSession
 
         session = SumoSession(self.env_cfg.sim)
@@ -557,6 +563,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="a simulation value of the preset (SimConfig field); repeatable")  # fmt: skip
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/headroom"))
     parser.add_argument("--jobs", type=int, default=2, help="SUMO processes")
+    parser.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                        help="run the episodes as Ray tasks (local instance, or the cluster at ADDRESS)")  # fmt: skip
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
     parser.add_argument("--objectives", nargs="+", default=list(OBJECTIVES), choices=OBJECTIVES)
     parser.add_argument("--val-seeds", type=int, nargs="+", default=list(VAL_SEEDS))
@@ -582,7 +590,8 @@ def main(argv: list[str] | None = None) -> None:
             parser.error("name at least one scenario preset (or --summary-only)")
         for label, sim, values in presets:
             study = Study(label, EnvConfig(sim=sim), values, args.out, budget, args.val_seeds, args.test_seeds,
-                          tuple(args.objectives), tuple(args.kinds), args.jobs, not args.no_progress)  # fmt: skip
+                          tuple(args.objectives), tuple(args.kinds), args.jobs, not args.no_progress,
+                          args.ray)  # fmt: skip
             study.run()
     rows = write_summary(args.out)
     print(summary_markdown(rows))

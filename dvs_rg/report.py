@@ -19,7 +19,11 @@ import numpy as np
 from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.files import atomic_path, atomic_write_text
 
-EVAL_KEYS = ("return", "awt", "tst", "bt", "npc", "delay")
+EVAL_KEYS = ("return", "tts_system", "trips", "awt", "tst", "bt", "npc", "delay")
+#: How the third panel and the summary name a metric.
+LABELS = {"tts_system": "held-out tts_system (veh·h)", "awt": "held-out AWT (s)", "trips": "held-out trips",
+          "tst": "held-out TST (veh·s)", "bt": "held-out BT (veh/h)", "npc": "held-out NPC",
+          "delay": "held-out delay (s)"}  # fmt: skip
 
 
 def find_runs(folders: list[Path]) -> dict[str, list[dict]]:
@@ -89,7 +93,11 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
         summary[experiment] = {
             "seeds": sorted(run["seed"] for run in group),
             **{
-                k: [float(np.mean([f[k] for f in finals])), float(np.std([f[k] for f in finals]))]
+                # runs from before tts_system and trips were measured read as nan
+                k: [
+                    float(np.mean([f.get(k, np.nan) for f in finals])),
+                    float(np.std([f.get(k, np.nan) for f in finals])),
+                ]  # fmt: skip
                 for k in EVAL_KEYS
             },
         }
@@ -97,11 +105,14 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
             run["history"][0]["eval_no_control"] for run in group if "eval_no_control" in run["history"][0]
         ]
     if baseline:
-        summary["no_control"] = {k: [float(np.mean([b[k] for b in baseline])), 0.0] for k in EVAL_KEYS}
+        summary["no_control"] = {
+            k: [float(np.mean([b.get(k, np.nan) for b in baseline])), 0.0] for k in EVAL_KEYS
+        }
     return summary
 
 
-def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
+def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path, metric: str = "awt") -> Path:
+    """Training return, held-out return and held-out ``metric``, mean ± std over seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -109,7 +120,7 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path) -> Path:
 
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))  # readable at the README width
     panels = [("train", "paper_return", "training return (paper reward, episode)"), ("eval", "return", "held-out return"),
-              ("eval", "awt", "held-out AWT (s)")]  # fmt: skip
+              ("eval", metric, LABELS[metric])]  # fmt: skip
     for ax, (section, key, title) in zip(axes, panels, strict=True):
         for experiment, group in sorted(runs.items()):
             x, mean, std = _mean_std(group, section, key)
@@ -150,6 +161,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.report", description=__doc__)
     parser.add_argument("folders", nargs="+", type=Path, help="run or sweep folders")
     parser.add_argument("--out", type=Path, required=True, help="folder for curves.png and summary.*")
+    parser.add_argument("--metric", choices=sorted(LABELS), default="awt", help="the third panel's metric")
     args = parser.parse_args(argv)
     try:
         check_out_dir(args.out)
@@ -161,7 +173,7 @@ def main(argv: list[str] | None = None) -> None:
     atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(args.out / "summary.md", summary_markdown(summary))
     print(summary_markdown(summary))
-    print(f"written: {plot_curves(runs, summary, args.out)}")
+    print(f"written: {plot_curves(runs, summary, args.out, args.metric)}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,58 @@
+"""Where independent episodes run: in this process, in a local process pool, or as Ray tasks.
+
+An evaluation or headroom episode depends only on its task (controller, scenario, seed),
+so the three give the same rows in the same order. Ray is an optional extra
+(``pip install -e '.[ray]'``); ``address`` is ``"local"`` for a Ray instance started here
+(or the one this process already joined) or a cluster's address (``ray://HOST:10001`` or
+``HOST:6379``, as ``ray.init`` takes it).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+from dvs_rg.errors import ConfigError
+
+LOCAL = "local"
+
+
+def ray_module():
+    """``ray``, or a clear error naming the extra that installs it."""
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("--ray needs Ray: install the extra with pip install -e '.[ray]'") from None
+    return ray
+
+
+def init_ray(address: str | None) -> None:
+    """Join ``address`` (``"local"``: start or reuse a local instance) unless already joined."""
+    ray = ray_module()
+    if ray.is_initialized():
+        return
+    kwargs: dict[str, Any] = {"log_to_driver": False, "include_dashboard": False}
+    if address not in (None, LOCAL):
+        kwargs["address"] = address
+    try:
+        ray.init(**kwargs)
+    except ConnectionError as exc:
+        raise ConfigError(f"--ray {address}: no Ray cluster answers there ({exc})") from None
+
+
+def map_tasks(fn: Callable, tasks: Sequence, jobs: int = 1, ray_address: str | None = None) -> list:
+    """``[fn(t) for t in tasks]``, in order: serially, in ``jobs`` spawned processes, or as
+    Ray tasks of one CPU each (``ray_address``) on whatever nodes the cluster has."""
+    tasks = list(tasks)
+    if ray_address is not None:
+        init_ray(ray_address)
+        ray = ray_module()
+        remote = ray.remote(num_cpus=1, max_retries=2)(fn)  # a lost node's episodes run again
+        return ray.get([remote.remote(t) for t in tasks])
+    if jobs <= 1 or len(tasks) <= 1:
+        return [fn(t) for t in tasks]
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        return list(pool.map(fn, tasks))

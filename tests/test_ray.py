@@ -1,0 +1,72 @@
+"""Episodes as Ray tasks on a local Ray instance (num_cpus=2): the same rows as a serial run."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from dvs_rg.algorithms.baselines import fixed_limits_policy
+from dvs_rg.config import EnvConfig
+from dvs_rg.distributed import map_tasks
+from dvs_rg.errors import ConfigError
+from dvs_rg.evaluate import mtfc_policy, run_all
+from dvs_rg.sim.config import SimConfig
+
+SHORT = EnvConfig(sim=SimConfig(scenario="lanedrop", driver="eidm", window_begin=3000, window_end=3240))
+
+
+@pytest.fixture(scope="module")
+def ray_local():
+    ray = pytest.importorskip("ray", reason="the [ray] extra is not installed (CI installs it)")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+def test_evaluation_on_ray_equals_the_serial_run(ray_local):
+    methods = [("no_vsl", "no_vsl", None, SHORT), ("mtfc", "mtfc", mtfc_policy(), SHORT),
+               ("fixed", "fixed", fixed_limits_policy([20.0] * 4), SHORT)]  # fmt: skip
+    seeds = [20001, 20002]
+    serial = run_all(methods, seeds, None, jobs=1)
+    on_ray = run_all(methods, seeds, None, jobs=1, ray="local")
+    assert [row for row, _ in on_ray] == [row for row, _ in serial]
+    assert all((a == b).all() for (_, a), (_, b) in zip(on_ray, serial, strict=True))
+    assert serial[0][0]["tts_system"] != serial[4][0]["tts_system"]  # the methods differ
+
+
+def test_headroom_episodes_on_ray_equal_the_serial_ones(ray_local, tmp_path):
+    from dvs_rg.headroom import Episodes
+
+    serial = Episodes(tmp_path / "serial.jsonl", jobs=1).run(None, SHORT, [20003, 20004])
+    on_ray = Episodes(tmp_path / "ray.jsonl", jobs=1, ray="local").run(None, SHORT, [20003, 20004])
+    assert on_ray == serial
+
+
+def test_without_ray_the_error_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
+    with pytest.raises(ConfigError, match=r"\.\[ray\]"):
+        map_tasks(len, [[1]], ray_address="local")
+
+
+def test_a_sweep_runs_its_jobs_on_the_ray_launcher(tmp_path):
+    """``-m hydra/launcher=ray_jobs``: two smoke jobs on a local Ray instance, each a
+    complete run folder; re-running the sweep (resume=auto) skips them."""
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="the [ray] extra is not installed")
+    import json
+    import subprocess
+
+    from tests.test_train import ROOT
+
+    cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "hydra/launcher=ray_jobs", "+experiment=no_vsl",
+           "seed=0,1", "smoke=true", "resume=auto", f"hydra.sweep.dir={tmp_path}",
+           "env.sim.window_end=3120"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Ray Launcher is launching 2 jobs" in proc.stdout + proc.stderr
+    for seed in (0, 1):
+        history = json.loads((tmp_path / f"no_vsl_seed{seed}" / "history.json").read_text())
+        assert history[-1]["iteration"] == 1
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert (again.stdout + again.stderr).count("nothing to do") == 2
