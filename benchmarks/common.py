@@ -102,3 +102,18 @@ def write_result(name: str, figures: dict, args: argparse.Namespace | None = Non
         print(f"{key}: {value}")
     print(f"written: {path}")
     return path
+
+
+def run_command(command: list[str]) -> float:
+    """Run ``command`` in the repository (echoed first, failing loudly); its wall seconds."""
+    print("+", " ".join(command), flush=True)
+    start = time.perf_counter()
+    subprocess.run(command, cwd=RESULTS.parents[1], check=True)
+    return time.perf_counter() - start
+
+
+def load_record(path: Path) -> dict:
+    """A study's JSON record (``{}`` if none yet), with its ``wall_s`` table."""
+    record = json.loads(path.read_text()) if path.exists() else {}
+    record.setdefault("wall_s", {})
+    return record

@@ -21,11 +21,10 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 import sys
-import time
 from pathlib import Path
 
+from benchmarks.common import load_record, run_command
 from dvs_rg.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,13 +47,6 @@ def fitted_plan() -> list[float]:
     sys.exit(f"error: {HEADROOM_ROWS} has no fixed efficiency plan: run `make headroom` first")
 
 
-def _run(command: list[str]) -> float:
-    print("+", " ".join(command), flush=True)
-    start = time.perf_counter()
-    subprocess.run(command, cwd=ROOT, check=True)
-    return time.perf_counter() - start
-
-
 def train(runs: Path, experiments: list[str], seeds: list[int], overrides: list[str]) -> dict[str, float]:
     """Each run in turn, seed-major; returns each run's wall seconds in this invocation."""
     walls = {}
@@ -63,7 +55,7 @@ def train(runs: Path, experiments: list[str], seeds: list[int], overrides: list[
             folder = runs / f"{exp}_seed{seed}"
             command = [sys.executable, "-m", "dvs_rg.train", f"+experiment={exp}", f"seed={seed}",
                        "resume=auto", f"hydra.run.dir={folder}", "logger.progress=false", *overrides]  # fmt: skip
-            walls[folder.name] = _run(command)
+            walls[folder.name] = run_command(command)
     return walls
 
 
@@ -168,8 +160,7 @@ def main(argv: list[str] | None = None) -> None:
     plan = fitted_plan()
     args.out.mkdir(parents=True, exist_ok=True)
     record_file = args.out / "congested.json"
-    record = json.loads(record_file.read_text()) if record_file.exists() else {}
-    record.setdefault("wall_s", {})
+    record = load_record(record_file)
     py = sys.executable
     if args.stage in ("all", "train"):
         for name, wall in train(args.runs, args.experiments, args.seeds, args.overrides).items():
@@ -180,9 +171,9 @@ def main(argv: list[str] | None = None) -> None:
         evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out / "eval"),
                     "--jobs", str(args.jobs), "--mtfc-lanes", "--fixed", ",".join(f"{v:g}" for v in plan),
                     "--seeds", *map(str, args.test_seeds)]  # fmt: skip
-        record["wall_s"]["report"] = _run([py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out),
+        record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out),
                                            "--metric", "tts_system"])  # fmt: skip
-        record["wall_s"]["evaluate"] = _run(evaluate)
+        record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
         record["targets"] = write_targets(args.out / "eval", plan)
         record["policies"] = ship_policies(args.runs, args.policies)

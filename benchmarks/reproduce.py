@@ -20,9 +20,9 @@ import argparse
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
+from benchmarks.common import load_record, run_command
 from dvs_rg.evaluate import TEST_SEEDS
 from dvs_rg.files import atomic_write_text
 
@@ -66,13 +66,6 @@ def comparison(table_csv: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _run(command: list[str]) -> float:
-    print("+", " ".join(command), flush=True)
-    start = time.perf_counter()
-    subprocess.run(command, cwd=ROOT, check=True)
-    return time.perf_counter() - start
-
-
 def _commit() -> str:
     proc = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
     return proc.stdout.strip() or "unknown"
@@ -90,21 +83,20 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     record_file = args.out / "reproduction.json"
-    record = json.loads(record_file.read_text()) if record_file.exists() else {}
-    record.setdefault("wall_s", {})
+    record = load_record(record_file)
     py = sys.executable
     if args.stage in ("all", "train"):
         train = [py, "-m", "dvs_rg.train", "-m", "seed=" + ",".join(map(str, args.seeds)),
                  "+experiment=" + ",".join(args.experiments), "resume=auto",
                  f"hydra.sweep.dir={args.runs}", "logger.progress=false", *args.overrides]  # fmt: skip
-        record["wall_s"]["train"] = _run(train)
+        record["wall_s"]["train"] = run_command(train)
         record["train_command"] = " ".join(train[1:])
     if args.stage in ("all", "evaluate"):
         report = [py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out)]
         evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out),
                     "--jobs", str(args.jobs)]  # fmt: skip
-        record["wall_s"]["report"] = _run(report)
-        record["wall_s"]["evaluate"] = _run(evaluate)
+        record["wall_s"]["report"] = run_command(report)
+        record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
         text = comparison(args.out / "table.csv")
         atomic_write_text(args.out / "comparison.md", text)
