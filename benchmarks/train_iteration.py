@@ -1,5 +1,6 @@
 """Wall time of a training iteration, split into collection and update, and the share of
-time spent outside SUMO (a worker's time inside ``simulationStep`` against the wall time).
+time spent outside SUMO (a worker's time inside ``simulationStep`` against the wall time),
+and ``iteration_over_sumo``: the iteration's wall time over its episodes' SUMO time.
 
 Runs ``--iterations`` iterations of an experiment with the default budget per iteration
 (one full episode per worker, 2 workers) and no evaluation.
@@ -57,6 +58,7 @@ def main(argv: list[str] | None = None) -> None:
             "iteration_s": round(mean("collect_s") + mean("update_s"), 3),
             "steps_per_s": mean("steps_per_s"),
             "share_outside_sumo": mean("share_outside_sumo"),
+            "iteration_over_sumo": mean("iteration_over_sumo"),
         },
         args,
     )

@@ -317,6 +317,8 @@ class Run:
             "steps_per_s": batch.numel() / (collect_s + update_s),
             # SUMO runs in the workers in parallel: a worker's SUMO time against the wall time
             "share_outside_sumo": 1.0 - sumo_s / (collect_s + update_s),
+            # the iteration's wall time against its episodes' SUMO time (issue 14's target: <= 1.3)
+            "iteration_over_sumo": (collect_s + update_s) / sumo_s if sumo_s > 0 else float("nan"),
         }
         self._log("charts", train, self.iteration)
         self._log("losses", stats, self.iteration)
