@@ -71,19 +71,13 @@ def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
     config = AlgoConfig(epochs=epochs, minibatch_size=minibatch, kl_stop=None)
     ppo, batch, generator = setup(config, seed)
     trace = []
-    for _ in range(epochs):
-        order = torch.randperm(batch.shape[0], generator=generator)
-        for start in range(0, batch.shape[0], minibatch):
-            out = ppo.loss(batch[order[start : start + minibatch]])
-            total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
-            ppo.optimizer.zero_grad()
-            total.backward()
-            for group in ppo.optimizer.param_groups:
-                torch.nn.utils.clip_grad_norm_(group["params"], config.max_grad_norm)
-            ppo.optimizer.step()
-            with torch.no_grad():
-                full = ppo.loss(batch)
-            trace.append((float(full["kl"]), float(full["clip_fraction"])))
+
+    def after_step() -> None:  # the whole batch's KL and clip fraction after each step
+        with torch.no_grad():
+            full = ppo.loss(batch)
+        trace.append((float(full["kl"]), float(full["clip_fraction"])))
+
+    ppo.epochs(batch, generator, after_step)
     first = {f"step_kl_over_{m}x": next((i + 1 for i, (kl, _) in enumerate(trace) if kl > m * config.kl_target), None)
              for m in (1, 10)}  # fmt: skip
     at = {

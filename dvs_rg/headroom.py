@@ -137,11 +137,9 @@ class Episodes:
         todo = [(k, s) for k, s in zip(keys, seeds, strict=True) if k not in self.done]
         if todo:
             tasks = [(factory, env_cfg, s) for _, s in todo]
-            if self.ray is not None:  # Ray tasks: the rows equal a serial run's
+            if self.ray is not None or self.jobs <= 1 or len(tasks) == 1:  # here, or Ray tasks
                 rows = map_tasks(_episode, tasks, ray_address=self.ray)
-            elif self.jobs <= 1 or len(tasks) == 1:
-                rows = [_episode(t) for t in tasks]
-            else:
+            else:  # a pool kept across calls: spawning SUMO processes per search step would cost
                 if self._pool is None:
                     context = multiprocessing.get_context("spawn")
                     self._pool = ProcessPoolExecutor(self.jobs, mp_context=context)

@@ -83,6 +83,12 @@ def evaluate(policy, cfg: TrainConfig) -> dict[str, float]:
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
+def validation_score(scores: dict, select: str) -> float:
+    """A validation result as one number, higher better: ``scores[select]`` signed by
+    :data:`~dvs_rg.config.SELECT` (``logger.select``)."""
+    return SELECT[select] * scores[select]
+
+
 class WorkerFailure(RuntimeError):
     """SUMO workers crashed or hung more often than ``env.max_worker_restarts`` allows."""
 
@@ -155,9 +161,7 @@ class Run:
         atomic_write_text(self.out / "history.json", json.dumps(self.history, indent=1))
 
     def _score(self, scores: dict) -> float:
-        """A validation result as one number, higher better (``logger.select``)."""
-        key = self.cfg.logger.select
-        return SELECT[key] * scores[key]
+        return validation_score(scores, self.cfg.logger.select)
 
     def _best_score(self) -> float:
         """The best validation score of the evaluations so far (``-inf`` before the first)."""
@@ -340,16 +344,13 @@ class Run:
         self.env.close(raise_if_closed=False)
 
 
-def _hparams(raw: dict, prefix: str = "") -> dict:
-    flat: dict = {}
-    for key, value in raw.items():
-        if isinstance(value, dict):
-            flat.update(_hparams(value, f"{prefix}{key}."))
-        elif isinstance(value, int | float | str | bool):
-            flat[f"{prefix}{key}"] = value
-        elif value is not None:
-            flat[f"{prefix}{key}"] = str(value)
-    return flat
+def _hparams(raw: dict) -> dict:
+    """The config as TensorBoard hparams: flat keys, plain values, others as text."""
+    return {
+        k: v if isinstance(v, int | float | str | bool) else str(v)
+        for k, v in _flat(raw).items()
+        if v is not None
+    }
 
 
 def _task_overrides() -> list[str]:

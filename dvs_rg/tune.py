@@ -29,7 +29,6 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from dvs_rg.checkpoint import CheckpointError
-from dvs_rg.config import SELECT
 from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
 
@@ -84,7 +83,7 @@ def train_and_score(overrides: list[str], values: dict, folder: Path) -> float:
     from hydra import compose, initialize_config_dir
 
     from dvs_rg.config import register_configs, to_dataclass
-    from dvs_rg.train import run
+    from dvs_rg.train import run, validation_score
 
     register_configs()
     items = [*overrides, *(f"{k}={v}" for k, v in values.items()), f"out_dir={folder}", "resume=auto",
@@ -94,8 +93,7 @@ def train_and_score(overrides: list[str], values: dict, folder: Path) -> float:
     typed = to_dataclass(cfg)
     run(cfg)
     history = json.loads((folder / "history.json").read_text())
-    scores = [SELECT[typed.logger.select] * r["eval"][typed.logger.select] for r in history if "eval" in r]
-    return max(scores)
+    return max(validation_score(r["eval"], typed.logger.select) for r in history if "eval" in r)
 
 
 def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: int) -> dict:

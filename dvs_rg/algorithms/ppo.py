@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
@@ -109,9 +110,12 @@ class PPO:
         )
         return cls(loss, advantage, optimizer, config, actor)
 
-    def epochs(self, flat: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
+    def epochs(
+        self, flat: TensorDictBase, generator: torch.Generator, after_step: Callable[[], None] | None = None
+    ) -> dict[str, float]:
         """The minibatch epochs on a flat batch that holds its advantages; the mean losses,
-        and ``gradient_steps`` (fewer than epochs × minibatches once ``kl_stop`` binds)."""
+        and ``gradient_steps`` (fewer than epochs × minibatches once ``kl_stop`` binds).
+        ``after_step`` is called after each gradient step (benchmarks/ppo_trust_region.py)."""
         c = self.config
         n = flat.shape[0]
         sums: dict[str, float] = {}
@@ -137,6 +141,8 @@ class PPO:
                     sums[key] = sums.get(key, 0.0) + float(value.detach())
                 sums["grad_norm"] = sums.get("grad_norm", 0.0) + float(grad)
                 count += 1
+                if after_step is not None:
+                    after_step()
         return _means(sums, count)
 
     @property
