@@ -22,6 +22,8 @@ ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule", "mtfc")
 REWARDS = ("paper", "hybrid", "system")
 #: Validation scores that can pick best.pt, and the sign that makes higher better.
 SELECT = {"return": 1.0, "tts_system": -1.0}
+#: How a run's workers collect (``env.collector``; :mod:`dvs_rg.collectors`).
+COLLECTORS = ("parallel", "processes", "ray")
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
 ADVANTAGE_NORMS = ("batch", "seed")
 
@@ -80,6 +82,12 @@ class EnvConfig:
     pipe_timeout: float = 120.0
     #: Times a run restarts its SUMO workers after one crashes or hangs, before it stops.
     max_worker_restarts: int = 2
+    #: "parallel": a ParallelEnv stepped from the parent; "processes": worker processes
+    #: that each run a policy copy (torchrl's MultiSyncCollector); "ray": those workers
+    #: as Ray actors (torchrl's RayCollector), whose runs also validate on Ray tasks.
+    collector: str = "parallel"
+    #: The Ray cluster of ``collector=ray``: "local" (start or join one here) or an address.
+    ray_address: str = "local"
 
     def __post_init__(self) -> None:
         check(self.num_workers >= 1, "env.num_workers", self.num_workers, "a number >= 1")
@@ -88,6 +96,7 @@ class EnvConfig:
               "at least one seed")  # fmt: skip
         check(self.pipe_timeout > 0, "env.pipe_timeout", self.pipe_timeout, "a number of seconds > 0")
         check(self.max_worker_restarts >= 0, "env.max_worker_restarts", self.max_worker_restarts, ">= 0")
+        check(self.collector in COLLECTORS, "env.collector", self.collector, f"one of {COLLECTORS}")
         if self.action_step is not None:
             span = self.sim.v_max - self.sim.v_min
             check(0 < self.action_step <= span, "env.action_step", self.action_step,

@@ -42,15 +42,26 @@ def init_ray(address: str | None) -> None:
         raise ConfigError(f"--ray {address}: no Ray cluster answers there ({exc})") from None
 
 
-def map_tasks(fn: Callable, tasks: Sequence, jobs: int = 1, ray_address: str | None = None) -> list:
+def map_tasks(
+    fn: Callable, tasks: Sequence, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0
+) -> list:
     """``[fn(t) for t in tasks]``, in order: serially, in ``jobs`` spawned processes, or as
-    Ray tasks of one CPU each (``ray_address``) on whatever nodes the cluster has."""
+    Ray tasks of ``cpus`` CPUs each (``ray_address``) on whatever nodes the cluster has.
+
+    ``cpus=0`` is for tasks that run while the caller's own Ray actors hold the CPUs and
+    idle (a run validating between iterations): at most ``jobs`` of them are in flight.
+    """
     tasks = list(tasks)
     if ray_address is not None:
         init_ray(ray_address)
         ray = ray_module()
-        remote = ray.remote(num_cpus=1, max_retries=2)(fn)  # a lost node's episodes run again
-        return ray.get([remote.remote(t) for t in tasks])
+        remote = ray.remote(num_cpus=cpus, max_retries=2)(fn)  # a lost node's episodes run again
+        if cpus > 0:
+            return ray.get([remote.remote(t) for t in tasks])
+        results: list = []
+        for start in range(0, len(tasks), max(jobs, 1)):
+            results += ray.get([remote.remote(t) for t in tasks[start : start + max(jobs, 1)]])
+        return results
     if jobs <= 1 or len(tasks) <= 1:
         return [fn(t) for t in tasks]
     context = multiprocessing.get_context("spawn")

@@ -204,11 +204,17 @@ def _episode(task: tuple) -> tuple[dict, np.ndarray]:
 
 
 def run_all(
-    methods: list, seeds: list[int], faults: FaultConfig | None, jobs: int, ray: str | None = None
+    methods: list,
+    seeds: list[int],
+    faults: FaultConfig | None,
+    jobs: int,
+    ray: str | None = None,
+    ray_cpus: float = 1.0,
 ) -> list:
     """``[(row, speeds)]`` for every method and seed, in order; in this process, in ``jobs``
-    processes, or as Ray tasks on the cluster at ``ray`` ("local": a local instance). Each
-    episode depends only on its method and seed, so all three give the same rows."""
+    processes, or as Ray tasks of ``ray_cpus`` CPUs on the cluster at ``ray`` ("local": a
+    local instance). Each episode depends only on its method and seed, so all three give
+    the same rows."""
     if jobs <= 1 and ray is None:
         results = []
         for _, _, policy, env_cfg in methods:
@@ -217,7 +223,7 @@ def run_all(
             results += list(zip(rows, speeds, strict=True))
         return results
     tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
-    return map_tasks(_episode, tasks, jobs, ray)
+    return map_tasks(_episode, tasks, jobs, ray, ray_cpus)
 
 
 def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:

@@ -17,6 +17,7 @@ run's experiment, seed and smoke are what it is; its other settings may change o
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import logging
@@ -34,6 +35,7 @@ from tqdm import tqdm
 
 from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
+from dvs_rg.collectors import WorkerCollectors, worker_env
 from dvs_rg.config import SELECT, TrainConfig, register_configs, to_dataclass
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
@@ -43,6 +45,7 @@ from dvs_rg.evaluate import COLUMNS, run_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
 from dvs_rg.policy import POLICY, fingerprint, save_policy
+from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.session import SumoSession
 
 register_configs()
@@ -67,19 +70,16 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
 
-def iteration_seed(seed: int, iteration: int, stream: int) -> int:
-    """A seed for iteration ``iteration``: stream 0 drives sampling and minibatches, stream 1
-    the workers' demand. Only the run's seed and the index enter, so a resumed run repeats
-    an uninterrupted one."""
-    return int(np.random.SeedSequence([seed, iteration, stream]).generate_state(1)[0]) % (2**31)
-
-
 def evaluate(policy, cfg: TrainConfig) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
     validation seeds, through the run's action path and without sensor faults."""
     seeds = cfg.env.eval_demand_seeds
     jobs = min(cfg.logger.eval_jobs, len(seeds))  # the SUMO workers idle meanwhile
-    rows = [row for row, _ in run_all([("eval", "eval", policy, cfg.env)], seeds, None, jobs)]
+    methods = [("eval", "eval", policy, cfg.env)]
+    if cfg.env.collector == "ray":  # as Ray tasks, on the CPUs the run's idle worker actors hold
+        rows = [row for row, _ in run_all(methods, seeds, None, jobs, cfg.env.ray_address, ray_cpus=0)]
+    else:
+        rows = [row for row, _ in run_all(methods, seeds, None, jobs)]
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
@@ -103,7 +103,10 @@ class Run:
         self.out.mkdir(parents=True, exist_ok=True)
         self.restarts = 0
         torch.manual_seed(cfg.seed)
-        self.env = self._make_env()
+        self.seeds = IterationSeeds(cfg.seed, cfg.env.demand_pool, cfg.env.paired_demand)
+        self.workers: WorkerCollectors | None = None
+        # parallel: the ParallelEnv; processes/ray: the specs only (SUMO starts on a reset)
+        self.env = self._make_env() if cfg.env.collector == "parallel" else worker_env(cfg.env, cfg.seed)
         try:
             adjacency = lane_adjacency(cfg.env.sim)
             layout = SumoSession(cfg.env.sim).layout  # read from the network; SUMO not started
@@ -117,9 +120,26 @@ class Run:
                 self._restore(resumed)
             c = cfg.logger
             self.writer = RunLogger(self.out, c.backend, c.csv, f"{cfg.experiment}_seed{cfg.seed}")
+            if cfg.env.collector != "parallel":
+                self.workers = self._make_workers()
         except BaseException:
-            self.env.close(raise_if_closed=False)  # never leave SUMO workers behind
+            self._close_workers()  # never leave SUMO workers behind
             raise
+
+    def _make_workers(self) -> WorkerCollectors:
+        c = self.cfg
+        per_worker = c.env.sim.steps_per_episode * c.algo.episodes_per_iteration
+        return WorkerCollectors(
+            c.env.collector, c.env, self.learner.policy, per_worker, self.seeds, c.env.ray_address
+        )
+
+    def _close_workers(self) -> None:
+        try:
+            if self.workers is not None:
+                self.workers.shutdown()
+                self.workers = None
+        finally:
+            self.env.close(raise_if_closed=False)
 
     @property
     def frames_per_iteration(self) -> int:
@@ -187,15 +207,16 @@ class Run:
         """One iteration's batch. A crashed or hung worker restarts the workers and the
         iteration, which repeats exactly (its seeds depend only on the run's seed and i)."""
         cfg = self.cfg
+        if self.workers is not None:
+            return self._collect_on_workers(i)
         while True:
-            seed = iteration_seed(cfg.seed, i, 0)
+            seed = self.seeds.sampling(i)
             torch.manual_seed(seed)
             collector = None
             try:
                 # demand repeats every demand_pool iterations: a bounded number of warm-ups
                 # paired_demand: every worker gets the same seed (torchrl's static_seed)
-                demand = iteration_seed(cfg.seed, i % cfg.env.demand_pool, 1)
-                self.env.set_seed(demand, static_seed=cfg.env.paired_demand)
+                self.env.set_seed(self.seeds.demand(i), static_seed=cfg.env.paired_demand)
                 collector = Collector(
                     self.env, self.learner.policy, frames_per_batch=self.frames_per_iteration,
                     total_frames=-1, reset_at_each_iter=True, auto_register_policy_transforms=False,
@@ -219,6 +240,29 @@ class Run:
             finally:
                 if collector is not None:
                     collector.shutdown(close_env=False)
+
+    def _collect_on_workers(self, i: int):
+        """:meth:`_collect` on worker processes or Ray actors: a failed worker restarts them
+        all (each worker's seeds depend only on the run's seed, i and its index)."""
+        seed = self.seeds.sampling(i)
+        while True:
+            torch.manual_seed(seed)
+            try:
+                return seed, self.workers.collect(i)
+            except Exception as exc:  # a dead process, a lost Ray actor or node
+                if self.restarts >= self.cfg.env.max_worker_restarts:
+                    failure = f"{self.cfg.env.collector} worker failed ({type(exc).__name__})"
+                    raise WorkerFailure(self._failure_message(failure, i)) from exc
+                self.restarts += 1
+                tqdm.write(
+                    f"[dvs_rg] a {self.cfg.env.collector} worker failed during iteration {i + 1} "
+                    f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); restarting "
+                    f"the workers ({self.restarts}/{self.cfg.env.max_worker_restarts}) and repeating the iteration"
+                )
+                self._log("faults", {"worker_restarts": self.restarts}, i)
+                with contextlib.suppress(Exception):  # the workers are being replaced anyway
+                    self.workers.shutdown()
+                self.workers = self._make_workers()
 
     def _worker_failure(self, exc: BaseException) -> str | None:
         """ "SUMO worker N died/hung" when ``exc`` comes from a failed worker, else None."""
@@ -276,6 +320,8 @@ class Run:
             start = time.perf_counter()
             self.learner.set_progress(i)
             stats = self.learner.update(batch, torch.Generator().manual_seed(seed))
+            if self.workers is not None:
+                self.workers.sync_weights()
             update_s = time.perf_counter() - start
             self.iteration = i + 1
             self.frames += batch.numel()
@@ -341,7 +387,7 @@ class Run:
 
     def close(self) -> None:
         self.writer.close()
-        self.env.close(raise_if_closed=False)
+        self._close_workers()
 
 
 def _hparams(raw: dict) -> dict:
@@ -368,7 +414,8 @@ IDENTITY = ("experiment", "seed", "smoke")
 #: What a resume may always change: the budget, the logging cadence, the fault handling.
 RESUMABLE = frozenset(
     {"resume", "resume_with_changes", "out_dir", "algo.iterations", "logger.progress", "logger.eval_every",
-     "logger.eval_jobs", "logger.checkpoint_every", "env.pipe_timeout", "env.max_worker_restarts"}
+     "logger.eval_jobs", "logger.checkpoint_every", "env.pipe_timeout", "env.max_worker_restarts",
+     "env.ray_address"}
 )  # fmt: skip
 
 

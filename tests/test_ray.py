@@ -70,3 +70,21 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher(tmp_path):
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-3000:]
     assert (again.stdout + again.stderr).count("nothing to do") == 2
+
+
+def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
+    """``env.collector=ray``: the workers as Ray actors (torchrl's RayCollector) and the
+    validation as Ray tasks give the run that worker processes give, record for record."""
+    pytest.importorskip("ray", reason="the [ray] extra is not installed (CI installs it)")
+    import json
+
+    from tests.test_train import _train
+
+    def learning(folder):
+        history = json.loads((folder / "history.json").read_text())
+        return [{k: v for k, v in r.items() if k != "timing"} for r in history]
+
+    on_ray = _train(tmp_path, "ray", "env.collector=ray")
+    on_processes = _train(tmp_path, "processes", "env.collector=processes")
+    assert learning(on_ray) == learning(on_processes)
+    assert "eval" in learning(on_ray)[-1]

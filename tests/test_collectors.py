@@ -1,0 +1,90 @@
+"""Rollout workers with their own policy copy (``env.collector=processes``): the demand a
+ParallelEnv's workers get, their own sampling seeds, weights that follow the learner, any
+number of workers."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+import torch
+from tensordict.nn import TensorDictModule
+from torchrl.collectors import Collector
+
+from dvs_rg.collectors import WorkerCollectors, worker_env
+from dvs_rg.config import EnvConfig
+from dvs_rg.envs.merge_env import make_parallel_env
+from dvs_rg.errors import ConfigError
+from dvs_rg.seeding import IterationSeeds
+from tests.conftest import SHORT
+from tests.test_train import _train
+
+ENV = EnvConfig(sim=SHORT, demand_pool=2)
+
+
+class MeanLimit(torch.nn.Module):
+    """One weight: every lane's limit is ``limit`` (m/s) plus standard normal noise."""
+
+    def __init__(self, lanes: int) -> None:
+        super().__init__()
+        self.limit = torch.nn.Parameter(torch.tensor(20.0))
+        self.lanes = lanes
+
+    def forward(self, occupancy: torch.Tensor) -> torch.Tensor:
+        return (self.limit + torch.randn(*occupancy.shape[:-1], self.lanes)).detach()
+
+
+def _policy() -> TensorDictModule:
+    lanes = worker_env(ENV, 0).action_spec.shape[-1]
+    return TensorDictModule(MeanLimit(lanes), in_keys=["lane_occupancy"], out_keys=["action"])
+
+
+def test_worker_processes_run_a_parallel_envs_demand_with_their_own_noise():
+    seeds = IterationSeeds(seed=3, demand_pool=ENV.demand_pool)
+    steps = ENV.sim.steps_per_episode
+    parallel = make_parallel_env(ENV.sim, 2, demand_pool=ENV.demand_pool, seed=3)
+    policy = _policy()
+    try:
+        parallel_demand = []
+        for i in range(2):
+            parallel.set_seed(seeds.demand(i))
+            collector = Collector(parallel, None, frames_per_batch=2 * steps, total_frames=-1,
+                                  reset_at_each_iter=True, auto_register_policy_transforms=False)  # fmt: skip
+            parallel_demand.append(next(iter(collector))["demand_seed"][:, 0, 0].tolist())
+            collector.shutdown(close_env=False)
+    finally:
+        parallel.close()
+    workers = WorkerCollectors("processes", ENV, policy, steps, seeds)
+    try:
+        first = workers.collect(0)
+        with torch.no_grad():
+            policy.module.limit.fill_(25.0)
+        workers.sync_weights()
+        second = workers.collect(1)
+    finally:
+        workers.shutdown()
+    assert first.shape == second.shape == torch.Size([2, steps])
+    assert [
+        first["demand_seed"][:, 0, 0].tolist(),
+        second["demand_seed"][:, 0, 0].tolist(),
+    ] == parallel_demand
+    # each worker samples its own noise; the new weight reached both
+    assert not torch.equal(first["action"][0], first["action"][1])
+    assert abs(float(first["action"].mean()) - 20.0) < 1.0
+    assert abs(float(second["action"].mean()) - 25.0) < 1.0
+
+
+@pytest.mark.parametrize(("collector", "workers"), [("parallel", 1), ("processes", 3)])
+def test_any_number_of_workers_trains(tmp_path, collector, workers):
+    out = _train(tmp_path, "run", f"env.collector={collector}", f"env.num_workers={workers}")
+    history = json.loads((out / "history.json").read_text())
+    assert history[-1]["frames"] == 2 * workers * 8  # 2 smoke iterations of 8 decisions a worker
+
+
+def test_an_unknown_collector_is_named():
+    with pytest.raises(
+        ConfigError,
+        match=r"env.collector='threads' is not allowed: one of \('parallel', 'processes', 'ray'\)",
+    ):
+        dataclasses.replace(ENV, collector="threads")
