@@ -1,9 +1,13 @@
-"""Wall time of a training iteration, split into collection and update, and the share of
-time spent outside SUMO (a worker's time inside ``simulationStep`` against the wall time),
-and ``iteration_over_sumo``: the iteration's wall time over its episodes' SUMO time.
+"""Wall time of a training iteration for each way of collecting (``env.collector``), side by
+side: collection and update, the share of time outside SUMO (a worker's time inside
+``simulationStep`` against the wall time), and ``iteration_over_sumo``, the iteration's
+wall time over its episodes' SUMO time (target <= 1.3).
 
-Runs ``--iterations`` iterations of an experiment with the default budget per iteration
-(one full episode per worker, 2 workers) and no evaluation.
+Each collector runs ``--iterations`` iterations of an experiment with the default budget
+per iteration (one full episode per worker, ``--workers`` workers) and no evaluation; the
+first iteration (which starts SUMO and warms the caches) is left out of the means, and the
+runs alternate ``--rounds`` times. The top-level ``iteration_over_sumo`` is the default
+collector's (``env.collector`` of the composed config).
 """
 
 from __future__ import annotations
@@ -17,48 +21,72 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 
 from benchmarks.common import parse_args, write_result
-from dvs_rg.config import register_configs
+from dvs_rg.config import COLLECTORS, register_configs
 from dvs_rg.train import run
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
+KEYS = ("collect_s", "update_s", "steps_per_s", "share_outside_sumo", "iteration_over_sumo")
+
+
+def timings(experiment: str, iterations: int, workers: int, collector: str, extra: list[str]) -> list[dict]:
+    """The timing records of one short run's iterations after its first."""
+    with tempfile.TemporaryDirectory() as out, initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(
+            "config",
+            overrides=[
+                f"+experiment={experiment}",
+                f"algo.iterations={iterations}",
+                f"logger.eval_every={iterations + 1}",
+                "logger.progress=false",
+                f"env.num_workers={workers}",
+                f"env.collector={collector}",
+                f"out_dir={out}",
+                *extra,
+            ],
+        )
+        run(cfg)
+        history = json.loads((Path(out) / "history.json").read_text())
+    return [r["timing"] for r in history if "timing" in r][1:]
+
+
+def default_collector(experiment: str) -> str:
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose("config", overrides=[f"+experiment={experiment}", "out_dir=."]).env.collector
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--experiment", default="rg")
-    parser.add_argument("--iterations", type=int, default=3)
+    parser.add_argument("--iterations", type=int, default=4, help="per run, the first left out")
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--collectors", nargs="+", default=["parallel", "processes"], choices=COLLECTORS)
+    parser.add_argument("--override", nargs="*", default=[], help="more Hydra overrides for every run")
     args = parse_args(parser, "train_iteration", argv)
     register_configs()
-    with tempfile.TemporaryDirectory() as out, initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose(
-            "config",
-            overrides=[
-                f"+experiment={args.experiment}",
-                f"algo.iterations={args.iterations}",
-                f"logger.eval_every={args.iterations + 1}",
-                "logger.progress=false",
-                f"out_dir={out}",
-            ],
-        )
-        run(cfg)
-        history = json.loads((Path(out) / "history.json").read_text())
-    timing = [r["timing"] for r in history if "timing" in r]
-
-    def mean(key: str) -> float:
-        return round(statistics.mean(t[key] for t in timing), 3)
-
+    records: dict[str, list[dict]] = {c: [] for c in args.collectors}
+    for _ in range(args.rounds):
+        for collector in args.collectors:
+            records[collector] += timings(
+                args.experiment, args.iterations, args.workers, collector, args.override
+            )
+    by_collector = {}
+    for collector, timing in records.items():
+        means = {k: round(statistics.mean(t[k] for t in timing), 3) for k in KEYS}
+        means["iteration_s"] = round(means["collect_s"] + means["update_s"], 3)
+        means["iterations_measured"] = len(timing)
+        by_collector[collector] = means
+    default = default_collector(args.experiment)
+    headline = by_collector.get(default) or next(iter(by_collector.values()))
     write_result(
         "train_iteration",
         {
             "experiment": args.experiment,
-            "iterations": len(timing),
-            "steps_per_iteration": history[-1]["frames"] // len(timing),
-            "collect_s": mean("collect_s"),
-            "update_s": mean("update_s"),
-            "iteration_s": round(mean("collect_s") + mean("update_s"), 3),
-            "steps_per_s": mean("steps_per_s"),
-            "share_outside_sumo": mean("share_outside_sumo"),
-            "iteration_over_sumo": mean("iteration_over_sumo"),
+            "workers": args.workers,
+            "default_collector": default,
+            "iteration_over_sumo": headline["iteration_over_sumo"],
+            "target_iteration_over_sumo": 1.3,
+            "collectors": by_collector,
         },
         args,
     )
