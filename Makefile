@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench learning reproduce robustness scenario headroom congested clean
+.PHONY: install train test lint bench scaling learning reproduce robustness scenario headroom congested clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -41,6 +41,11 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.parallel --force
 	$(PY) -m benchmarks.train_iteration --force
 	$(PY) -m benchmarks.worker_faults --force
+
+# The scaling record (benchmarks/results/scaling.json) needs Ray: the [ray] extra is installed first.
+scaling: $(STAMP)
+	$(PY) -m pip install --quiet -e '.[ray]'
+	$(PY) -m benchmarks.scaling --force
 
 # DVS-RG and DVS-PPO, 3 seeds each with the defaults (~70 min on 2 cores; finished runs
 # are skipped), then their learning curves and a Table II with paired differences on 24

@@ -85,7 +85,10 @@ def test_paired_demand_gives_every_worker_the_same_demand_seed():
 
 
 def test_best_pt_can_be_picked_by_the_lowest_validation_tts_system():
-    history = [{"eval": {"return": 50.0, "tts_system": 120.0}}, {"eval": {"return": 52.0, "tts_system": 125.0}}]
+    history = [
+        {"eval": {"return": 50.0, "tts_system": 120.0}},
+        {"eval": {"return": 52.0, "tts_system": 125.0}},
+    ]
     for select, best in (("return", 52.0), ("tts_system", -120.0)):
         run = SimpleNamespace(cfg=SimpleNamespace(logger=LoggerConfig(select=select)), history=history)
         run._score = Run._score.__get__(run)

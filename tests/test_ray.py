@@ -49,24 +49,37 @@ def test_without_ray_the_error_names_the_extra(monkeypatch):
         map_tasks(len, [[1]], ray_address="local")
 
 
-def test_a_sweep_runs_its_jobs_on_the_ray_launcher(tmp_path):
+def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_path):
     """``-m hydra/launcher=ray_jobs``: two smoke jobs on a local Ray instance, each a
-    complete run folder; re-running the sweep (resume=auto) skips them."""
+    complete run folder. One job's process dies after its first checkpoint (the
+    ``DVS_RG_CRASH_ONCE`` drill, as on a lost node): Ray retries it and ``resume=auto``
+    goes on from that checkpoint. Re-running the sweep skips both."""
     pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="the [ray] extra is not installed")
     import json
+    import os
     import subprocess
 
+    from dvs_rg.train import CRASH_ONCE
     from tests.test_train import ROOT
 
+    marker = tmp_path / "crashed"
+    sweep = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "hydra/launcher=ray_jobs", "+experiment=no_vsl",
-           "seed=0,1", "smoke=true", "resume=auto", f"hydra.sweep.dir={tmp_path}",
-           "env.sim.window_end=3120"]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+           "seed=0,1", "smoke=true", "algo.iterations=2", "resume=auto", f"hydra.sweep.dir={sweep}", "env.num_workers=1",
+           "logger.eval_jobs=1", "env.sim.window_end=3120"]  # fmt: skip
+    env = {**os.environ, CRASH_ONCE: str(marker)}
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Ray Launcher is launching 2 jobs" in proc.stdout + proc.stderr
+    assert marker.exists()
+    logs = []
     for seed in (0, 1):
-        history = json.loads((tmp_path / f"no_vsl_seed{seed}" / "history.json").read_text())
-        assert history[-1]["iteration"] == 1
+        history = json.loads((sweep / f"no_vsl_seed{seed}" / "history.json").read_text())
+        assert [r["iteration"] for r in history] == [0, 1, 2]
+        logs.append((sweep / f"no_vsl_seed{seed}" / "train.log").read_text())
+    crashed = [log for log in logs if "a fault drill" in log]
+    assert len(crashed) == 1
+    assert "resuming at iteration 1 of 2" in crashed[0]
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-3000:]
     assert (again.stdout + again.stderr).count("nothing to do") == 2

@@ -105,3 +105,28 @@ def test_a_killed_worker_without_restarts_stops_clearly_and_resume_finishes_the_
                              text=True, timeout=600)  # fmt: skip
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert load_checkpoint(out)["iteration"] == 4
+
+
+def test_a_killed_worker_process_of_the_processes_collector_is_replaced_and_the_run_is_unchanged(tmp_path):
+    """``env.collector=processes``: a worker killed mid-run is replaced with the learner's
+    current weights, its iteration repeats with the same seeds, and the run ends as an
+    uninterrupted one."""
+    run = ["env.collector=processes", "algo.iterations=3", "env.sim.window_end=3360"]
+    reference = subprocess.run(_command(tmp_path / "reference", *run), cwd=ROOT, capture_output=True,
+                               text=True, timeout=600)  # fmt: skip
+    assert reference.returncode == 0, reference.stderr[-3000:]
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(_command(out, *run), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)  # fmt: skip
+    try:
+        _fault_after_first_checkpoint(proc, out, signal.SIGKILL)
+        log, _ = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, log[-3000:]
+    assert "a processes worker failed during iteration" in log, log[-3000:]
+    assert "restarting the workers (1/2)" in log
+    a, b = load_checkpoint(tmp_path / "reference"), load_checkpoint(out)
+    assert a["iteration"] == b["iteration"] == 3
+    for name, tensor in a["actor"].items():
+        torch.testing.assert_close(b["actor"][name], tensor, rtol=0, atol=0, msg=name)
