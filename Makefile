@@ -19,8 +19,11 @@ install: $(STAMP)
 train: $(STAMP)
 	$(PY) -m dvs_rg.train +experiment=rg
 
+# Two pytest workers, each test file on one (its module fixtures are built once): the suite
+# waits on SUMO and imports as much as on a core, so two overlap well on two cores.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -1,11 +1,10 @@
 """Rollout workers with their own policy copy (``env.collector=processes``): the demand a
-ParallelEnv's workers get, their own sampling seeds, weights that follow the learner, any
-number of workers."""
+ParallelEnv's workers get, their own sampling seeds, weights that follow the learner.
+(Training on 3 of them, with a worker killed: ``test_recovery``; on Ray: ``test_ray``.)"""
 
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import pytest
 import torch
@@ -18,7 +17,6 @@ from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.errors import ConfigError
 from dvs_rg.seeding import IterationSeeds
 from tests.conftest import SHORT
-from tests.test_train import _train
 
 ENV = EnvConfig(sim=SHORT, demand_pool=2)
 
@@ -73,13 +71,6 @@ def test_worker_processes_run_a_parallel_envs_demand_with_their_own_noise():
     assert not torch.equal(first["action"][0], first["action"][1])
     assert abs(float(first["action"].mean()) - 20.0) < 1.0
     assert abs(float(second["action"].mean()) - 25.0) < 1.0
-
-
-@pytest.mark.parametrize(("collector", "workers"), [("parallel", 1), ("processes", 3)])
-def test_any_number_of_workers_trains(tmp_path, collector, workers):
-    out = _train(tmp_path, "run", f"env.collector={collector}", f"env.num_workers={workers}")
-    history = json.loads((out / "history.json").read_text())
-    assert history[-1]["frames"] == 2 * workers * 8  # 2 smoke iterations of 8 decisions a worker
 
 
 def test_an_unknown_collector_is_named():

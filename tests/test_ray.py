@@ -53,7 +53,8 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_pa
     """``-m hydra/launcher=ray_jobs``: two smoke jobs on a local Ray instance, each a
     complete run folder. One job's process dies after its first checkpoint (the
     ``DVS_RG_CRASH_ONCE`` drill, as on a lost node): Ray retries it and ``resume=auto``
-    goes on from that checkpoint. Re-running the sweep skips both."""
+    goes on from that checkpoint (a finished run's ``resume=auto`` does nothing:
+    ``test_resume_safety``)."""
     pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="the [ray] extra is not installed")
     import json
     import os
@@ -80,9 +81,6 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_pa
     crashed = [log for log in logs if "a fault drill" in log]
     assert len(crashed) == 1
     assert "resuming at iteration 1 of 2" in crashed[0]
-    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr[-3000:]
-    assert (again.stdout + again.stderr).count("nothing to do") == 2
 
 
 def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):

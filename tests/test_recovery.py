@@ -42,16 +42,16 @@ def _workers(pid: int) -> list[int]:
     return sorted(found)
 
 
-def _fault_after_first_checkpoint(proc: subprocess.Popen, out: Path, sig: int) -> float:
+def _fault_after_first_checkpoint(proc: subprocess.Popen, out: Path, sig: int, workers: int = 2) -> float:
     """Wait for iteration 1's checkpoint, send ``sig`` to a worker; the time it was sent."""
     deadline = time.monotonic() + 240
     while not (out / "checkpoint.pt").exists():
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no checkpoint within 240 s"
         time.sleep(0.2)
-    workers = _workers(proc.pid)
-    assert len(workers) == 2, workers
-    os.kill(workers[-1], sig)
+    found = _workers(proc.pid)
+    assert len(found) == workers, found
+    os.kill(found[-1], sig)
     return time.monotonic()
 
 
@@ -108,10 +108,10 @@ def test_a_killed_worker_without_restarts_stops_clearly_and_resume_finishes_the_
 
 
 def test_a_killed_worker_process_of_the_processes_collector_is_replaced_and_the_run_is_unchanged(tmp_path):
-    """``env.collector=processes``: a worker killed mid-run is replaced with the learner's
-    current weights, its iteration repeats with the same seeds, and the run ends as an
-    uninterrupted one."""
-    run = ["env.collector=processes", "algo.iterations=3", "env.sim.window_end=3360"]
+    """``env.collector=processes`` with 3 workers (any number works): a worker killed
+    mid-run is replaced with the learner's current weights, its iteration repeats with the
+    same seeds, and the run ends as an uninterrupted one."""
+    run = ["env.collector=processes", "env.num_workers=3", "algo.iterations=3", "env.sim.window_end=3360"]
     reference = subprocess.run(_command(tmp_path / "reference", *run), cwd=ROOT, capture_output=True,
                                text=True, timeout=600)  # fmt: skip
     assert reference.returncode == 0, reference.stderr[-3000:]
@@ -119,7 +119,7 @@ def test_a_killed_worker_process_of_the_processes_collector_is_replaced_and_the_
     proc = subprocess.Popen(_command(out, *run), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)  # fmt: skip
     try:
-        _fault_after_first_checkpoint(proc, out, signal.SIGKILL)
+        _fault_after_first_checkpoint(proc, out, signal.SIGKILL, workers=3)
         log, _ = proc.communicate(timeout=600)
     finally:
         proc.kill()
