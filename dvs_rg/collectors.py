@@ -83,6 +83,8 @@ class WorkerCollectors:
     ) -> None:
         self.kind = kind
         self.policy = policy
+        #: DVS-Rule, MTFC and no control hold no weights: there is nothing to send.
+        self.learns = isinstance(policy, torch.nn.Module) and any(True for _ in policy.parameters())
         n = env_cfg.num_workers
         factories = [partial(worker_env, env_cfg, seeds.seed + w) for w in range(n)]
         if kind == "processes":
@@ -113,8 +115,9 @@ class WorkerCollectors:
         return next(self._batches)
 
     def sync_weights(self) -> None:
-        """Send the parent policy's weights to every worker."""
-        self.collector.update_policy_weights_(self.policy)
+        """Send the parent policy's weights to every worker (none for a controller)."""
+        if self.learns:
+            self.collector.update_policy_weights_(self.policy)
 
     def shutdown(self) -> None:
         self.collector.shutdown()

@@ -79,3 +79,19 @@ def test_an_unknown_collector_is_named():
         match=r"env.collector='threads' is not allowed: one of \('parallel', 'processes', 'ray'\)",
     ):
         dataclasses.replace(ENV, collector="threads")
+
+
+@pytest.mark.parametrize("name", ["no_vsl", "rule", "mtfc"])
+def test_every_controller_can_be_sent_to_a_worker_process(name):
+    """Worker processes and Ray actors receive the policy pickled: the controllers that do
+    not learn pickle too, and act the same after the trip."""
+    import pickle
+
+    from dvs_rg.algorithms.registry import make_controller
+    from dvs_rg.sim.session import SumoSession
+
+    env = worker_env(ENV, 0)  # specs only: SUMO starts on a reset
+    controller = make_controller(name, env, SumoSession(ENV.sim).layout)
+    copy = pickle.loads(pickle.dumps(controller))
+    td = env.full_observation_spec.zero()
+    assert torch.equal(copy(td.clone())["action"], controller(td.clone())["action"])

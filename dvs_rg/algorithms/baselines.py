@@ -9,15 +9,21 @@ from torchrl.envs import EnvBase
 from dvs_rg.errors import check
 
 
-def no_control_policy(env: EnvBase):
-    """No-VSL: every controlled lane at the top of the action range (v_max)."""
-    high = env.full_action_spec_unbatched["action"].space.high
+class ConstantLimits:
+    """A policy that posts ``action`` (m/s, one per controlled lane) at every step;
+    picklable, so that worker processes and Ray actors can run it."""
 
-    def policy(td: TensorDictBase) -> TensorDictBase:  # torchrl matches the name "td"
-        td["action"] = high.expand(*td.batch_size, *high.shape).clone()
+    def __init__(self, action: torch.Tensor) -> None:
+        self.action = action
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:  # torchrl matches the name "td"
+        td["action"] = self.action.expand(*td.batch_size, *self.action.shape).clone()
         return td
 
-    return policy
+
+def no_control_policy(env: EnvBase) -> ConstantLimits:
+    """No-VSL: every controlled lane at the top of the action range (v_max)."""
+    return ConstantLimits(env.full_action_spec_unbatched["action"].space.high)
 
 
 class fixed_limits_policy:  # noqa: N801 (used like the function it replaced)
@@ -36,8 +42,4 @@ class fixed_limits_policy:  # noqa: N801 (used like the function it replaced)
         check(bool(((action >= low) & (action <= high)).all()), "fixed limits", limits,
               f"speeds in [{float(low):g}, {float(high):g}] m/s")  # fmt: skip
 
-        def policy(td: TensorDictBase) -> TensorDictBase:
-            td["action"] = action.expand(*td.batch_size, *action.shape).clone()
-            return td
-
-        return policy
+        return ConstantLimits(action)
