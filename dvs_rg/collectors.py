@@ -93,11 +93,11 @@ class WorkerCollectors:
                 collector_class=partial(WorkerCollector, seeds=seeds), total_frames=-1, reset_at_each_iter=True,
             )  # fmt: skip
         elif kind == "ray":
-            from torchrl.collectors.distributed import RayCollector
-
             from dvs_rg.distributed import init_ray
 
-            init_ray(ray_address)
+            init_ray(ray_address)  # a clear error without the [ray] extra
+            from torchrl.collectors.distributed import RayCollector
+
             self.collector = RayCollector(
                 factories, policy, frames_per_batch=frames_per_worker * n, sync=True,
                 collector_class=WorkerCollector, num_collectors=n,

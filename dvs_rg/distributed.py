@@ -24,7 +24,9 @@ def ray_module():
     try:
         import ray
     except ImportError:
-        raise ConfigError("--ray needs Ray: install the extra with pip install -e '.[ray]'") from None
+        ray = None
+    if not hasattr(ray, "remote"):  # absent, or a stray folder named ray (Ray's /tmp/ray) on the path
+        raise ConfigError("--ray needs Ray: install the extra with pip install -e '.[ray]'")
     return ray
 
 

@@ -492,6 +492,18 @@ def check_resume(where: str, saved: dict, cfg: TrainConfig) -> list[str]:
     return changed
 
 
+def _needs_ray() -> None:
+    """``env.collector=ray`` without the [ray] extra: a clear error before anything is written."""
+    from dvs_rg.distributed import ray_module
+
+    try:
+        ray_module()
+    except ConfigError:
+        raise ConfigError(
+            "env.collector=ray needs Ray: install the extra with pip install -e '.[ray]'"
+        ) from None
+
+
 def _iterations(n: int) -> str:
     return f"{n} iteration" + "s" * (n != 1)
 
@@ -588,6 +600,8 @@ def run(cfg: DictConfig) -> dict:
     typed = to_dataclass(cfg)
     if typed.smoke:
         typed = apply_smoke(typed)
+    if typed.env.collector == "ray":
+        _needs_ray()
     resumed, changed = None, []
     if typed.resume == "auto":
         own = Path(typed.out_dir) / "checkpoint.pt"

@@ -43,10 +43,22 @@ def test_headroom_episodes_on_ray_equal_the_serial_ones(ray_local, tmp_path):
     assert on_ray == serial
 
 
-def test_without_ray_the_error_names_the_extra(monkeypatch):
+def test_without_ray_the_error_names_the_extra(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
     with pytest.raises(ConfigError, match=r"\.\[ray\]"):
         map_tasks(len, [[1]], ray_address="local")
+    from hydra import compose, initialize_config_dir
+
+    from dvs_rg.train import run
+    from tests.test_train import ROOT
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(
+            "config", overrides=["+experiment=rg", "env.collector=ray", f"out_dir={tmp_path / 'run'}"]
+        )
+    with pytest.raises(ConfigError, match=r"env.collector=ray needs Ray: .*\.\[ray\]"):
+        run(cfg)
+    assert not (tmp_path / "run").exists()  # refused before anything is written
 
 
 def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_path):
