@@ -44,28 +44,52 @@ def init_ray(address: str | None) -> None:
         raise ConfigError(f"--ray {address}: no Ray cluster answers there ({exc})") from None
 
 
-def map_tasks(
-    fn: Callable, tasks: Sequence, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0
-) -> list:
-    """``[fn(t) for t in tasks]``, in order: serially, in ``jobs`` spawned processes, or as
-    Ray tasks of ``cpus`` CPUs each (``ray_address``) on whatever nodes the cluster has.
+class TaskRunner:
+    """Runs independent tasks, in order: serially, in ``jobs`` spawned processes kept across
+    calls (spawning them, each importing torch, costs seconds a call), or as Ray tasks of
+    ``cpus`` CPUs each on the cluster at ``ray_address``.
 
     ``cpus=0`` is for tasks that run while the caller's own Ray actors hold the CPUs and
     idle (a run validating between iterations): at most ``jobs`` of them are in flight.
     """
-    tasks = list(tasks)
-    if ray_address is not None:
-        init_ray(ray_address)
-        ray = ray_module()
-        remote = ray.remote(num_cpus=cpus, max_retries=2)(fn)  # a lost node's episodes run again
-        if cpus > 0:
-            return ray.get([remote.remote(t) for t in tasks])
-        results: list = []
-        for start in range(0, len(tasks), max(jobs, 1)):
-            results += ray.get([remote.remote(t) for t in tasks[start : start + max(jobs, 1)]])
-        return results
-    if jobs <= 1 or len(tasks) <= 1:
-        return [fn(t) for t in tasks]
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        return list(pool.map(fn, tasks))
+
+    def __init__(self, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0) -> None:
+        self.jobs = jobs
+        self.ray_address = ray_address
+        self.cpus = cpus
+        self._pool: ProcessPoolExecutor | None = None
+
+    def map(self, fn: Callable, tasks: Sequence) -> list:
+        """``[fn(t) for t in tasks]``, wherever this runner runs them."""
+        tasks = list(tasks)
+        if self.ray_address is not None:
+            init_ray(self.ray_address)
+            ray = ray_module()
+            remote = ray.remote(num_cpus=self.cpus, max_retries=2)(fn)  # a lost node's tasks run again
+            wave = len(tasks) if self.cpus > 0 else max(self.jobs, 1)
+            results: list = []
+            for start in range(0, len(tasks), max(wave, 1)):
+                results += ray.get([remote.remote(t) for t in tasks[start : start + wave]])
+            return results
+        if self.jobs <= 1 or len(tasks) <= 1:
+            return [fn(t) for t in tasks]
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(self.jobs, mp_context=multiprocessing.get_context("spawn"))
+        return list(self._pool.map(fn, tasks))
+
+    def close(self) -> None:
+        """Stop the process pool (a later :meth:`map` starts a new one)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
+def map_tasks(
+    fn: Callable, tasks: Sequence, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0
+) -> list:
+    """``[fn(t) for t in tasks]`` once, on a :class:`TaskRunner` of these settings."""
+    runner = TaskRunner(jobs, ray_address, cpus)
+    try:
+        return runner.map(fn, tasks)
+    finally:
+        runner.close()

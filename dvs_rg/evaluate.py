@@ -38,7 +38,7 @@ from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_contr
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint
 from dvs_rg.config import EnvConfig, FaultConfig, ModelConfig
-from dvs_rg.distributed import map_tasks
+from dvs_rg.distributed import TaskRunner, map_tasks
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.envs.setup import configure, fault_transform
@@ -209,13 +209,13 @@ def run_all(
     faults: FaultConfig | None,
     jobs: int,
     ray: str | None = None,
-    ray_cpus: float = 1.0,
+    runner: TaskRunner | None = None,
 ) -> list:
     """``[(row, speeds)]`` for every method and seed, in order; in this process, in ``jobs``
-    processes, or as Ray tasks of ``ray_cpus`` CPUs on the cluster at ``ray`` ("local": a
-    local instance). Each episode depends only on its method and seed, so all three give
-    the same rows."""
-    if jobs <= 1 and ray is None:
+    processes, or as Ray tasks on the cluster at ``ray`` ("local": a local instance); or
+    wherever ``runner`` runs them (a pool kept across calls). Each episode depends only on
+    its method and seed, so all give the same rows."""
+    if runner is None and jobs <= 1 and ray is None:
         results = []
         for _, _, policy, env_cfg in methods:
             speeds: list = []
@@ -223,7 +223,9 @@ def run_all(
             results += list(zip(rows, speeds, strict=True))
         return results
     tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
-    return map_tasks(_episode, tasks, jobs, ray, ray_cpus)
+    if runner is not None:
+        return runner.map(_episode, tasks)
+    return map_tasks(_episode, tasks, jobs, ray)
 
 
 def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:

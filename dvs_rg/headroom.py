@@ -30,10 +30,8 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import multiprocessing
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -43,7 +41,7 @@ from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 
 from dvs_rg.config import EnvConfig
-from dvs_rg.distributed import map_tasks
+from dvs_rg.distributed import TaskRunner
 from dvs_rg.errors import ConfigError, check
 from dvs_rg.files import atomic_write_text
 from dvs_rg.paired import ci_half_width
@@ -125,7 +123,7 @@ class Episodes:
                 except json.JSONDecodeError:
                     continue
                 self.done[record["key"]] = record["row"]
-        self._pool: ProcessPoolExecutor | None = None
+        self._runner = TaskRunner(jobs, ray)  # its process pool is kept across calls
 
     @staticmethod
     def key(factory, env_cfg: EnvConfig, seed: int) -> str:
@@ -137,13 +135,7 @@ class Episodes:
         todo = [(k, s) for k, s in zip(keys, seeds, strict=True) if k not in self.done]
         if todo:
             tasks = [(factory, env_cfg, s) for _, s in todo]
-            if self.ray is not None or self.jobs <= 1 or len(tasks) == 1:  # here, or Ray tasks
-                rows = map_tasks(_episode, tasks, ray_address=self.ray)
-            else:  # a pool kept across calls: spawning SUMO processes per search step would cost
-                if self._pool is None:
-                    context = multiprocessing.get_context("spawn")
-                    self._pool = ProcessPoolExecutor(self.jobs, mp_context=context)
-                rows = list(self._pool.map(_episode, tasks))
+            rows = self._runner.map(_episode, tasks)
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with self.path.open("a") as f:
                 for (k, _), row in zip(todo, rows, strict=True):
@@ -154,9 +146,7 @@ class Episodes:
         return [self.done[k] for k in keys]
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        self._runner.close()
 
 
 # -- statistics --------------------------------------------------------------------------------

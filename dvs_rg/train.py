@@ -38,6 +38,7 @@ from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.collectors import WorkerCollectors, worker_env
 from dvs_rg.config import SELECT, TrainConfig, register_configs, to_dataclass
+from dvs_rg.distributed import TaskRunner
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
@@ -88,17 +89,29 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
 
-def evaluate(policy, cfg: TrainConfig) -> dict[str, float]:
+def evaluate(policy, cfg: TrainConfig, runner: TaskRunner | None = None) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
-    validation seeds, through the run's action path and without sensor faults."""
+    validation seeds, through the run's action path and without sensor faults; on
+    ``runner`` (default: :func:`validation_runner`'s, for this call only)."""
     seeds = cfg.env.eval_demand_seeds
-    jobs = min(cfg.logger.eval_jobs, len(seeds))  # the SUMO workers idle meanwhile
-    methods = [("eval", "eval", policy, cfg.env)]
-    if cfg.env.collector == "ray":  # as Ray tasks, on the CPUs the run's idle worker actors hold
-        rows = [row for row, _ in run_all(methods, seeds, None, jobs, cfg.env.ray_address, ray_cpus=0)]
-    else:
-        rows = [row for row, _ in run_all(methods, seeds, None, jobs)]
+    own = runner is None
+    runner = validation_runner(cfg) if own else runner
+    try:
+        rows = [row for row, _ in run_all([("eval", "eval", policy, cfg.env)], seeds, None, 1, runner=runner)]
+    finally:
+        if own:
+            runner.close()
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
+
+
+def validation_runner(cfg: TrainConfig) -> TaskRunner:
+    """Where a run's validation episodes go: ``logger.eval_jobs`` processes kept for the
+    run (the SUMO workers idle meanwhile), or with ``env.collector=ray`` Ray tasks on the
+    CPUs the run's idle worker actors hold."""
+    jobs = min(cfg.logger.eval_jobs, len(cfg.env.eval_demand_seeds))
+    if cfg.env.collector == "ray":
+        return TaskRunner(jobs, cfg.env.ray_address, cpus=0)
+    return TaskRunner(jobs)
 
 
 def validation_score(scores: dict, select: str) -> float:
@@ -123,6 +136,7 @@ class Run:
         torch.manual_seed(cfg.seed)
         self.seeds = IterationSeeds(cfg.seed, cfg.env.demand_pool, cfg.env.paired_demand)
         self.workers: WorkerCollectors | None = None
+        self.validation = validation_runner(cfg)  # its processes are kept for the run
         # parallel: the ParallelEnv; processes/ray: the specs only (SUMO starts on a reset)
         self.env = self._make_env() if cfg.env.collector == "parallel" else worker_env(cfg.env, cfg.seed)
         try:
@@ -153,6 +167,7 @@ class Run:
 
     def _close_workers(self) -> None:
         try:
+            self.validation.close()
             if self.workers is not None:
                 self.workers.shutdown()
                 self.workers = None
@@ -321,7 +336,7 @@ class Run:
     def train(self) -> dict:
         cfg = self.cfg
         if self.iteration == 0:
-            baseline = evaluate(None, cfg)
+            baseline = evaluate(None, cfg, self.validation)
             self.history.append({"iteration": 0, "eval_no_control": baseline})
             self._log("eval_no_control", baseline, 0)
         bar = tqdm(
@@ -345,8 +360,11 @@ class Run:
             self.frames += batch.numel()
             record = self._record(batch, stats, collect_s, update_s)
             if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
+                start = time.perf_counter()
                 with torch.no_grad():
-                    record["eval"] = evaluate(self.actor, cfg)
+                    record["eval"] = evaluate(self.actor, cfg, self.validation)
+                record["timing"]["validation_s"] = time.perf_counter() - start
+                self._log("timing", {"validation_s": record["timing"]["validation_s"]}, self.iteration)
                 self._log("eval", record["eval"], self.iteration)
                 if self._score(record["eval"]) > self._best_score():
                     self.save_best(record["eval"])

@@ -1,0 +1,32 @@
+"""Where independent tasks run: serially, or in a process pool kept across calls."""
+
+from __future__ import annotations
+
+import os
+
+from dvs_rg.distributed import TaskRunner, map_tasks
+
+
+def _pid(_: object) -> int:
+    return os.getpid()
+
+
+def test_a_runner_keeps_its_processes_across_calls_until_closed():
+    runner = TaskRunner(jobs=2)
+    try:
+        first = set(runner.map(_pid, range(6)))
+        second = set(runner.map(_pid, range(6)))
+    finally:
+        runner.close()
+    assert os.getpid() not in first
+    assert second <= first  # the same processes: no new spawn (each imports torch)
+    try:
+        again = set(runner.map(_pid, range(6)))
+    finally:
+        runner.close()
+    assert not again & first  # closed: a later call starts new ones
+
+
+def test_results_keep_the_order_of_the_tasks():
+    assert map_tasks(abs, [-3, 1, -2], jobs=2) == [3, 1, 2]
+    assert TaskRunner(jobs=1).map(abs, [-3, 1, -2]) == [3, 1, 2]  # serially, in this process
