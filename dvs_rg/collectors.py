@@ -81,7 +81,6 @@ class WorkerCollectors:
         seeds: IterationSeeds,
         ray_address: str | None = None,
     ) -> None:
-        self.kind = kind
         self.policy = policy
         #: DVS-Rule, MTFC and no control hold no weights: there is nothing to send.
         self.learns = isinstance(policy, torch.nn.Module) and any(True for _ in policy.parameters())

@@ -19,14 +19,14 @@ from dvs_rg.errors import ConfigError
 LOCAL = "local"
 
 
-def ray_module():
-    """``ray``, or a clear error naming the extra that installs it."""
+def ray_module(what: str = "--ray"):
+    """``ray``, or a clear error that ``what`` (the option as typed) needs the extra."""
     try:
         import ray
     except ImportError:
         ray = None
     if not hasattr(ray, "remote"):  # absent, or a stray folder named ray (Ray's /tmp/ray) on the path
-        raise ConfigError("--ray needs Ray: install the extra with pip install -e '.[ray]'")
+        raise ConfigError(f"{what} needs Ray: install the extra with pip install -e '.[ray]'")
     return ray
 
 
@@ -59,6 +59,11 @@ class TaskRunner:
         self.cpus = cpus
         self._pool: ProcessPoolExecutor | None = None
 
+    @property
+    def in_process(self) -> bool:
+        """Whether tasks run here, one after another."""
+        return self.ray_address is None and self.jobs <= 1
+
     def map(self, fn: Callable, tasks: Sequence) -> list:
         """``[fn(t) for t in tasks]``, wherever this runner runs them."""
         tasks = list(tasks)
@@ -66,12 +71,12 @@ class TaskRunner:
             init_ray(self.ray_address)
             ray = ray_module()
             remote = ray.remote(num_cpus=self.cpus, max_retries=2)(fn)  # a lost node's tasks run again
-            wave = len(tasks) if self.cpus > 0 else max(self.jobs, 1)
+            wave = max(len(tasks) if self.cpus > 0 else self.jobs, 1)
             results: list = []
-            for start in range(0, len(tasks), max(wave, 1)):
+            for start in range(0, len(tasks), wave):
                 results += ray.get([remote.remote(t) for t in tasks[start : start + wave]])
             return results
-        if self.jobs <= 1 or len(tasks) <= 1:
+        if self.in_process or len(tasks) <= 1:
             return [fn(t) for t in tasks]
         if self._pool is None:
             self._pool = ProcessPoolExecutor(self.jobs, mp_context=multiprocessing.get_context("spawn"))

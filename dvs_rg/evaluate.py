@@ -38,7 +38,7 @@ from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_contr
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint
 from dvs_rg.config import EnvConfig, FaultConfig, ModelConfig
-from dvs_rg.distributed import TaskRunner, map_tasks
+from dvs_rg.distributed import TaskRunner
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.envs.setup import configure, fault_transform
@@ -207,7 +207,7 @@ def run_all(
     methods: list,
     seeds: list[int],
     faults: FaultConfig | None,
-    jobs: int,
+    jobs: int = 1,
     ray: str | None = None,
     runner: TaskRunner | None = None,
 ) -> list:
@@ -215,17 +215,21 @@ def run_all(
     processes, or as Ray tasks on the cluster at ``ray`` ("local": a local instance); or
     wherever ``runner`` runs them (a pool kept across calls). Each episode depends only on
     its method and seed, so all give the same rows."""
-    if runner is None and jobs <= 1 and ray is None:
-        results = []
-        for _, _, policy, env_cfg in methods:
-            speeds: list = []
-            rows = run_episodes(policy, env_cfg, seeds, speeds, faults)
-            results += list(zip(rows, speeds, strict=True))
-        return results
-    tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
-    if runner is not None:
+    own = runner is None
+    runner = TaskRunner(jobs, ray) if own else runner
+    try:
+        if runner.in_process:  # one environment for all the seeds of a method
+            results = []
+            for _, _, policy, env_cfg in methods:
+                speeds: list = []
+                rows = run_episodes(policy, env_cfg, seeds, speeds, faults)
+                results += list(zip(rows, speeds, strict=True))
+            return results
+        tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
         return runner.map(_episode, tasks)
-    return map_tasks(_episode, tasks, jobs, ray)
+    finally:
+        if own:
+            runner.close()
 
 
 def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:

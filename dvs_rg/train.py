@@ -38,7 +38,7 @@ from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.collectors import WorkerCollectors, worker_env
 from dvs_rg.config import SELECT, TrainConfig, register_configs, to_dataclass
-from dvs_rg.distributed import TaskRunner
+from dvs_rg.distributed import TaskRunner, ray_module
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
@@ -89,18 +89,12 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
 
-def evaluate(policy, cfg: TrainConfig, runner: TaskRunner | None = None) -> dict[str, float]:
+def evaluate(policy, cfg: TrainConfig, runner: TaskRunner) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
-    validation seeds, through the run's action path and without sensor faults; on
-    ``runner`` (default: :func:`validation_runner`'s, for this call only)."""
-    seeds = cfg.env.eval_demand_seeds
-    own = runner is None
-    runner = validation_runner(cfg) if own else runner
-    try:
-        rows = [row for row, _ in run_all([("eval", "eval", policy, cfg.env)], seeds, None, 1, runner=runner)]
-    finally:
-        if own:
-            runner.close()
+    validation seeds, through the run's action path and without sensor faults, on
+    ``runner`` (:func:`validation_runner`)."""
+    methods = [("eval", "eval", policy, cfg.env)]
+    rows = [row for row, _ in run_all(methods, cfg.env.eval_demand_seeds, None, runner=runner)]
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
 
 
@@ -155,7 +149,7 @@ class Run:
             if cfg.env.collector != "parallel":
                 self.workers = self._make_workers()
         except BaseException:
-            self._close_workers()  # never leave SUMO workers behind
+            self._shut_down()  # never leave SUMO workers (or validation processes) behind
             raise
 
     def _make_workers(self) -> WorkerCollectors:
@@ -165,7 +159,7 @@ class Run:
             c.env.collector, c.env, self.learner.policy, per_worker, self.seeds, c.env.ray_address
         )
 
-    def _close_workers(self) -> None:
+    def _shut_down(self) -> None:
         try:
             self.validation.close()
             if self.workers is not None:
@@ -262,13 +256,7 @@ class Run:
                     raise
                 if self.restarts >= cfg.env.max_worker_restarts:
                     self.env.base_env.kill_workers()  # a hung worker would stall the close
-                    raise WorkerFailure(self._failure_message(failure, i)) from exc
-                self.restarts += 1
-                tqdm.write(
-                    f"[dvs_rg] {failure} during iteration {i + 1}; restarting the workers "
-                    f"({self.restarts}/{cfg.env.max_worker_restarts}) and repeating the iteration"
-                )
-                self._log("faults", {"worker_restarts": self.restarts}, i)
+                self._count_restart(failure, i, exc)
                 self._restart_env()
             finally:
                 if collector is not None:
@@ -283,19 +271,25 @@ class Run:
             try:
                 return seed, self.workers.collect(i)
             except Exception as exc:  # a dead process, a lost Ray actor or node
-                if self.restarts >= self.cfg.env.max_worker_restarts:
-                    failure = f"{self.cfg.env.collector} worker failed ({type(exc).__name__})"
-                    raise WorkerFailure(self._failure_message(failure, i)) from exc
-                self.restarts += 1
-                tqdm.write(
-                    f"[dvs_rg] a {self.cfg.env.collector} worker failed during iteration {i + 1} "
-                    f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); restarting "
-                    f"the workers ({self.restarts}/{self.cfg.env.max_worker_restarts}) and repeating the iteration"
-                )
-                self._log("faults", {"worker_restarts": self.restarts}, i)
+                cause = str(exc).splitlines()[0] if str(exc) else ""
+                self._count_restart(f"a {self.cfg.env.collector} worker failed", i, exc,
+                                    f" ({type(exc).__name__}: {cause})")  # fmt: skip
                 with contextlib.suppress(Exception):  # the workers are being replaced anyway
                     self.workers.shutdown()
                 self.workers = self._make_workers()
+
+    def _count_restart(self, failure: str, i: int, exc: BaseException, detail: str = "") -> None:
+        """Count one restart of the workers for ``failure`` in iteration ``i``, or raise
+        :class:`WorkerFailure` when ``env.max_worker_restarts`` are used up."""
+        limit = self.cfg.env.max_worker_restarts
+        if self.restarts >= limit:
+            raise WorkerFailure(self._failure_message(failure, i)) from exc
+        self.restarts += 1
+        tqdm.write(
+            f"[dvs_rg] {failure} during iteration {i + 1}{detail}; restarting the workers "
+            f"({self.restarts}/{limit}) and repeating the iteration"
+        )
+        self._log("faults", {"worker_restarts": self.restarts}, i)
 
     def _worker_failure(self, exc: BaseException) -> str | None:
         """ "SUMO worker N died/hung" when ``exc`` comes from a failed worker, else None."""
@@ -425,7 +419,7 @@ class Run:
 
     def close(self) -> None:
         self.writer.close()
-        self._close_workers()
+        self._shut_down()
 
 
 def _hparams(raw: dict) -> dict:
@@ -508,18 +502,6 @@ def check_resume(where: str, saved: dict, cfg: TrainConfig) -> list[str]:
             "resume the run as it was, or add resume_with_changes=true to go on with this command's"
         )
     return changed
-
-
-def _needs_ray() -> None:
-    """``env.collector=ray`` without the [ray] extra: a clear error before anything is written."""
-    from dvs_rg.distributed import ray_module
-
-    try:
-        ray_module()
-    except ConfigError:
-        raise ConfigError(
-            "env.collector=ray needs Ray: install the extra with pip install -e '.[ray]'"
-        ) from None
 
 
 def _iterations(n: int) -> str:
@@ -619,7 +601,7 @@ def run(cfg: DictConfig) -> dict:
     if typed.smoke:
         typed = apply_smoke(typed)
     if typed.env.collector == "ray":
-        _needs_ray()
+        ray_module("env.collector=ray")  # without the [ray] extra: one clear error, nothing written
     resumed, changed = None, []
     if typed.resume == "auto":
         own = Path(typed.out_dir) / "checkpoint.pt"
