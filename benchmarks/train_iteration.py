@@ -1,7 +1,10 @@
 """Wall time of a training iteration for each way of collecting (``env.collector``), side by
 side: collection and update, the share of time outside SUMO (a worker's time inside
 ``simulationStep`` against the wall time), and ``iteration_over_sumo``, the iteration's
-wall time over its episodes' SUMO time (target <= 1.3).
+wall time over its episodes' SUMO time (target <= 1.3). Beside it, the split of
+``dvs_rg.timing``: the workers' time reading SUMO every second (``readings_s``), their own
+time on the critical path (``critical_s``, SUMO plus readings, waiting for the slowest) and
+``floor_over_sumo``, the ratio an iteration would reach if everything else took no time.
 
 Each collector runs ``--iterations`` iterations of an experiment with the default budget
 per iteration (one full episode per worker, ``--workers`` workers) and no evaluation; the
@@ -25,7 +28,10 @@ from dvs_rg.config import COLLECTORS, register_configs
 from dvs_rg.train import run
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
-KEYS = ("collect_s", "update_s", "steps_per_s", "share_outside_sumo", "iteration_over_sumo")
+KEYS = (
+    "collect_s", "update_s", "steps_per_s", "sumo_s", "readings_s", "critical_s", "pipeline_s",
+    "share_outside_sumo", "iteration_over_sumo", "readings_over_sumo", "floor_over_sumo",
+)  # fmt: skip
 
 
 def timings(experiment: str, iterations: int, workers: int, collector: str, extra: list[str]) -> list[dict]:
@@ -86,6 +92,8 @@ def main(argv: list[str] | None = None) -> None:
             "default_collector": default,
             "iteration_over_sumo": headline["iteration_over_sumo"],
             "target_iteration_over_sumo": 1.3,
+            # what the ratio would be if the policy, plumbing, resets and update took no time
+            "floor_over_sumo": headline["floor_over_sumo"],
             "collectors": by_collector,
         },
         args,

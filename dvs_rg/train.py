@@ -49,6 +49,7 @@ from dvs_rg.logger import RunLogger
 from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.session import SumoSession
+from dvs_rg.timing import iteration_timing
 
 register_configs()
 
@@ -392,16 +393,8 @@ class Run:
         limits = batch["action"].reshape(-1, batch["action"].shape[-1])
         train["limit_mean"] = float(limits.mean())
         train.update({f"limit_lane{j}": float(v) for j, v in enumerate(limits.mean(0))})
-        sumo_s = float(batch["next", "sumo_wall_s"][done].sum()) / self.cfg.env.num_workers
-        timing = {
-            "collect_s": collect_s,
-            "update_s": update_s,
-            "steps_per_s": batch.numel() / (collect_s + update_s),
-            # SUMO runs in the workers in parallel: a worker's SUMO time against the wall time
-            "share_outside_sumo": 1.0 - sumo_s / (collect_s + update_s),
-            # the iteration's wall time against its episodes' SUMO time (issue 14's target: <= 1.3)
-            "iteration_over_sumo": (collect_s + update_s) / sumo_s if sumo_s > 0 else float("nan"),
-        }
+        # a ParallelEnv stepped from here waits for every worker at every step
+        timing = iteration_timing(batch, collect_s, update_s, per_step_sync=self.workers is None)
         self._log("charts", train, self.iteration)
         self._log("losses", stats, self.iteration)
         self._log("timing", timing, self.iteration)

@@ -53,6 +53,12 @@ def test_training_writes_tensorboard_events_checkpoint_and_history(full_run):
     history = json.loads((full_run / "history.json").read_text())
     assert [r["iteration"] for r in history] == [0, 1, 2]
     assert "eval" in history[-1]
+    # the iteration's wall time split: SUMO and its readings on the critical path, the rest
+    for timing in [r["timing"] for r in history if "timing" in r]:
+        assert 0 < timing["readings_s"] < timing["sumo_s"] <= timing["critical_s"]
+        assert 1 < timing["floor_over_sumo"] < timing["iteration_over_sumo"]
+        assert timing["pipeline_s"] > 0
+    assert "timing/floor_over_sumo" in tags
 
 
 def test_resume_gives_the_same_result_as_an_uninterrupted_run(full_run, tmp_path):

@@ -28,11 +28,12 @@ class MergeEnv(EnvBase):
     """One SUMO simulation of the merge; each step is one control interval.
 
     Observation: ``lane_occupancy`` and ``lane_speed`` ``[lanes]`` (interval means), the
-    reward terms ``v_ma`` and ``npc_share``, ``time`` (s), the episode's ``demand_seed``, ``sumo_wall_s`` (wall seconds
-    inside SUMO's step this episode, for profiling), and ``metrics`` (TST, AWT, BT,
-    NPC, delay, backlog, teleports, clipped actions) for the episode so far: at the final
-    step, the episode's. Action: one limit (m/s) per controlled lane in [v_min, v_max];
-    out-of-range values are clipped and counted. The window's end truncates the episode.
+    reward terms ``v_ma`` and ``npc_share``, ``time`` (s), the episode's ``demand_seed``,
+    ``sumo_wall_s`` and ``readings_wall_s`` (wall seconds this episode inside SUMO's step and
+    reading SUMO every second, for profiling), and ``metrics`` (TST, AWT, BT, NPC, delay,
+    backlog, teleports, clipped actions) for the episode so far: at the final step, the
+    episode's. Action: one limit (m/s) per controlled lane in [v_min, v_max]; out-of-range
+    values are clipped and counted. The window's end truncates the episode.
     SUMO starts on the first reset, never in ``__init__``.
     """
 
@@ -70,6 +71,7 @@ class MergeEnv(EnvBase):
             time=Unbounded(shape=(1,), dtype=torch.int64, device=self.device),
             demand_seed=Unbounded(shape=(1,), dtype=torch.int64, device=self.device),
             sumo_wall_s=Unbounded(shape=(1,), dtype=f32, device=self.device),
+            readings_wall_s=Unbounded(shape=(1,), dtype=f32, device=self.device),
             metrics=Composite(
                 {name: Unbounded(shape=(1,), dtype=f32, device=self.device) for name in METRIC_NAMES}
             ),
@@ -97,6 +99,7 @@ class MergeEnv(EnvBase):
                 "time": torch.tensor([self.session.time], dtype=torch.int64, device=dev),
                 "demand_seed": torch.tensor([self.demand_seed], dtype=torch.int64, device=dev),
                 "sumo_wall_s": torch.tensor([self.session.sumo_wall_s], dtype=f32, device=dev),
+                "readings_wall_s": torch.tensor([self.session.readings_wall_s], dtype=f32, device=dev),
                 "metrics": TensorDict(
                     {k: torch.tensor([v], dtype=f32, device=dev) for k, v in metrics.items()}, []
                 ),

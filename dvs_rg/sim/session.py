@@ -82,6 +82,7 @@ class SumoSession:
         self.metrics = EpisodeMetrics(config.window_end - config.window_begin)
         self.time = config.window_begin
         self.sumo_wall_s = 0.0
+        self.readings_wall_s = 0.0
         self._started = False
         self._lib = None
 
@@ -190,6 +191,9 @@ class SumoSession:
         self.metrics = EpisodeMetrics(self.config.window_end - self.config.window_begin)
         #: Wall seconds spent inside SUMO's simulationStep this episode (for profiling).
         self.sumo_wall_s = 0.0
+        #: Wall seconds spent reading SUMO every simulated second this episode: lane readings,
+        #: TTC conflicts, halting counts and delays (the metrics need them every second).
+        self.readings_wall_s = 0.0
         self.metrics.vehicles_seen = lib.vehicle.getIDCount()
         self._all_edges = lib.edge.getIDList()
         self._bt_seen: set[str] = set()
@@ -225,10 +229,12 @@ class SumoSession:
         gated = c.reward_form == "gated"
         v_road = self.layout.road_speed_limit
         clock = time.perf_counter
+        start = clock()
+        sumo_s = 0.0
         for _ in range(c.control_interval):
             tick = clock()
             lib.simulationStep()
-            self.sumo_wall_s += clock() - tick
+            sumo_s += clock() - tick
             occ, spd = self._lane_readings()
             occupancy += occ
             speed += spd
@@ -238,6 +244,8 @@ class SumoSession:
                 safe_share(vehicles, conflicts),
             )
             self._account_second(conflicts)
+        self.sumo_wall_s += sumo_s
+        self.readings_wall_s += clock() - start - sumo_s
         self.metrics.add_decision(self._halting)
         self.time = int(lib.simulation.getTime())
         done = self.time >= c.window_end
