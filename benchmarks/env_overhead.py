@@ -3,8 +3,12 @@
 Plain: libsumo started from the same warm-up state on the same network and routes, stepped
 through the same window with no control and no readings. Environment: the TorchRL
 ``MergeEnv`` with lane-node features, reset and rolled out to the window's end with random
-limits (lane readings, in-process TTC, reward and every metric). Rounds alternate the two;
-the ratio is of the medians. Target: ratio <= 1.25.
+limits (lane readings, in-process TTC, reward and every metric). Rounds alternate the
+environment with the compiled per-second readings (``dvs_rg.sim.native``, the default), the
+environment with the Python readings, and plain libsumo; the ratio is of the medians
+(target: ratio <= 1.25). Random limits congest the merge more than no control does, so the
+ratio also counts SUMO's own extra work; ``over_its_sumo`` is each episode's wall time over
+its own time inside ``simulationStep``, and ``readings_s`` its time reading SUMO.
 """
 
 from __future__ import annotations
@@ -17,6 +21,8 @@ from benchmarks.common import median, parse_args, timed, write_result
 from dvs_rg.envs.merge_env import make_env
 from dvs_rg.sim.binaries import import_libsumo
 from dvs_rg.sim.config import SimConfig
+
+READINGS = ("native", "python")
 
 
 def plain_episode(command: list[str], end: int) -> None:
@@ -33,18 +39,38 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0, help="demand seed of every episode")
     args = parse_args(parser, "env_overhead", argv)
     config = SimConfig()
-    env = make_env(config, demand_seeds=[args.seed], seed=args.seed)
-    command = env.base_env.session.episode_command(args.seed)  # warms up outside the timing
-    torch.manual_seed(args.seed)
-    env_times, plain_times = [], []
-    steps = 0
+    envs = {}
+    for readings in READINGS:
+        envs[readings] = make_env(config, demand_seeds=[args.seed], seed=args.seed)
+        envs[readings].base_env.session.readings = readings
+    command = envs["native"].base_env.session.episode_command(args.seed)  # warms up outside the timing
+    times: dict[str, list[float]] = {name: [] for name in (*READINGS, "plain")}
+    parts: dict[str, list[tuple[float, float]]] = {name: [] for name in READINGS}
     for _ in range(args.rounds):
-        env_times.append(timed(lambda: env.rollout(10_000)))
-        env.base_env.session.close()
-        plain_times.append(timed(lambda: plain_episode(command, config.window_end)))
-    steps = env.rollout(10_000).batch_size[0]
-    env.close()
-    env_s, plain_s = median(env_times), median(plain_times)
+        for readings, env in envs.items():
+            torch.manual_seed(args.seed)  # the same random limits for both passes
+            times[readings].append(timed(lambda env=env: env.rollout(10_000)))
+            session = env.base_env.session
+            parts[readings].append((session.sumo_wall_s, session.readings_wall_s))
+            session.close()
+        times["plain"].append(timed(lambda: plain_episode(command, config.window_end)))
+    steps = envs["native"].rollout(10_000).batch_size[0]
+    if envs["native"].base_env.session._native is None:
+        raise RuntimeError("the compiled readings did not load: see the warning above")
+    for env in envs.values():
+        env.close()
+    env_s, plain_s = median(times["native"]), median(times["plain"])
+    passes = {
+        readings: {
+            "episode_s": round(median(times[readings]), 3),
+            "episode_s_all": [round(t, 3) for t in times[readings]],
+            "readings_s": round(median([r for _, r in parts[readings]]), 3),
+            "over_its_sumo": round(
+                median([t / s for t, (s, _) in zip(times[readings], parts[readings], strict=True)]), 3
+            ),
+        }
+        for readings in READINGS
+    }
     write_result(
         "env_overhead",
         {
@@ -54,10 +80,11 @@ def main(argv: list[str] | None = None) -> None:
             "rounds": args.rounds,
             "env_episode_s": round(env_s, 3),
             "plain_libsumo_s": round(plain_s, 3),
-            "env_episode_s_all": [round(t, 3) for t in env_times],
-            "plain_libsumo_s_all": [round(t, 3) for t in plain_times],
+            "plain_libsumo_s_all": [round(t, 3) for t in times["plain"]],
             "ratio": round(env_s / plain_s, 3),
             "target_ratio": 1.25,
+            "readings": passes,
+            "readings_speedup": round(passes["python"]["readings_s"] / passes["native"]["readings_s"], 2),
         },
         args,
     )

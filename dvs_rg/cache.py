@@ -1,14 +1,16 @@
 """``python -m dvs_rg.cache show|clear [PART ...]``: what the cache holds, and emptying it.
 
 The cache is :func:`dvs_rg.files.cache_dir`: ``$DVS_RG_CACHE``, else ``~/.cache/dvs-rg``.
-It holds what every run rebuilds on demand, in three parts:
+It holds what every run rebuilds on demand, in four parts:
 
 - ``networks/``: the built ``.net.xml`` of each scenario, keyed by its sources' hash (kB);
 - ``demand/``: one five-hour route file per scenario variant and demand seed (about 3 MB
   each: most of the space; a few hundred MB after a study of many seeds);
-- ``states/``: one warm-up state per variant and demand seed (about 100 kB each).
+- ``states/``: one warm-up state per variant and demand seed (about 100 kB each);
+- ``native/``: the compiled per-second readings (:mod:`dvs_rg.sim.native`), one library
+  per libsumo build and source (about 25 kB).
 
-``clear`` removes those parts (all three, or the ones named) and nothing else in the
+``clear`` removes those parts (all four, or the ones named) and nothing else in the
 folder, so a mistaken ``$DVS_RG_CACHE`` cannot cost other files. Clearing is safe between
 runs: the next run rebuilds what it needs (a demand file and a warm-up take a few seconds a
 seed). Do not clear it under a running job, whose open network or state would vanish.
@@ -28,6 +30,7 @@ PARTS: dict[str, str] = {
     "networks": "built .net.xml, one per scenario and sources' hash",
     "demand": "route files, one per scenario variant and demand seed",
     "states": "warm-up states, one per scenario variant and demand seed",
+    "native": "the compiled per-second readings, one per libsumo build and source",
 }
 
 

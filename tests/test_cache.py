@@ -17,7 +17,7 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 def fake_cache(tmp_path, monkeypatch) -> Path:
     """A cache with one entry in each part and a file of the user's that is not the cache's."""
     root = tmp_path / "cache"
-    for part, size in (("networks", 1000), ("demand", 3_000_000), ("states", 100_000)):
+    for part, size in (("networks", 1000), ("demand", 3_000_000), ("states", 100_000), ("native", 50_000)):
         (root / part / "0123456789abcdef").mkdir(parents=True)
         (root / part / "0123456789abcdef" / "file.xml").write_bytes(b"x" * size)
     (root / "notes.txt").write_text("mine")
@@ -29,10 +29,10 @@ def test_show_names_the_folder_and_each_part_with_its_size(fake_cache, capsys):
     assert cache.main(["show"]) == 0
     out = capsys.readouterr().out
     assert str(fake_cache) in out and "$DVS_RG_CACHE" in out
-    lines = {line.split()[0]: line for line in out.splitlines()[1:4]}
+    lines = {line.split()[0]: line for line in out.splitlines()[1:5]}
     assert "1 entries" in lines["networks/"] and "1 kB" in lines["networks/"]
-    assert "3.0 MB" in lines["demand/"] and "100 kB" in lines["states/"]
-    assert "total 3.1 MB" in out
+    assert "3.0 MB" in lines["demand/"] and "100 kB" in lines["states/"] and "50 kB" in lines["native/"]
+    assert "total 3.2 MB" in out
 
 
 def test_clear_removes_the_named_parts_then_all_and_nothing_else(fake_cache, capsys):
@@ -49,7 +49,10 @@ def test_an_unknown_part_is_refused_and_nothing_is_removed(fake_cache, capsys):
     with pytest.raises(SystemExit) as exc:
         cache.main(["clear", "demands"])
     assert exc.value.code == 2
-    assert "unknown cache part 'demands': the parts are networks, demand, states" in capsys.readouterr().err
+    assert (
+        "unknown cache part 'demands': the parts are networks, demand, states, native"
+        in capsys.readouterr().err
+    )
     assert (fake_cache / "demand").exists()
 
 

@@ -25,6 +25,7 @@ from dvs_rg.scenario.network import build_network
 from dvs_rg.sim.binaries import import_libsumo, import_traci, sumo_binary
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
+from dvs_rg.sim.native import native_readings
 
 _ACTIVE: SumoSession | None = None
 
@@ -68,11 +69,17 @@ class SumoSession:
     With ``gui`` the episodes run in ``sumo-gui`` driven through TraCI (libsumo cannot drive
     the GUI; TraCI's API mirrors it), with ``gui_args`` added to its command line
     (``--gui-settings-file``, ``--quit-on-end``, ...). Both may be set until :meth:`reset`.
+    ``readings`` picks how the per-second readings are taken (:mod:`dvs_rg.sim.native`);
+    both passes give identical episodes.
     """
 
-    def __init__(self, config: SimConfig, gui: bool = False, gui_args: Sequence[str] = ()) -> None:
+    def __init__(
+        self, config: SimConfig, gui: bool = False, gui_args: Sequence[str] = (), readings: str | None = None
+    ) -> None:
         self.config = config
         self.gui = gui
+        #: The per-second readings' pass: "auto", "native" or "python" (None: ``DVS_RG_READINGS``).
+        self.readings = readings
         self.gui_args = list(gui_args)
         self.spec = config.spec()
         self.net_file = build_network(self.spec)
@@ -85,6 +92,10 @@ class SumoSession:
         self.readings_wall_s = 0.0
         self._started = False
         self._lib = None
+        #: The compiled per-second readings (dvs_rg.sim.native) of this episode, else None.
+        self._native = None
+        self._compiled = None
+        self._native_tried = False
 
     # -- lifecycle -------------------------------------------------------------------------
     def reset(self, seed: int) -> Readings:
@@ -108,11 +119,13 @@ class SumoSession:
         lead_in = c.window_begin - c.control_interval
         if int(lib.simulation.getTime()) != lead_in:
             raise RuntimeError(f"{command[-1]} starts at {lib.simulation.getTime()}, not {lead_in}")
+        self._start_readings()
         occupancy = np.zeros(self.layout.num_lanes)
         speed = np.zeros(self.layout.num_lanes)
+        read_lanes = self._native.lanes if self._native is not None else self._lane_readings
         for _ in range(c.control_interval):
             lib.simulationStep()
-            occ, spd = self._lane_readings()
+            occ, spd = read_lanes()
             occupancy += occ
             speed += spd
         self.time = int(lib.simulation.getTime())
@@ -185,6 +198,21 @@ class SumoSession:
         return state_file
 
     # -- one episode -----------------------------------------------------------------------
+    def _start_readings(self) -> None:
+        """This episode's compiled per-second readings: made once per session (a failed
+        build is not retried), none under TraCI."""
+        if self.gui:
+            self._native = None
+            return
+        if not self._native_tried:
+            self._native_tried = True
+            c = self.config
+            edges = self._lib.edge.getIDList()
+            self._compiled = native_readings(
+                self.layout.lane_ids, edges, c.ttc_threshold, c.leader_lookahead, self.readings
+            )
+        self._native = self._compiled
+
     def _begin_episode(self) -> None:
         lib = self._lib
         layout = self.layout
@@ -231,19 +259,24 @@ class SumoSession:
         clock = time.perf_counter
         start = clock()
         sumo_s = 0.0
+        native = self._native
         for _ in range(c.control_interval):
             tick = clock()
             lib.simulationStep()
             sumo_s += clock() - tick
-            occ, spd = self._lane_readings()
+            if native is not None:
+                occ, spd, vehicles, conflicts, halting = native.second()
+            else:
+                occ, spd = self._lane_readings()
+                vehicles, conflicts = self._conflicts()
+                halting = self._halting_count()
             occupancy += occ
             speed += spd
-            vehicles, conflicts = self._conflicts()
             interval.add(
                 merge_efficiency([spd[i] for i in self._ma], c.v_c_min, v_road, gated),
                 safe_share(vehicles, conflicts),
             )
-            self._account_second(conflicts)
+            self._account_second(conflicts, halting)
         self.sumo_wall_s += sumo_s
         self.readings_wall_s += clock() - start - sumo_s
         self.metrics.add_decision(self._halting)
@@ -313,11 +346,14 @@ class SumoSession:
                         conflicts += 1
         return vehicles, conflicts
 
-    def _account_second(self, conflicts: int) -> None:
+    def _halting_count(self) -> int:
+        halting_number = _raw(self._lib, "edge", "getLastStepHaltingNumber")
+        return sum([halting_number(e) for e in self._all_edges])
+
+    def _account_second(self, conflicts: int, halting: int) -> None:
         lib = self._lib
         sim = lib.simulation
-        halting_number = _raw(lib, "edge", "getLastStepHaltingNumber")
-        halting = self._halting = sum([halting_number(e) for e in self._all_edges])
+        self._halting = halting
         departed = sim.getDepartedIDList()
         for v in departed:
             self._tracked[v] = [lib.vehicle.getDepartDelay(v), 0.0]
