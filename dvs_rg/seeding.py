@@ -13,9 +13,10 @@ import numpy as np
 from torchrl._utils import seed_generator
 
 
-def iteration_seed(seed: int, iteration: int, stream: int) -> int:
-    """A seed for iteration ``iteration`` of a run seeded ``seed``, on ``stream``."""
-    return int(np.random.SeedSequence([seed, iteration, stream]).generate_state(1)[0]) % (2**31)
+def iteration_seed(seed: int, iteration: int, stream: int, *more: int) -> int:
+    """A seed for iteration ``iteration`` of a run seeded ``seed``, on ``stream`` (and
+    ``more``, e.g. a worker's index)."""
+    return int(np.random.SeedSequence([seed, iteration, stream, *more]).generate_state(1)[0]) % (2**31)
 
 
 @dataclass(frozen=True)
@@ -50,4 +51,4 @@ class IterationSeeds:
 
     def worker_sampling(self, iteration: int, worker: int) -> int:
         """The seed of a collector worker's own action sampling."""
-        return int(np.random.SeedSequence([self.seed, iteration, 2, worker]).generate_state(1)[0]) % (2**31)
+        return iteration_seed(self.seed, iteration, 2, worker)

@@ -44,20 +44,21 @@ def iteration_timing(batch: TensorDictBase, collect_s: float, update_s: float, p
     worker = sumo + readings
     critical = worker.max(0).values.sum() if per_step_sync else worker.sum(1).max()
     wall = collect_s + update_s
-    sumo_s, critical_s = float(sumo.sum()) / workers, float(critical)
+    sumo_s, readings_s = float(sumo.sum()) / workers, float(readings.sum()) / workers
+    critical_s = float(critical)
     nan = float("nan")
     return {
         "collect_s": collect_s,
         "update_s": update_s,
         "steps_per_s": batch.numel() / wall,
         "sumo_s": sumo_s,
-        "readings_s": float(readings.sum()) / workers,
+        "readings_s": readings_s,
         "critical_s": critical_s,
         "pipeline_s": wall - critical_s,
         # SUMO runs in the workers in parallel: a worker's SUMO time against the wall time
         "share_outside_sumo": 1.0 - sumo_s / wall,
         # the iteration's wall time against its episodes' SUMO time (issue 14's target: <= 1.3)
         "iteration_over_sumo": wall / sumo_s if sumo_s > 0 else nan,
-        "readings_over_sumo": float(readings.sum()) / workers / sumo_s if sumo_s > 0 else nan,
+        "readings_over_sumo": readings_s / sumo_s if sumo_s > 0 else nan,
         "floor_over_sumo": critical_s / sumo_s if sumo_s > 0 else nan,
     }

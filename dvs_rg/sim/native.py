@@ -95,7 +95,7 @@ def library_path() -> Path:
 @cache
 def _load() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(library_path()))
-    strings, double_p, long_p = ctypes.POINTER(ctypes.c_char_p), ctypes.c_void_p, ctypes.c_void_p
+    strings, pointer = ctypes.POINTER(ctypes.c_char_p), ctypes.c_void_p  # arrays as numpy addresses
     lib.dvs_readings_new.argtypes = [
         strings,
         ctypes.c_int,
@@ -104,12 +104,12 @@ def _load() -> ctypes.CDLL:
         ctypes.c_double,
         ctypes.c_double,
     ]
-    lib.dvs_readings_new.restype = ctypes.c_void_p
-    lib.dvs_readings_free.argtypes = [ctypes.c_void_p]
-    lib.dvs_readings_error.argtypes = [ctypes.c_void_p]
+    lib.dvs_readings_new.restype = pointer
+    lib.dvs_readings_free.argtypes = [pointer]
+    lib.dvs_readings_error.argtypes = [pointer]
     lib.dvs_readings_error.restype = ctypes.c_char_p
-    lib.dvs_readings_lanes.argtypes = [ctypes.c_void_p, double_p, double_p]
-    lib.dvs_readings_second.argtypes = [ctypes.c_void_p, double_p, double_p, long_p]
+    lib.dvs_readings_lanes.argtypes = [pointer] * 3
+    lib.dvs_readings_second.argtypes = [pointer] * 4
     return lib
 
 

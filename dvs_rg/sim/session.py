@@ -92,8 +92,7 @@ class SumoSession:
         self.readings_wall_s = 0.0
         self._started = False
         self._lib = None
-        #: The compiled per-second readings (dvs_rg.sim.native) of this episode, else None.
-        self._native = None
+        #: The compiled per-second readings (dvs_rg.sim.native), once built; None: Python.
         self._compiled = None
         self._native_tried = False
 
@@ -199,19 +198,21 @@ class SumoSession:
 
     # -- one episode -----------------------------------------------------------------------
     def _start_readings(self) -> None:
-        """This episode's compiled per-second readings: made once per session (a failed
-        build is not retried), none under TraCI."""
-        if self.gui:
-            self._native = None
+        """Build the compiled per-second readings once per session (a failed build is not
+        retried); not under TraCI."""
+        if self.gui or self._native_tried:
             return
-        if not self._native_tried:
-            self._native_tried = True
-            c = self.config
-            edges = self._lib.edge.getIDList()
-            self._compiled = native_readings(
-                self.layout.lane_ids, edges, c.ttc_threshold, c.leader_lookahead, self.readings
-            )
-        self._native = self._compiled
+        self._native_tried = True
+        c = self.config
+        edges = self._lib.edge.getIDList()
+        self._compiled = native_readings(
+            self.layout.lane_ids, edges, c.ttc_threshold, c.leader_lookahead, self.readings
+        )
+
+    @property
+    def _native(self):
+        """This episode's compiled readings, or None for the Python pass (always under TraCI)."""
+        return None if self.gui else self._compiled
 
     def _begin_episode(self) -> None:
         lib = self._lib
