@@ -26,6 +26,11 @@ SELECT = {"return": 1.0, "tts_system": -1.0}
 COLLECTORS = ("parallel", "processes", "ray")
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
 ADVANTAGE_NORMS = ("batch", "seed")
+#: PPO's exploration noise in the pre-tanh space (dvs_rg.models.exploration).
+EXPLORATIONS = ("step", "episode", "ar1")
+#: PPO's advantage: GAE on the critic, or the return-to-go difference with the partner
+#: worker on the same demand seed.
+ADVANTAGES = ("gae", "paired")
 
 
 @dataclass
@@ -131,6 +136,11 @@ class ModelConfig:
     #: The initial policy's standard deviation in the pre-tanh space (1.0 at the middle: ±1 std
     #: covers about 14-29 m/s).
     init_std: float = 1.0
+    #: PPO: one learnt log-std per lane, independent of the state (starts at ``init_std``);
+    #: else the actor's last layer outputs the scale beside the mean.
+    state_independent_scale: bool = False
+    #: PPO: the critic also reads the time of the episode (as a fraction of the window).
+    critic_time: bool = False
 
     def __post_init__(self) -> None:
         check(self.state in ("graph", "flat", "density"), "model.state", self.state,
@@ -176,6 +186,18 @@ class AlgoConfig:
     #: Stop an iteration's epochs once a minibatch's KL(π_old‖π) exceeds kl_stop × kl_target
     #: (as Stable-Baselines3's target_kl); null: run every epoch.
     kl_stop: float | None = 1.5
+    #: Pre-tanh exploration noise: "step" (fresh every decision, the paper's), "episode"
+    #: (one draw per episode and worker) or "ar1" (correlated in time by exploration_rho).
+    exploration: str = "step"
+    #: AR(1) correlation of the noise from one decision to the next (exploration=ar1).
+    exploration_rho: float = 0.9
+    #: Worker 2k+1 explores with the negated noise of worker 2k (with env.paired_demand,
+    #: the two run the same demand: their difference is the policy's response to ±noise).
+    antithetic: bool = False
+    #: "gae" (the critic's GAE, the paper's) or "paired": the discounted return-to-go
+    #: difference with the partner worker of the same demand seed (workers 2k, 2k+1),
+    #: divided by a running std of these differences (not by this batch's).
+    advantage: str = "gae"
     #: Advantages and value targets use (r - reward_loc) / reward_scale: centring the
     #: rewards (about 0.65 a step) keeps value targets near 0 (std ~3 with γ = 0.99), which
     #: the critic fits in a few epochs; a small scale inflates them and stalls it.
@@ -216,6 +238,9 @@ class AlgoConfig:
               "null (no clipping) or a number > 0")  # fmt: skip
         check(self.advantage_norm in ADVANTAGE_NORMS, "algo.advantage_norm", self.advantage_norm,
               f"one of {ADVANTAGE_NORMS}")  # fmt: skip
+        check(self.exploration in EXPLORATIONS, "algo.exploration", self.exploration, f"one of {EXPLORATIONS}")
+        check(0 <= self.exploration_rho < 1, "algo.exploration_rho", self.exploration_rho, "a correlation in [0, 1)")
+        check(self.advantage in ADVANTAGES, "algo.advantage", self.advantage, f"one of {ADVANTAGES}")
         check(self.kl_stop is None or self.kl_stop > 0, "algo.kl_stop", self.kl_stop,
               "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
 
@@ -276,6 +301,18 @@ class TrainConfig:
             isinstance(self.seed, int) and not isinstance(self.seed, bool) and 0 <= self.seed < 2**31,
             "seed", self.seed, "a whole number in [0, 2**31)",
         )  # fmt: skip
+        a, e = self.algo, self.env
+        if a.name == "ppo" and (a.antithetic or a.advantage == "paired"):
+            what = "algo.antithetic=true" if a.antithetic else "algo.advantage=paired"
+            check(e.num_workers % 2 == 0, "env.num_workers", e.num_workers,
+                  f"an even number with {what} (workers 2k and 2k+1 are partners)")  # fmt: skip
+        if a.name == "ppo" and a.advantage == "paired":
+            check(e.paired_demand, "env.paired_demand", e.paired_demand,
+                  "true with algo.advantage=paired (partners must run the same demand)")  # fmt: skip
+        if a.name == "ppo" and a.antithetic:
+            check(a.exploration != "step" and e.collector == "parallel", "algo.antithetic", a.antithetic,
+                  "false, unless algo.exploration is episode or ar1 and env.collector=parallel "
+                  f"(here {a.exploration}, {e.collector}): the pairs are rows of one ParallelEnv batch")  # fmt: skip
 
 
 def register_configs() -> None:

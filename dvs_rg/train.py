@@ -138,7 +138,8 @@ class Run:
             adjacency = lane_adjacency(cfg.env.sim)
             layout = SumoSession(cfg.env.sim).layout  # read from the network; SUMO not started
             self.actor, self.learner = build_learner(
-                cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule, cfg.mtfc
+                cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule, cfg.mtfc,
+                (cfg.env.sim.window_begin, cfg.env.sim.window_end),
             )
             self.iteration = 0
             self.frames = 0

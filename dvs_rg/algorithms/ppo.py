@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -14,10 +15,11 @@ from torchrl.objectives.value import GAE
 from dvs_rg.config import AlgoConfig, ModelConfig
 from dvs_rg.errors import check
 from dvs_rg.models.deterministic import ACTIVATIONS
+from dvs_rg.models.exploration import CorrelatedExploration
 from dvs_rg.models.graph import GraphStateEncoder
-from dvs_rg.models.heads import GraphMLP, mlp
+from dvs_rg.models.heads import GraphMLP, WithEpisodeTime, mlp
 from dvs_rg.models.policy import make_actor_critic
-from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss
+from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss, explained_variance
 
 STATES = ("graph", "flat", "density")
 #: The observation key each state reads.
@@ -40,29 +42,52 @@ def state_input(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor):
     return in_key, encoder, None
 
 
-def build_actor_critic(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor):
-    """Actor and critic for ``env``; ``model.state`` picks the graph, flat or density state."""
+def build_actor_critic(
+    model: ModelConfig, env: EnvBase, adjacency: torch.Tensor, window: tuple[float, float] | None = None
+):
+    """Actor and critic for ``env``; ``model.state`` picks the graph, flat or density state,
+    ``model.state_independent_scale`` a learnt log-std per lane, ``model.critic_time`` a
+    critic that also reads the episode's time within ``window`` (begin, end in s)."""
+    check(not model.critic_time or window is not None, "model.critic_time", True,
+          "false, or a window (begin, end) of the episode for the critic's time input")  # fmt: skip
     action_spec = env.full_action_spec_unbatched["action"]
     act_dim = action_spec.shape[-1]
+    outputs = act_dim if model.state_independent_scale else 2 * act_dim
     activation = ACTIVATIONS[model.activation]
     critic_hidden = model.critic_hidden if model.critic_hidden is not None else model.hidden
     in_key, encoder, features = state_input(model, env, adjacency)
     if encoder is not None:
         actor_encoder = encoder()
         critic_encoder = actor_encoder if model.share_encoder else encoder()
-        actor_net: nn.Module = GraphMLP(actor_encoder, model.hidden, 2 * act_dim, activation)
-        critic_net: nn.Module = GraphMLP(critic_encoder, critic_hidden, 1, activation)
+        actor_net: nn.Module = GraphMLP(actor_encoder, model.hidden, outputs, activation)
+        if model.critic_time:
+            head = mlp(critic_encoder.flat_features + 1, 1, critic_hidden, activation)
+            critic_net: nn.Module = _with_time(head, window, critic_encoder)
+        else:
+            critic_net = GraphMLP(critic_encoder, critic_hidden, 1, activation)
     else:
-        actor_net = mlp(features, 2 * act_dim, model.hidden, activation)
-        critic_net = mlp(features, 1, critic_hidden, activation)
-    _init_mean(actor_net, action_spec, model.init_limit)
+        actor_net = mlp(features, outputs, model.hidden, activation)
+        if model.critic_time:
+            critic_net = _with_time(mlp(features + 1, 1, critic_hidden, activation), window)
+        else:
+            critic_net = mlp(features, 1, critic_hidden, activation)
+    _init_mean(actor_net, action_spec, model.init_limit, scale_rows=not model.state_independent_scale)
     return make_actor_critic(
-        actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}"
-    )
+        actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}",
+        state_independent_scale=model.state_independent_scale, init_scale=model.init_std,
+        critic_keys=("time",) if model.critic_time else (),
+    )  # fmt: skip
 
 
-def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None) -> None:
-    """Start the policy's mean at ``init_limit`` on every lane, nearly independent of the state."""
+def _with_time(head: nn.Module, window, encoder: nn.Module | None = None) -> WithEpisodeTime:
+    begin, end = window
+    return WithEpisodeTime(head, begin, end - begin, encoder)
+
+
+def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None, scale_rows: bool = True) -> None:
+    """Start the policy's mean at ``init_limit`` on every lane, nearly independent of the
+    state; with ``scale_rows`` the scale rows of the last layer shrink alike, so the start's
+    std is ``init_std`` on every state and Adam's first steps do not go to the scale."""
     if init_limit is None:
         return
     low, high = float(action_spec.space.low.min()), float(action_spec.space.high.max())
@@ -73,6 +98,9 @@ def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None) -> N
     with torch.no_grad():
         last.weight[:act_dim].mul_(0.01)
         last.bias[:act_dim].fill_(float(torch.atanh(torch.tensor(2 * u - 1))))
+        if scale_rows and last.out_features > act_dim:
+            last.weight[act_dim:].mul_(0.01)
+            last.bias[act_dim:].zero_()  # biased_softplus_{init_std}(0) = init_std
 
 
 @dataclass
@@ -84,6 +112,10 @@ class PPO:
     optimizer: torch.optim.Optimizer
     config: AlgoConfig
     actor: nn.Module
+    #: The collecting policy: ``actor``, or it with time-correlated noise (algo.exploration).
+    collector_policy: nn.Module | None = None
+    #: Running mean of the squared paired advantage (algo.advantage=paired); 0: none yet.
+    paired_scale_sq: float = 0.0
 
     @classmethod
     def build(cls, actor, critic, config: AlgoConfig) -> PPO:
@@ -99,7 +131,9 @@ class PPO:
             alpha=config.alpha,
             entropy_coeff=config.entropy_coeff,
             critic_coeff=config.critic_coeff,
-            normalize_advantage=config.normalize_advantage and config.advantage_norm == "batch",
+            normalize_advantage=(
+                config.normalize_advantage and config.advantage_norm == "batch" and config.advantage == "gae"
+            ),
         )
         advantage = GAE(gamma=config.gamma, lmbda=config.gae_lambda, value_network=critic, average_gae=False)
         critic_params = list(critic.parameters())
@@ -108,54 +142,75 @@ class PPO:
         optimizer = torch.optim.Adam(
             [{"params": actor_params, "lr": config.lr}, {"params": critic_params, "lr": config.critic_lr}]
         )
-        return cls(loss, advantage, optimizer, config, actor)
+        policy = actor
+        if config.exploration != "step":
+            policy = CorrelatedExploration(actor, config.exploration, config.exploration_rho, config.antithetic)
+        return cls(loss, advantage, optimizer, config, actor, policy)
 
     def epochs(
         self, flat: TensorDictBase, generator: torch.Generator, after_step: Callable[[], None] | None = None
     ) -> dict[str, float]:
         """The minibatch epochs on a flat batch that holds its advantages; the mean losses,
-        and ``gradient_steps`` (fewer than epochs × minibatches once ``kl_stop`` binds).
-        ``after_step`` is called after each gradient step (benchmarks/ppo_trust_region.py)."""
+        ``gradient_steps`` (the actor's: fewer than epochs × minibatches once ``kl_stop``
+        binds), ``critic_steps`` (the critic runs every epoch: the actor's stop does not cut
+        it) and ``kl_stopped`` (1 when the stop bound). ``after_step`` is called after each
+        of the actor's gradient steps (benchmarks/ppo_trust_region.py)."""
         c = self.config
         n = flat.shape[0]
         sums: dict[str, float] = {}
-        count = 0
+        count = critic_steps = 0
+        stopped = False
+        actor_group, critic_group = self.optimizer.param_groups
         for _ in range(c.epochs):
             order = torch.randperm(n, generator=generator)
             for start in range(0, n, c.minibatch_size):
-                out = self.loss(flat[order[start : start + c.minibatch_size]])
-                kl = float(out.get("kl", out["kl_approx"]))
-                if c.kl_stop is not None and kl > c.kl_stop * c.kl_target:
-                    # this minibatch is already outside the trust region: stop the iteration
-                    return _means(sums, count)
-                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                minibatch = flat[order[start : start + c.minibatch_size]]
+                if not stopped:
+                    out = self.loss(minibatch)
+                    kl = float(out.get("kl", out["kl_approx"]))
+                    # this minibatch is already outside the trust region: the actor stops here
+                    stopped = c.kl_stop is not None and kl > c.kl_stop * c.kl_target
+                if stopped:
+                    total = self.loss.critic_loss(minibatch)
+                    groups = [critic_group]
+                else:
+                    total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                    groups = [actor_group, critic_group]
                 self.optimizer.zero_grad()
                 total.backward()
                 # actor and critic are clipped apart: the critic's large early gradients must
                 # not shrink the policy's step
                 grad = 0.0
-                for group in self.optimizer.param_groups:
+                for group in groups:
                     grad += float(nn.utils.clip_grad_norm_(group["params"], c.max_grad_norm))
                 self.optimizer.step()
+                critic_steps += 1
+                if stopped:
+                    continue
                 for key, value in out.items():
                     sums[key] = sums.get(key, 0.0) + float(value.detach())
                 sums["grad_norm"] = sums.get("grad_norm", 0.0) + float(grad)
                 count += 1
                 if after_step is not None:
                     after_step()
-        return _means(sums, count)
+        return {**_means(sums, count), "critic_steps": float(critic_steps), "kl_stopped": float(stopped)}
 
     @property
     def policy(self):
-        """The collecting policy (samples from π)."""
-        return self.actor
+        """The collecting policy (samples from π; with time-correlated noise if configured)."""
+        return self.collector_policy if self.collector_policy is not None else self.actor
 
     def state_dict(self) -> dict:
-        return {"loss": self.loss.state_dict(), "optimizer": self.optimizer.state_dict()}
+        return {
+            "loss": self.loss.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "paired_scale_sq": self.paired_scale_sq,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         self.loss.load_state_dict(state["loss"])
         self.optimizer.load_state_dict(state["optimizer"])
+        self.paired_scale_sq = float(state.get("paired_scale_sq", 0.0))
 
     def set_progress(self, iteration: int) -> None:
         """Learning rates for ``iteration`` (0-based): linear decay to 0 with ``anneal_lr``."""
@@ -164,24 +219,68 @@ class PPO:
         for group, lr in zip(self.optimizer.param_groups, (c.lr, c.critic_lr), strict=True):
             group["lr"] = frac * lr
 
+    def _explained_variance(self, flat: TensorDictBase) -> float:
+        with torch.no_grad():
+            value = self.loss.critic_network(flat.copy()).get("state_value")
+        return float(explained_variance(value, flat["value_target"]))
+
     def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
-        """Minibatch epochs on one iteration's batch; λ adapts once from the mean KL. The
-        epochs stop early once a minibatch's KL passes ``kl_stop`` × ``kl_target``."""
+        """Minibatch epochs on one iteration's batch; λ adapts once from the final KL. The
+        actor's epochs stop early once a minibatch's KL passes ``kl_stop`` × ``kl_target``."""
         c = self.config
         batch = batch.clone()
         batch["next", "reward"] = (batch["next", "reward"] - c.reward_loc) / c.reward_scale
         with torch.no_grad():
-            self.advantage(batch)
-        if c.advantage_norm == "seed":
+            self.advantage(batch)  # value targets for the critic (and GAE's advantage)
+        extra: dict[str, float] = {}
+        if c.advantage == "paired":
+            raw = paired_advantage(batch["next", "reward"], batch["next", "done"], batch["demand_seed"], c.gamma)
+            second = float(raw.pow(2).mean())
+            self.paired_scale_sq = second if self.paired_scale_sq == 0 else 0.9 * self.paired_scale_sq + 0.1 * second
+            batch["advantage"] = raw / (math.sqrt(self.paired_scale_sq) + 1e-8)
+            extra["paired_advantage_std"] = math.sqrt(self.paired_scale_sq)
+        elif c.advantage_norm == "seed":
             batch["advantage"] = normalize_per_seed(batch["advantage"], batch["demand_seed"])
         flat = batch.reshape(-1)
+        before = self._explained_variance(flat)
         stats = self.epochs(flat, generator)
         with torch.no_grad():
             final = self.loss(flat)  # KL of the updated policy against the collecting one
         stats["kl_iteration"] = float(final.get("kl", final["kl_approx"]))
-        stats["kl_coef"] = self.loss.update_kl_coef(stats["kl_iteration"]) if c.use_kl else 0.0
+        stopped = bool(stats["kl_stopped"])
+        stats["kl_coef"] = self.loss.update_kl_coef(stats["kl_iteration"], stopped) if c.use_kl else 0.0
         stats["lr"] = self.optimizer.param_groups[0]["lr"]
-        return stats
+        stats["explained_variance_before"] = before
+        stats["explained_variance_after"] = float(final["explained_variance"])
+        stats["scale_mean"] = float(flat["scale"].mean())
+        return {**stats, **extra}
+
+
+def paired_advantage(
+    reward: torch.Tensor, done: torch.Tensor, demand_seed: torch.Tensor, gamma: float
+) -> torch.Tensor:
+    """The discounted return-to-go of each step minus its partner's: workers ``2k`` and
+    ``2k+1`` of a batch ``[workers, time, 1]`` ran the same demand seed, so the difference of
+    their returns from step t on is what their actions (±noise) made of it. The return resets
+    at each ``done`` (several episodes an iteration)."""
+    workers = reward.shape[0]
+    check(reward.ndim == 3 and workers % 2 == 0, "algo.advantage=paired batch", tuple(reward.shape),
+          "[workers, time, 1] with an even number of workers")  # fmt: skip
+    seeds = demand_seed.expand_as(reward)
+    if not torch.equal(seeds[0::2], seeds[1::2]):
+        raise ValueError(
+            "algo.advantage=paired: workers 2k and 2k+1 ran different demand seeds "
+            f"({seeds[0::2, 0, 0].tolist()} vs {seeds[1::2, 0, 0].tolist()}); set env.paired_demand=true"
+        )
+    ret = torch.zeros_like(reward)
+    running = torch.zeros_like(reward[:, 0])
+    for t in range(reward.shape[1] - 1, -1, -1):
+        running = reward[:, t] + gamma * running * (~done[:, t]).to(reward.dtype)
+        ret[:, t] = running
+    diff = ret[0::2] - ret[1::2]
+    out = torch.empty_like(ret)
+    out[0::2], out[1::2] = diff, -diff
+    return out
 
 
 def _means(sums: dict[str, float], count: int) -> dict[str, float]:

@@ -7,6 +7,8 @@ actor returned beside it is the deterministic policy that evaluation and checkpo
 
 from __future__ import annotations
 
+import dataclasses
+
 import torch
 from torch import nn
 from torchrl.envs import EnvBase
@@ -72,14 +74,15 @@ def build_learner(
     layout: Layout | None = None,
     rule: RuleConfig | None = None,
     mtfc: MtfcConfig | None = None,
+    window: tuple[float, float] | None = None,
 ):
     """``(actor, learner)`` for ``algo.name`` (``layout``, ``rule``, ``mtfc``: for DVS-Rule
-    and MTFC)."""
+    and MTFC; ``window``: the episode's begin and end, for a critic that reads the time)."""
     if algo.name in CONTROLLERS:
         controller = Controller(make_controller(algo.name, env, layout, rule, mtfc))
         return controller, controller
     if algo.name == "ppo":
-        actor, critic = build_actor_critic(model, env, adjacency)
+        actor, critic = build_actor_critic(model, env, adjacency, window)
         return actor, PPO.build(actor, critic, algo)
     check(
         algo.name in OFF_POLICY, "algo.name", algo.name, f"one of ('ppo', {', '.join(map(repr, OFF_POLICY))})"
@@ -93,4 +96,5 @@ def build_eval_actor(model: ModelConfig, algo_name: str, env: EnvBase, adjacency
     """An untrained actor of the shape a checkpoint's ``actor`` holds."""
     if algo_name in OFF_POLICY:
         return build_actor_qvalue(model, env, adjacency)[0]
-    return build_actor_critic(model, env, adjacency)[0]
+    # the actor alone: a critic that reads the episode's time is not built
+    return build_actor_critic(dataclasses.replace(model, critic_time=False), env, adjacency)[0]

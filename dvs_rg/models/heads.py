@@ -44,3 +44,23 @@ class GraphMLP(nn.Module):
 
     def forward(self, nodes: torch.Tensor) -> torch.Tensor:
         return self.head(self.encoder(nodes).flatten(-2))
+
+
+class WithEpisodeTime(nn.Module):
+    """``(x, time)`` → ``head([features(x), (time - begin) / span])``: a network that also
+    reads how far the episode has gone (a critic: the time alone explains most of the value
+    of a finite episode). ``encoder`` (optional) maps ``x`` to features before flattening."""
+
+    def __init__(self, head: nn.Module, begin: float, span: float, encoder: nn.Module | None = None) -> None:
+        super().__init__()
+        check(span > 0, "episode span", span, "> 0 s")
+        self.head = head
+        self.encoder = encoder
+        self.begin = float(begin)
+        self.span = float(span)
+
+    def forward(self, x: torch.Tensor, time: torch.Tensor) -> torch.Tensor:
+        if self.encoder is not None:
+            x = self.encoder(x).flatten(-2)
+        frac = (time.to(x.dtype) - self.begin) / self.span
+        return self.head(torch.cat([x, frac.expand(*x.shape[:-1], 1)], -1))

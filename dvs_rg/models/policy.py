@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from tensordict.nn import (
     AddStateIndependentNormalScale,
     InteractionType,
@@ -28,6 +30,8 @@ def make_actor_critic(
     state_independent_scale: bool = False,
     scale_mapping: str = "biased_softplus_1.0",
     scale_lb: float = 1e-4,
+    init_scale: float = 1.0,
+    critic_keys: tuple[str, ...] = (),
 ) -> tuple[ProbabilisticActor, ValueOperator]:
     """Build the PPO policy and critic on ``in_key`` (``"lane_nodes"`` [.., N, F] or ``"observation"`` [.., 44]).
 
@@ -38,8 +42,8 @@ def make_actor_critic(
 
     ``backbone_actor`` must output ``2 * action_dim`` features (split into loc and the raw scale,
     mapped by ``scale_mapping``), or ``action_dim`` with ``state_independent_scale`` (one learnt
-    scale per action dimension, mapped by ``exp``, starting at 1). ``backbone_critic`` must output
-    one feature, written as ``state_value``.
+    scale per action dimension, mapped by ``exp``, starting at ``init_scale``). ``backbone_critic``
+    reads ``in_key`` and then ``critic_keys`` and must output one feature, written as ``state_value``.
     """
     check(
         isinstance(action_spec, Bounded), "action_spec", type(action_spec).__name__, "a torchrl Bounded spec"
@@ -47,7 +51,9 @@ def make_actor_critic(
     check(len(action_spec.shape) == 1, "action_spec.shape", tuple(action_spec.shape), "1-D (action_dim,)")
     if state_independent_scale:
         params = nn.Sequential(
-            backbone_actor, AddStateIndependentNormalScale(action_spec.shape[-1], scale_lb=scale_lb)
+            backbone_actor, AddStateIndependentNormalScale(
+                action_spec.shape[-1], scale_lb=scale_lb, init_value=math.log(init_scale)
+            ),
         )
     else:
         params = nn.Sequential(backbone_actor, NormalParamExtractor(scale_mapping, scale_lb=scale_lb))
@@ -60,5 +66,5 @@ def make_actor_critic(
         return_log_prob=True,
         default_interaction_type=InteractionType.RANDOM,
     )
-    critic = ValueOperator(backbone_critic, in_keys=[in_key], out_keys=["state_value"])
+    critic = ValueOperator(backbone_critic, in_keys=[in_key, *critic_keys], out_keys=["state_value"])
     return actor, critic

@@ -190,14 +190,20 @@ class AdaptiveKLClipPPOLoss(LossModule):
             "kl_coef",
         ]
 
-    def update_kl_coef(self, mean_kl: float) -> float:
-        """Adapt λ from one iteration's mean KL(π_old ‖ π); return the new λ."""
+    def update_kl_coef(self, mean_kl: float, stopped: bool = False) -> float:
+        """Adapt λ from one iteration's mean KL(π_old ‖ π); return the new λ.
+
+        ``stopped``: the iteration's epochs were cut by an early stop on the KL. The stop,
+        not the penalty, bounded that step, and the final KL lands near the stop's
+        threshold whatever λ is: raising λ then would ratchet it up every iteration
+        (issue 20: 0.2 → 3.4 in 25 iterations), so λ is not raised, only lowered."""
         mean_kl = float(mean_kl)
         if not math.isfinite(mean_kl):
             raise ValueError(f"mean KL is {mean_kl}; cannot adapt the KL coefficient")
         if self.use_kl and self.adaptive_kl:
             if mean_kl > self.beta_high * self.kl_target:
-                self.kl_coef.mul_(self.alpha)
+                if not stopped:
+                    self.kl_coef.mul_(self.alpha)
             elif mean_kl < self.beta_low * self.kl_target:
                 self.kl_coef.div_(self.alpha)
         return float(self.kl_coef)
@@ -226,6 +232,13 @@ class AdaptiveKLClipPPOLoss(LossModule):
             else:
                 log_prob = dist.log_prob(dist.sample(shape))
             return -log_prob.mean(0)
+
+    def critic_loss(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """``loss_critic`` alone (the critic's epochs after the actor's early stop)."""
+        target = self._get(tensordict, self.tensor_keys.value_target)
+        value = self.critic_network(tensordict.copy()).get(self.tensor_keys.value)
+        mse = (value - target).pow(2).mean()
+        return self.critic_coeff * (0.5 * mse if self.half_mse else mse)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         keys = self.tensor_keys
