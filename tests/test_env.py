@@ -10,6 +10,7 @@ from torchrl.envs.utils import check_env_specs
 
 import dvs_rg
 from dvs_rg.envs.features import lane_node_features
+from dvs_rg.errors import ConfigError
 from dvs_rg.envs.merge_env import make_env, make_parallel_env
 from tests.conftest import SHORT
 
@@ -173,3 +174,41 @@ def test_a_hung_worker_is_reported_after_the_pipe_timeout():
         if pid is not None:
             os.kill(pid, signal.SIGKILL)
         env.close(raise_if_closed=False)
+
+
+def test_gymnasium_system_reward_on_a_preset_matches_the_torchrl_run():
+    """``preset`` and ``reward="system"``: the reward SB3 would train on is the TorchRL
+    env's SystemTimeReward on the same scenario, demand and limits, and sums to −TTS_system."""
+    from dvs_rg.config import EnvConfig, RewardConfig
+    from dvs_rg.envs.setup import configure
+    from dvs_rg.headroom import scenario_preset
+
+    sim = scenario_preset("lanedrop_eidm", ["window_end=3120"])[1]
+    env = gym.make(dvs_rg.ENV_ID, demand_seeds=[5], preset="lanedrop_eidm", reward="system", window_end=3120)
+    limits = np.array([30.0, 14.0, 14.0, 20.0], dtype=np.float32)
+    try:
+        assert env.unwrapped.config == sim and env.action_space.shape == (4,)
+        env.reset()
+        rewards, done = [], False
+        while not done:
+            _, reward, _, done, info = env.step(limits)
+            rewards.append(reward)
+    finally:
+        env.close()
+    ref = 200.0
+    assert sum(rewards) == pytest.approx(-info["tts_system"] * 3600 / (sim.control_interval * ref), rel=1e-5)
+    tr = configure(make_env(sim, demand_seeds=[5]), EnvConfig(sim=sim, reward=RewardConfig(form="system")),
+                   training=True)  # fmt: skip
+    try:
+        td = tr.reset()
+        got = []
+        for _ in rewards:
+            td["action"] = torch.as_tensor(limits)
+            td = tr.step(td)
+            got.append(float(td["next", "reward"]))
+            td = td["next"]
+    finally:
+        tr.close()
+    assert got == pytest.approx(rewards, rel=1e-5, abs=1e-6)
+    with pytest.raises(ConfigError, match="reward"):
+        gym.make(dvs_rg.ENV_ID, reward="tts")

@@ -10,14 +10,14 @@
 # - a state-independent log-std, so the trust region is spent on the mean, not on σ;
 # - a critic that reads the episode's time (its epochs are not cut by the actor's KL stop);
 # - best.pt is picked by the validation tts_system, on 4 validation seeds every 10 iterations.
-# Budget: 100 iterations x 2 workers = 200 training episodes (~25 min on 2 cores).
+# Budget: 50 iterations x 3 episodes x 2 workers = 300 training episodes (~20 min on 2 cores).
 defaults:
   - override /scenario: lanedrop_eidm
   - override /model: graph
 experiment: rg_congested
 model:
   init_limit: 28.0   # start near no control (as DVS-TD3 does): mid-range limits cost TTS on every lane
-  init_std: 0.7
+  init_std: 1.0      # ±1 std covers about 20-30 m/s around the start
   state_independent_scale: true
   critic_time: true
 env:
@@ -26,7 +26,8 @@ env:
     form: system
   eval_demand_seeds: [10001, 10002, 10003, 10004]
 algo:
-  iterations: 100
+  iterations: 50
+  episodes_per_iteration: 3   # three antithetic pairs an update: one pair's gradient is a single random direction
   exploration: episode
   antithetic: true
   advantage: paired

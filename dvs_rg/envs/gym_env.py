@@ -4,6 +4,11 @@ Same simulation, seeds, action checks and features as the TorchRL :class:`MergeE
 Observation: ``Box(44,)`` (occupancy, speed / road limit per state lane); action:
 ``Box(5,)`` of speed limits in m/s. The final step's ``info`` holds the episode's
 ``tst``, ``awt``, ``bt``, ``npc`` and ``delay`` (and backlog, teleports, clipped actions).
+
+``preset="lanedrop_eidm"`` (a file of ``conf/scenario/``) picks a scenario as the Hydra runs
+do; ``reward="system"`` is the training reward of the congested experiments
+(``env.reward.form=system``: −vehicles in the system per interval / ``system_ref``), so an
+outside library (Stable-Baselines3) trains on what DVS-RG trains on.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import torch
 
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
+from dvs_rg.errors import check
 from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
 
@@ -33,9 +39,23 @@ class MergeGymEnv(gym.Env):
         config: SimConfig | None = None,
         demand_seeds: Sequence[int] | None = None,
         demand_pool: int = 16,
+        *,
+        preset: str | None = None,
+        reward: str = "paper",
+        system_ref: float = 200.0,
         **overrides: Any,
     ) -> None:
+        check(reward in ("paper", "system"), "reward", reward, "'paper' or 'system'")
+        check(system_ref > 0, "system_ref", system_ref, "a number of vehicles > 0")
+        check(config is None or preset is None, "preset", preset, "None when a config is given")
+        if preset is not None:
+            from dvs_rg.headroom import scenario_preset  # the presets of conf/scenario/
+
+            config = scenario_preset(preset, [f"{k}={v}" for k, v in overrides.items()])[1]
         self.config = config or sim_config(**overrides)
+        self.reward_form = reward
+        self._system_scale = 3600.0 / (self.config.control_interval * system_ref)
+        self._tts_system = 0.0
         self.session = SumoSession(self.config)
         self.layout = self.session.layout
         self.schedule = DemandSchedule(demand_seeds, demand_pool)
@@ -62,6 +82,7 @@ class MergeGymEnv(gym.Env):
         demand_seed = self.schedule.next_seed()
         self._clipped = 0
         readings = self.session.reset(demand_seed)
+        self._tts_system = self.session.metrics.as_dict()["tts_system"]
         return self._features(readings), {"demand_seed": demand_seed, "time": self.session.time}
 
     def step(self, action):
@@ -70,11 +91,17 @@ class MergeGymEnv(gym.Env):
         self._clipped += clipped
         result = self.session.advance(limits)
         info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time}
+        metrics = self.session.metrics.as_dict()
+        reward = float(result.reward)
+        if self.reward_form == "system":  # SystemTimeReward's: the step's growth of tts_system
+            reward = -self._system_scale * (metrics["tts_system"] - self._tts_system)
+            info["paper_reward"] = float(result.reward)
+        self._tts_system = metrics["tts_system"]
         if result.done:
-            info.update(self.session.metrics.as_dict())
+            info.update(metrics)
             info["clipped_actions"] = float(self._clipped)
         # the window's end is a time limit: truncated, not terminated
-        return self._features(result.readings), float(result.reward), False, result.done, info
+        return self._features(result.readings), reward, False, result.done, info
 
     def close(self) -> None:
         self.session.close()

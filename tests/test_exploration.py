@@ -1,0 +1,124 @@
+"""Time-correlated, antithetic exploration, the state-independent scale and the time-reading critic."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from dvs_rg.algorithms.ppo import _init_mean
+from dvs_rg.config import AlgoConfig, EnvConfig, ModelConfig, TrainConfig
+from dvs_rg.errors import ConfigError
+from dvs_rg.models.exploration import CorrelatedExploration
+from dvs_rg.models.heads import WithEpisodeTime, mlp
+from dvs_rg.models.policy import make_actor_critic
+
+LOW, HIGH = 12.88, 30.76
+SPEC = Bounded(LOW, HIGH, shape=(3,))
+
+
+def _actor(state_independent: bool = True, init_std: float = 0.7):
+    torch.manual_seed(0)
+    net = mlp(4, 3 if state_independent else 6, [8])
+    _init_mean(net, SPEC, 28.0, scale_rows=not state_independent)
+    actor, _ = make_actor_critic(
+        net, mlp(4, 1, [8]), "observation", SPEC, state_independent_scale=state_independent,
+        scale_mapping=f"biased_softplus_{init_std}", init_scale=init_std,
+    )  # fmt: skip
+    return actor
+
+
+def _noise(td: TensorDict) -> torch.Tensor:
+    """The pre-tanh standard-normal draw behind each sampled action."""
+    u = (td["action"] - LOW) / (HIGH - LOW) * 2 - 1
+    return (torch.atanh(u.double()) - td["loc"].double()) / td["scale"].double()
+
+
+def _steps(policy, rows: int, times: list[int], seed: int = 0) -> list[TensorDict]:
+    torch.manual_seed(seed)
+    out = []
+    for t in times:
+        td = TensorDict({"observation": torch.randn(rows, 4), "time": torch.full((rows, 1), t)}, [rows])
+        out.append(policy(td))
+    return out
+
+
+def test_episode_noise_is_held_for_the_episode_and_redrawn_at_the_next():
+    policy = CorrelatedExploration(_actor(), "episode")
+    steps = _steps(policy, 4, [3000, 3030, 3060, 3000, 3030])
+    first = _noise(steps[0])
+    for td in steps[1:3]:
+        torch.testing.assert_close(_noise(td), first, atol=1e-4, rtol=0)
+    assert (_noise(steps[3]) - first).abs().min() > 1e-3  # the time went back: a new episode
+    torch.testing.assert_close(_noise(steps[4]), _noise(steps[3]), atol=1e-4, rtol=0)
+
+
+def test_antithetic_partners_draw_opposite_noise():
+    policy = CorrelatedExploration(_actor(), "episode", antithetic=True)
+    for td in _steps(policy, 6, [3000, 3030]):
+        z = _noise(td)
+        torch.testing.assert_close(z[1::2], -z[0::2], atol=1e-4, rtol=0)
+        assert z[0::2].abs().min() > 1e-4
+    with pytest.raises(ConfigError, match="even number of workers"):
+        _steps(policy, 3, [3000])
+
+
+def test_ar1_noise_has_the_set_correlation_and_unit_marginals():
+    rho = 0.8
+    policy = CorrelatedExploration(_actor(), "ar1", rho=rho)
+    z = torch.stack([_noise(td) for td in _steps(policy, 4000, [3000 + 30 * k for k in range(6)])])
+    assert abs(float(z[-1].std()) - 1) < 0.05  # each step's noise is still N(0, 1): π's own marginal
+    corr = float((z[1:] * z[:-1]).mean() / z[:-1].pow(2).mean())
+    assert abs(corr - rho) < 0.04
+    lag2 = float((z[2:] * z[:-2]).mean() / z[:-2].pow(2).mean())
+    assert abs(lag2 - rho**2) < 0.04
+
+
+def test_log_prob_is_pi_s_and_evaluation_is_the_deterministic_actor():
+    actor = _actor()
+    policy = CorrelatedExploration(actor, "episode")
+    td = _steps(policy, 5, [3000])[0]
+    dist = actor.build_dist_from_params(td)
+    torch.testing.assert_close(td["action_log_prob"], dist.log_prob(td["action"]))
+    obs = TensorDict({"observation": torch.randn(5, 4), "time": torch.full((5, 1), 3000)}, [5])
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        torch.testing.assert_close(policy(obs.clone())["action"], actor(obs.clone())["action"])
+
+
+@pytest.mark.parametrize("state_independent", [True, False])
+def test_the_start_is_init_std_and_init_limit_on_every_state(state_independent):
+    td = TensorDict({"observation": 5 * torch.randn(50, 4)}, [50])
+    out = _actor(state_independent, init_std=0.7).module[0](td)
+    torch.testing.assert_close(out["scale"], torch.full_like(out["scale"], 0.7), atol=0.05, rtol=0)
+    u = (28.0 - LOW) / (HIGH - LOW)
+    torch.testing.assert_close(out["loc"], torch.full_like(out["loc"], math.atanh(2 * u - 1)), atol=0.1, rtol=0)
+
+
+def test_the_time_critic_reads_the_fraction_of_the_window():
+    head = mlp(3, 1, [4])
+    critic = WithEpisodeTime(head, 3000, 2400)
+    x = torch.randn(2, 2)
+    time = torch.tensor([[3000], [5400]])
+    want = head(torch.cat([x, torch.tensor([[0.0], [1.0]])], -1))
+    torch.testing.assert_close(critic(x, time), want)
+
+
+@pytest.mark.parametrize(
+    ("algo", "env", "match"),
+    [
+        ({"advantage": "paired"}, {"paired_demand": False}, "env.paired_demand"),
+        ({"advantage": "paired"}, {"paired_demand": True, "num_workers": 3}, "env.num_workers"),
+        ({"exploration": "episode", "antithetic": True}, {"collector": "processes"}, "algo.antithetic"),
+        ({"exploration": "step", "antithetic": True}, {}, "algo.antithetic"),
+        ({"exploration": "noisy"}, None, "algo.exploration"),
+        ({"advantage": "td"}, None, "algo.advantage"),
+        ({"exploration_rho": 1.0}, None, "algo.exploration_rho"),
+    ],
+)
+def test_inconsistent_settings_are_refused(algo, env, match):
+    with pytest.raises(ConfigError, match=match):
+        TrainConfig(algo=AlgoConfig(**algo), env=EnvConfig(**(env or {})), model=ModelConfig(), out_dir="x")
