@@ -8,7 +8,7 @@ The congested preset is ``lanedrop_eidm``, the headroom study's pick (lane MTFC 
    ``resume=auto``: a finished run is skipped, a stopped one goes on. Seeds come first in
    the order, so a study cut short has every method on its first seeds.
 2. ``evaluate``: every run's ``best.pt`` (picked on the validation seeds), No-VSL, DVS-Rule,
-   lane MTFC and the open-loop plan fitted on the validation seeds, on the 24 test seeds,
+   lane MTFC and the best constant plan known (:data:`CONSTANT_PLAN`), on the 24 test seeds,
    paired against No-VSL (``--out/eval/paired.csv``); the graph's value, DVS-RG − DVS-PPO
    paired per seed; the learning curves (``dvs_rg.report``).
 3. ``policies``: each run's selected policy copied to ``policies/lanedrop_eidm/<method>_seed<k>.pt``.
@@ -32,19 +32,16 @@ SCENARIO = "lanedrop_eidm"
 EXPERIMENTS = ("rg_congested", "ppo_congested", "td3_congested")
 SEEDS = (0, 1, 2)
 TEST_SEEDS = tuple(range(20001, 20025))
-#: The open-loop plan that the headroom study fitted on the validation seeds (its rows.json):
-#: every lane at v_max, i.e. no control.
-HEADROOM_ROWS = ROOT / "benchmarks/results/headroom" / SCENARIO / "rows.json"
+#: The best constant plan known on this preset until the whole-box headroom search lands
+#: (issue 21): lane 0 at v_max, lanes 1-3 at v_min, read off the DVS-TD3 policy that posts
+#: the same limits on all 80 intervals (-13 % tts_system on 12 fresh seeds, issue 20).
+#: The old headroom search's fitted plan was no control itself (all lanes at v_max).
+CONSTANT_PLAN = (30.76, 12.88, 12.88, 12.88)
 
 
 def fitted_plan() -> list[float]:
-    """The fixed plan of the headroom study's efficiency search on this preset."""
-    if not HEADROOM_ROWS.exists():
-        sys.exit(f"error: {HEADROOM_ROWS} is missing: run `make headroom` first (it fits the open-loop plan)")
-    for row in json.loads(HEADROOM_ROWS.read_text()):
-        if row["kind"] == "fixed" and row["objective"] == "efficiency":
-            return [float(v) for v in row["plan"][0]]
-    sys.exit(f"error: {HEADROOM_ROWS} has no fixed efficiency plan: run `make headroom` first")
+    """The constant plan DVS-RG is measured against (:data:`CONSTANT_PLAN`)."""
+    return list(CONSTANT_PLAN)
 
 
 def train(runs: Path, experiments: list[str], seeds: list[int], overrides: list[str]) -> dict[str, float]:
@@ -92,9 +89,69 @@ def _cell(e: dict | None, m: str) -> str:
     return f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] ({e[f'{m}_diff_%']:+.1f} %)"
 
 
+def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
+    """``method − baseline`` paired per test seed (None when either is absent)."""
+    from dvs_rg.evaluate import COLUMNS
+    from dvs_rg.paired import paired_differences
+
+    pair = [r for r in rows if r["method"] in (method, baseline)]
+    return _entry(paired_differences(pair, COLUMNS, baseline=baseline), method)
+
+
+def _across_runs(rows: list[dict], method: str, baseline: str, metric: str = "tts_system") -> dict | None:
+    """``method − baseline`` over training seeds: each run's mean over the test seeds, run k
+    of ``method`` against run k of ``baseline``, with a Student-t 95 % CI over the k."""
+    import numpy as np
+
+    from dvs_rg.paired import ci_half_width
+
+    def means(name: str) -> dict[str, float]:
+        runs: dict[str, list[float]] = {}
+        for r in rows:
+            if r["method"] == name:
+                runs.setdefault(r["run"].rsplit("_seed", 1)[-1], []).append(r[metric])
+        return {k: float(np.mean(v)) for k, v in runs.items()}
+
+    a, b = means(method), means(baseline)
+    common = sorted(set(a) & set(b))
+    if not common:
+        return None
+    diffs = np.array([a[k] - b[k] for k in common])
+    half = ci_half_width(diffs)
+    return {"training_seeds": common, "diff": float(diffs.mean()), "lo": float(diffs.mean() - half),
+            "hi": float(diffs.mean() + half)}  # fmt: skip
+
+
+def time_to_solution(runs: Path, share: float = 0.05) -> dict[str, dict]:
+    """Per run: the first validation whose ``tts_system`` beats the run's own No-VSL
+    validation by ``share``, with the episodes and the wall minutes (collection, updates,
+    validations) it took; None where no validation did."""
+    out = {}
+    for history in sorted(runs.glob("*_seed*/history.json")):
+        records = json.loads(history.read_text())
+        base = next((r["eval_no_control"]["tts_system"] for r in records if "eval_no_control" in r), None)
+        config = json.loads((history.parent / "config.json").read_text())
+        steps = config["env"]["sim"]["window_end"] - config["env"]["sim"]["window_begin"]
+        per_episode = steps / config["env"]["sim"]["control_interval"]
+        wall, found = 0.0, None
+        for r in records:
+            if "timing" not in r:
+                continue
+            t = r["timing"]
+            wall += t["collect_s"] + t["update_s"] + t.get("validation_s", 0.0)
+            if base is not None and "eval" in r and r["eval"]["tts_system"] <= (1 - share) * base:
+                found = {"iteration": r["iteration"], "episodes": int(r["frames"] / per_episode),
+                         "wall_min": wall / 60, "validation_tts_system": r["eval"]["tts_system"],
+                         "no_vsl_validation_tts_system": base}  # fmt: skip
+                break
+        out[history.parent.name] = found
+    return out
+
+
 def write_targets(folder: Path, plan: list[float]) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
-    (DVS-RG − DVS-PPO per test seed) and whether each target of the issue holds."""
+    (DVS-RG − DVS-PPO per test seed and over training seeds), DVS-RG against lane MTFC and
+    the constant plan, and whether each target of issue 20 holds."""
     from dvs_rg.evaluate import COLUMNS, _csv
     from dvs_rg.paired import paired_differences, paired_markdown, read_episodes
 
@@ -109,36 +166,48 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline="ppo_congested"))
     rg = _entry(entries, "rg_congested")
     plan_name = "fixed[" + ",".join(f"{v:g}" for v in plan) + "]"
-    plan_e, mtfc = _entry(entries, plan_name), _entry(entries, "mtfc_lanes")
     trips_base = sum(r["trips"] for r in rows if r["method"] == "no_vsl") / max(
         1, sum(r["method"] == "no_vsl" for r in rows)
     )
+    rg_runs = [e for e in per_run if e["method"].startswith("rg_congested_seed")]
+    vs_mtfc = _pair(rows, "rg_congested", "mtfc_lanes")
+    vs_plan = _pair(rows, "rg_congested", plan_name)
     targets: dict = {}
     if rg is not None:
-        plan_gain = -plan_e["tts_system_diff"] if plan_e else 0.0
-        rg_gain = -rg["tts_system_diff"]
         targets = {
-            "tts_system CI below 0": rg["tts_system_hi"] < 0,
-            "trips CI lower bound >= -1 % of No-VSL": rg["trips_lo"] >= -0.01 * trips_base,
-            "captures >= 50 % of the fitted open-loop plan's gain": rg_gain >= 0.5 * plan_gain,
-            "open-loop plan gain (veh·h)": plan_gain,
-            "DVS-RG gain (veh·h)": rg_gain,
-            "share of lane MTFC's gain": rg_gain / -mtfc["tts_system_diff"] if mtfc else None,
+            "DVS-RG tts_system CI below 0 (mean over training seeds)": rg["tts_system_hi"] < 0,
+            "DVS-RG trips fall by at most 1 %": rg["trips_diff"] >= -0.01 * trips_base,
+            "DVS-RG seeds that beat No-VSL alone (CI below 0)": sum(e["tts_system_hi"] < 0 for e in rg_runs),
+            "DVS-RG training seeds": len(rg_runs),
+            "DVS-RG − lane MTFC CI below 0": None if vs_mtfc is None else vs_mtfc["tts_system_hi"] < 0,
+            "DVS-RG − constant plan CI below 0 (stretch)": None if vs_plan is None else vs_plan["tts_system_hi"] < 0,
         }
     lines = ["| method − No-VSL | tts_system (veh·h) | trips | NPC |", "|---|---|---|---|"]
-    for e in entries:
+    for e in entries + per_run:
         lines.append(
             f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |"
         )
     g = _entry(graph, "rg_congested")
-    lines += ["", f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g, 'tts_system')}, "
-              f"trips {_cell(g, 'trips')}, NPC {_cell(g, 'npc')}", "", "| target | holds |", "|---|---|"]  # fmt: skip
+    across = _across_runs(rows, "rg_congested", "ppo_congested")
     lines += [
-        f"| {k} | {v if isinstance(v, bool) else ('-' if v is None else f'{v:.3g}')} |"
+        "",
+        f"DVS-RG − lane MTFC per test seed: tts_system {_cell(vs_mtfc, 'tts_system')}",
+        f"DVS-RG − constant plan {plan_name} per test seed: tts_system {_cell(vs_plan, 'tts_system')}",
+        f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g, 'tts_system')}",
+        "Graph's value over training seeds: "
+        + ("-" if across is None else f"{across['diff']:+.2f} [{across['lo']:+.2f}, {across['hi']:+.2f}] "
+           f"(seeds {','.join(across['training_seeds'])})"),
+        "", "| target | holds |", "|---|---|",
+    ]  # fmt: skip
+    lines += [
+        f"| {k} | {v if isinstance(v, bool | int) else ('-' if v is None else f'{v:.3g}')} |"
         for k, v in targets.items()
     ]
     atomic_write_text(folder / "targets.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
+    targets["rg_minus_mtfc"] = vs_mtfc
+    targets["rg_minus_constant_plan"] = vs_plan
+    targets["graph_value_over_training_seeds"] = across
     return targets
 
 
@@ -176,6 +245,7 @@ def main(argv: list[str] | None = None) -> None:
         record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
         record["targets"] = write_targets(args.out / "eval", plan)
+        record["time_to_solution"] = time_to_solution(args.runs)
         record["policies"] = ship_policies(args.runs, args.policies)
     record.update(
         {

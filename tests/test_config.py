@@ -58,7 +58,9 @@ def test_every_experiment_composes(experiment):
     assert cfg.env.sim.steps_per_episode == 80
     if state is not None:  # a learner: the paper's budget of 100 training episodes
         assert cfg.model.state == state
-        assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == 100
+        # but DVS-RG on the congested preset: 300, whose antithetic pairs need more episodes (issue 20)
+        budget = 300 if experiment == "rg_congested" else 100
+        assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == budget
 
 
 def test_the_baselines_carry_their_papers_settings():

@@ -10,8 +10,8 @@ from torchrl.envs.utils import check_env_specs
 
 import dvs_rg
 from dvs_rg.envs.features import lane_node_features
-from dvs_rg.errors import ConfigError
 from dvs_rg.envs.merge_env import make_env, make_parallel_env
+from dvs_rg.errors import ConfigError
 from tests.conftest import SHORT
 
 

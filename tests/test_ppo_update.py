@@ -85,7 +85,8 @@ def test_the_critic_trains_every_epoch_after_the_actor_stops():
     assert stats["kl_stopped"] == 1.0
     assert stats["gradient_steps"] < 2  # the actor stopped at once
     assert stats["critic_steps"] == 4 * 160 / 40
-    moved = sum(float((p.detach() - q).abs().sum()) for p, q in zip(ppo.loss.critic_network.parameters(), critic_before))
+    after = [p.detach() for p in ppo.loss.critic_network.parameters()]
+    moved = sum(float((p - q).abs().sum()) for p, q in zip(after, critic_before, strict=True))
     assert moved > 0
     assert stats["explained_variance_after"] > stats["explained_variance_before"]
 
