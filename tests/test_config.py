@@ -59,7 +59,7 @@ def test_every_experiment_composes(experiment):
     if state is not None:  # a learner: the paper's budget of 100 training episodes
         assert cfg.model.state == state
         # but DVS-RG on the congested preset: 300, whose antithetic pairs need more episodes (issue 20)
-        budget = 300 if experiment == "rg_congested" else 100
+        budget = 300 if experiment in ("rg_congested", "ppo_congested") else 100
         assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == budget
 
 

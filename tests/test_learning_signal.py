@@ -103,7 +103,7 @@ def test_the_congested_experiments_compose_with_their_stated_settings():
             assert (cfg.env.sim.scenario, cfg.env.sim.driver) == ("lanedrop", "eidm")
             assert cfg.env.paired_demand and cfg.env.reward.form == "system"
             assert cfg.logger.select == "tts_system"
-            if exp == "rg_congested":  # issue 20: exploration and advantages a batch can credit
+            if exp in ("rg_congested", "ppo_congested"):  # issue 20: exploration and advantages a batch can credit
                 assert cfg.model.state == state and cfg.algo.advantage == "paired"
                 assert cfg.algo.exploration == "episode" and cfg.algo.antithetic
                 assert cfg.model.state_independent_scale and cfg.model.critic_time
