@@ -98,12 +98,16 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
 
-# DVS-RG, DVS-PPO and DVS-TD3 on the congested preset (lanedrop_eidm), 3 training seeds of
-# 100 episodes each (~11 min a run on 2 cores; finished runs are skipped), then all of them,
-# No-VSL, DVS-Rule, lane MTFC and the fitted open-loop plan on 24 test seeds, paired
-# against No-VSL: benchmarks/results/congested/ and policies/lanedrop_eidm/.
+# DVS-RG and DVS-PPO on the congested preset (lanedrop_eidm), 3 training seeds of 300
+# episodes each (~20 min a run on 2 cores; finished runs are skipped), then them, the
+# shipped DVS-TD3 policies (TD3's code is unchanged since they were trained), No-VSL,
+# DVS-Rule, lane MTFC and the best constant plan on 24 test seeds, paired against No-VSL:
+# benchmarks/results/congested/ and policies/lanedrop_eidm/. Retrain DVS-TD3 as well with
+# `python -m benchmarks.congested` (all three learners, ~12 min a TD3 run).
 congested: $(STAMP)
-	$(PY) -m benchmarks.congested
+	$(PY) -m benchmarks.congested --stage train --experiments rg_congested ppo_congested
+	$(PY) -m benchmarks.congested --stage evaluate --experiments rg_congested ppo_congested \
+		--policy policies/lanedrop_eidm/td3_seed0.pt policies/lanedrop_eidm/td3_seed1.pt policies/lanedrop_eidm/td3_seed2.pt
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

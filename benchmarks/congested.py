@@ -221,6 +221,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(TEST_SEEDS))
     parser.add_argument("--jobs", type=int, default=2, help="parallel evaluation processes")
+    parser.add_argument("--policy", nargs="+", type=Path, default=[], metavar="FILE",
+                        help="shared policy files evaluated beside the runs (e.g. policies/lanedrop_eidm/td3_seed*.pt)")
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for every training run")
     args = parser.parse_args(argv)
     for seed in args.seeds:
@@ -240,6 +242,8 @@ def main(argv: list[str] | None = None) -> None:
         evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out / "eval"),
                     "--jobs", str(args.jobs), "--mtfc-lanes", "--fixed", ",".join(f"{v:g}" for v in plan),
                     "--seeds", *map(str, args.test_seeds)]  # fmt: skip
+        if args.policy:
+            evaluate += ["--policy", *map(str, args.policy)]
         record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out),
                                            "--metric", "tts_system"])  # fmt: skip
         record["wall_s"]["evaluate"] = run_command(evaluate)

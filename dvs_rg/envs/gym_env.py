@@ -79,7 +79,10 @@ class MergeGymEnv(gym.Env):
         super().reset(seed=seed)
         if seed is not None:
             self.schedule.reseed(seed)
-        demand_seed = self.schedule.next_seed()
+        # options={"demand_seed": s} runs demand seed s (an evaluation) outside the schedule
+        demand_seed = (options or {}).get("demand_seed")
+        if demand_seed is None:
+            demand_seed = self.schedule.next_seed()
         self._clipped = 0
         readings = self.session.reset(demand_seed)
         self._tts_system = self.session.metrics.as_dict()["tts_system"]

@@ -1,0 +1,159 @@
+"""An outside reference: Stable-Baselines3's PPO and TD3 on the congested preset, unchanged.
+
+``python -m benchmarks.sb3_reference [--algos ppo td3] [--seeds 0 1 2] [--episodes N]``
+
+Each run trains SB3's own algorithm, with its defaults but for the sizes below, on the
+Gymnasium env ``dvs_rg/Merge-v0`` with ``preset=lanedrop_eidm`` and ``reward="system"``:
+the scenario, demand schedule and training reward that DVS-RG trains on (its own demand
+pool of 16 seeds per training seed). The budget is the project's: ``--episodes`` training
+episodes (default 300, DVS-RG's). The final policy (SB3 keeps no validation selection)
+then runs deterministically on the test seeds, and No-VSL on the same seeds through the
+same env; the rows go to ``--out/episodes.csv`` and the paired table to ``--out/paired.md``.
+A finished run (its ``model.zip`` and rows) is skipped on a rerun; ``--out/sb3.json``
+records the commands, seeds, sizes and wall times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dvs_rg.files import atomic_write_text
+
+ROOT = Path(__file__).resolve().parents[1]
+PRESET = "lanedrop_eidm"
+TEST_SEEDS = tuple(range(20001, 20025))
+ALGOS = ("ppo", "td3")
+
+
+def make_env(seed: int, demand_seeds=None, **overrides):
+    """The congested preset with the system reward, as DVS-RG's runs train on it."""
+    import gymnasium as gym
+
+    import dvs_rg  # registers the env
+
+    env = gym.make(dvs_rg.ENV_ID, demand_seeds=demand_seeds, preset=PRESET, reward="system", **overrides)
+    env.reset(seed=seed)
+    return env
+
+
+def build(algo: str, env, seed: int, steps_per_episode: int):
+    """SB3's algorithm with its defaults, sized to the episode: PPO collects two episodes a
+    rollout (DVS-PPO's batch) with observation and reward normalisation left to its
+    defaults; TD3 starts learning after two episodes, with Gaussian exploration of 0.1 of
+    the range (SB3's examples)."""
+    from stable_baselines3 import PPO, TD3
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    if algo == "ppo":
+        return PPO("MlpPolicy", env, n_steps=2 * steps_per_episode, batch_size=max(2, steps_per_episode // 2),
+                   seed=seed, verbose=0, device="cpu")  # fmt: skip
+    span = env.action_space.high - env.action_space.low
+    noise = NormalActionNoise(np.zeros_like(span), 0.1 * span)
+    return TD3("MlpPolicy", env, action_noise=noise, learning_starts=2 * steps_per_episode, seed=seed,
+               verbose=0, device="cpu")  # fmt: skip
+
+
+def episode(env, policy, seed: int) -> dict:
+    """One deterministic episode on demand seed ``seed``; its final metrics."""
+    obs, _ = env.reset(options={"demand_seed": seed})
+    done, info = False, {}
+    while not done:
+        action = env.action_space.high if policy is None else policy.predict(obs, deterministic=True)[0]
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    return {k: float(v) for k, v in info.items() if k in ("tts_system", "trips", "tst", "awt", "npc", "delay")}
+
+
+def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: dict) -> tuple[list[dict], float]:
+    """Train (or load) one run and score it on ``test_seeds``; its rows and training wall s."""
+    from stable_baselines3 import PPO, TD3
+
+    folder = out / f"sb3_{algo}_seed{seed}"
+    rows_file = folder / "rows.json"
+    if rows_file.is_file():
+        saved = json.loads(rows_file.read_text())
+        return saved["rows"], saved["train_wall_s"]
+    folder.mkdir(parents=True, exist_ok=True)
+    env = make_env(seed, **overrides)
+    steps = env.unwrapped.config.steps_per_episode
+    start = time.perf_counter()
+    model = build(algo, env, seed, steps)
+    model.learn(total_timesteps=episodes * steps)
+    wall = time.perf_counter() - start
+    model.save(folder / "model.zip")
+    env.close()
+    model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
+    test_env = make_env(0, **overrides)
+    try:
+        rows = [{"method": f"sb3_{algo}", "run": folder.name, "seed": s, **episode(test_env, model, s)}
+                for s in test_seeds]  # fmt: skip
+    finally:
+        test_env.close()
+    atomic_write_text(rows_file, json.dumps({"rows": rows, "train_wall_s": wall}, indent=1))
+    return rows, wall
+
+
+def no_vsl(out: Path, test_seeds, overrides: dict) -> list[dict]:
+    cache = out / "no_vsl_rows.json"
+    if cache.is_file():
+        rows = json.loads(cache.read_text())
+        if [r["seed"] for r in rows] == list(test_seeds):
+            return rows
+    env = make_env(0, **overrides)
+    try:
+        rows = [{"method": "no_vsl", "run": "no_vsl", "seed": s, **episode(env, None, s)} for s in test_seeds]
+    finally:
+        env.close()
+    atomic_write_text(cache, json.dumps(rows, indent=1))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.sb3_reference", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser.add_argument("--algos", nargs="+", choices=ALGOS, default=list(ALGOS))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--episodes", type=int, default=300, help="training episodes per run (DVS-RG's: 300)")
+    parser.add_argument("--test-seeds", type=int, nargs="+", default=list(TEST_SEEDS))
+    parser.add_argument("--window-end", type=int, default=None, help="a shorter window (tests)")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/congested/sb3")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes {args.episodes} is not allowed: a number of episodes >= 1")
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        sys.exit("error: benchmarks.sb3_reference needs stable-baselines3: pip install -e '.[test]'")
+    overrides = {} if args.window_end is None else {"window_end": args.window_end}
+    args.out.mkdir(parents=True, exist_ok=True)
+    from dvs_rg.paired import paired_differences, paired_markdown
+
+    rows = no_vsl(args.out, args.test_seeds, overrides)
+    walls = {}
+    for seed in args.seeds:
+        for algo in args.algos:
+            got, walls[f"sb3_{algo}_seed{seed}"] = run(algo, seed, args.episodes, args.out, args.test_seeds, overrides)
+            rows += got
+    metrics = ("tts_system", "trips", "tst", "awt", "npc", "delay")
+    header = ["method", "run", "seed", *metrics]
+    atomic_write_text(args.out / "episodes.csv", "\n".join(
+        [",".join(header)] + [",".join(str(r[k]) for k in header) for r in rows]) + "\n")  # fmt: skip
+    entries = paired_differences(rows, metrics)
+    per_run = paired_differences([{**r, "method": r["run"]} for r in rows], metrics)
+    text = paired_markdown(entries + per_run, metrics)
+    atomic_write_text(args.out / "paired.md", text)
+    record = {"preset": PRESET, "reward": "system", "episodes": args.episodes, "seeds": args.seeds,
+              "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
+              "window_end": args.window_end, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
+    atomic_write_text(args.out / "sb3.json", json.dumps(record, indent=1))
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
