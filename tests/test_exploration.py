@@ -122,3 +122,38 @@ def test_the_time_critic_reads_the_fraction_of_the_window():
 def test_inconsistent_settings_are_refused(algo, env, match):
     with pytest.raises(ConfigError, match=match):
         TrainConfig(algo=AlgoConfig(**algo), env=EnvConfig(**(env or {})), model=ModelConfig(), out_dir="x")
+
+
+def test_a_congested_batch_holds_mirrored_episode_noise_and_paired_advantages(tmp_path):
+    """rg_congested on real SUMO (a 4-minute smoke window): both workers run one demand, the
+    pre-tanh noise is one draw per episode, negated between them, and the update logs the
+    paired advantage's scale, the critic's steps and the explained variance around it."""
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from dvs_rg.config import register_configs, to_dataclass
+    from dvs_rg.train import Run, apply_smoke
+
+    register_configs()
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        cfg = to_dataclass(compose("config", ["+experiment=rg_congested", f"out_dir={tmp_path}"]))
+    cfg = apply_smoke(cfg)
+    run = Run(cfg, {})
+    try:
+        _, batch = run._collect(0)
+        assert batch.shape == (2, 3 * cfg.env.sim.steps_per_episode)  # 3 episodes per worker
+        assert torch.equal(batch["demand_seed"][0], batch["demand_seed"][1])
+        z = _noise(batch)
+        torch.testing.assert_close(z[1], -z[0], atol=2e-3, rtol=0)
+        steps = cfg.env.sim.steps_per_episode
+        episodes = z[0].reshape(3, steps, -1)
+        torch.testing.assert_close(episodes, episodes[:, :1].expand_as(episodes), atol=2e-3, rtol=0)
+        assert (episodes[1, 0] - episodes[0, 0]).abs().min() > 1e-3  # a fresh draw per episode
+        stats = run.learner.update(batch, torch.Generator().manual_seed(0))
+        assert stats["paired_advantage_std"] > 0
+        assert stats["critic_steps"] >= stats["gradient_steps"] >= 1
+        assert {"explained_variance_before", "explained_variance_after"} <= set(stats)
+    finally:
+        run.close()
