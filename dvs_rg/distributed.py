@@ -10,7 +10,8 @@ so the three give the same rows in the same order. Ray is an optional extra
 from __future__ import annotations
 
 import multiprocessing
-from collections.abc import Callable, Sequence
+import signal
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -66,27 +67,50 @@ class TaskRunner:
 
     def map(self, fn: Callable, tasks: Sequence) -> list:
         """``[fn(t) for t in tasks]``, wherever this runner runs them."""
+        return list(self.imap(fn, tasks))
+
+    def imap(self, fn: Callable, tasks: Sequence) -> Iterator:
+        """``fn(t)`` for each task, yielded in order as soon as it is done (a caller can keep
+        each result before the next arrives)."""
         tasks = list(tasks)
         if self.ray_address is not None:
             init_ray(self.ray_address)
             ray = ray_module()
             remote = ray.remote(num_cpus=self.cpus, max_retries=2)(fn)  # a lost node's tasks run again
             wave = max(len(tasks) if self.cpus > 0 else self.jobs, 1)
-            results: list = []
             for start in range(0, len(tasks), wave):
-                results += ray.get([remote.remote(t) for t in tasks[start : start + wave]])
-            return results
+                refs = [remote.remote(t) for t in tasks[start : start + wave]]
+                for ref in refs:
+                    yield ray.get(ref)
+            return
         if self.in_process or len(tasks) <= 1:
-            return [fn(t) for t in tasks]
+            for t in tasks:
+                yield fn(t)
+            return
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(self.jobs, mp_context=multiprocessing.get_context("spawn"))
-        return list(self._pool.map(fn, tasks))
+            self._pool = ProcessPoolExecutor(
+                self.jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_interrupt
+            )
+        yield from self._pool.map(fn, tasks)
+
+    def terminate(self) -> None:
+        """Stop at once (Ctrl-C): the pool's processes are killed, their tasks dropped."""
+        if self._pool is not None:
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
 
     def close(self) -> None:
         """Stop the process pool (a later :meth:`map` starts a new one)."""
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
+
+
+def _ignore_interrupt() -> None:
+    """A pool process leaves Ctrl-C to its parent, which stops the pool (no traceback per process)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def map_tasks(

@@ -22,6 +22,7 @@ import io
 import json
 import sys
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import asdict, replace
 from functools import partial
 from pathlib import Path
@@ -45,6 +46,7 @@ from dvs_rg.envs.setup import configure, fault_transform
 from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
+from dvs_rg.journal import JOURNAL, EpisodeJournal, episode_key
 from dvs_rg.paired import paired_differences, paired_markdown
 from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.sim.config import SimConfig
@@ -159,12 +161,14 @@ def run_episodes(
     seeds: list[int],
     speeds: list | None = None,
     faults: FaultConfig | None = None,
+    on_episode: Callable[[dict, np.ndarray], None] | None = None,
 ) -> list[dict]:
     """One episode per seed. ``policy`` is a module (run deterministically), ``None`` for no
     control, or a function of the environment that returns a policy (``rule_policy``).
     ``env_cfg`` gives the simulation and the action path (shared limit, limit steps);
     ``faults`` a sensor-fault profile (default none). With ``speeds`` the lane speeds
-    ``[decisions, lanes]`` of each episode are appended."""
+    ``[decisions, lanes]`` of each episode are appended; ``on_episode(row, speeds)`` is
+    called as each episode ends."""
     sim = env_cfg.sim
     env = _env(env_cfg, seeds, faults)
     rows = []
@@ -185,6 +189,8 @@ def run_episodes(
             row = {"seed": seed, "return": float(td["next", "reward"].sum())}
             row.update({k: float(final[k]) for k in COLUMNS if k != "return"})
             rows.append(row)
+            if on_episode is not None:
+                on_episode(row, td["next", "lane_speed"].numpy())
     finally:
         env.close()
     return rows
@@ -210,26 +216,46 @@ def run_all(
     jobs: int = 1,
     ray: str | None = None,
     runner: TaskRunner | None = None,
+    journal: EpisodeJournal | None = None,
 ) -> list:
     """``[(row, speeds)]`` for every method and seed, in order; in this process, in ``jobs``
     processes, or as Ray tasks on the cluster at ``ray`` ("local": a local instance); or
     wherever ``runner`` runs them (a pool kept across calls). Each episode depends only on
-    its method and seed, so all give the same rows."""
+    its method and seed, so all give the same rows. With ``journal`` the episodes it holds
+    are not run again and each new one is added to it as it ends."""
     own = runner is None
     runner = TaskRunner(jobs, ray) if own else runner
+    tasks = [(name, policy, env_cfg, seed) for name, _, policy, env_cfg in methods for seed in seeds]
+    keys = [episode_key(name, policy, env_cfg, seed, faults) for name, policy, env_cfg, seed in tasks]
+    results: list = [journal.done.get(k) if journal else None for k in keys]
+    todo = [i for i, r in enumerate(results) if r is None]
+
+    def keep(i: int, row: dict, speeds: np.ndarray) -> None:
+        results[i] = (row, speeds)
+        if journal is not None:
+            journal.add(keys[i], row, speeds)
+
     try:
         if runner.in_process:  # one environment for all the seeds of a method
-            results = []
-            for _, _, policy, env_cfg in methods:
-                speeds: list = []
-                rows = run_episodes(policy, env_cfg, seeds, speeds, faults)
-                results += list(zip(rows, speeds, strict=True))
-            return results
-        tasks = [(policy, env_cfg, seed, faults) for _, _, policy, env_cfg in methods for seed in seeds]
-        return runner.map(_episode, tasks)
+            for start in range(0, len(tasks), len(seeds)):
+                mine = [i for i in todo if start <= i < start + len(seeds)]
+                if not mine:
+                    continue
+                _, policy, env_cfg, _ = tasks[start]
+                pending = iter(mine)
+                run_episodes(policy, env_cfg, [tasks[i][3] for i in mine], None, faults,
+                             on_episode=lambda row, speeds, pending=pending: keep(next(pending), row, speeds))  # fmt: skip
+        else:
+            work = [(tasks[i][1], tasks[i][2], tasks[i][3], faults) for i in todo]
+            for i, (row, speeds) in zip(todo, runner.imap(_episode, work), strict=True):
+                keep(i, row, speeds)
+    except BaseException:
+        runner.terminate()  # Ctrl-C or a failure: no pool process goes on working
+        raise
     finally:
         if own:
             runner.close()
+    return results
 
 
 def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:
@@ -364,7 +390,16 @@ def evaluate(
     methods += runs
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
-    results = iter(run_all(methods, seeds, faults, jobs, ray))
+    try:  # before any episode: a folder that cannot be made fails now, not after hours
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out={str(out)!r} is not allowed: it cannot be made ({exc.strerror})") from None
+    journal = EpisodeJournal(out / JOURNAL)
+    total = len(methods) * len(seeds)
+    kept = f"; {journal.resumed} finished episodes kept from a stopped run" if journal.resumed else ""
+    print(f"[evaluate] {len(methods)} methods x {len(seeds)} seeds = {total} episodes into {out}{kept}",
+          file=sys.stderr, flush=True)  # fmt: skip
+    results = iter(run_all(methods, seeds, faults, jobs, ray, journal=journal))
     for name, method, _, _ in methods:
         label = method if group else name
         for _ in seeds:
@@ -372,7 +407,6 @@ def evaluate(
             rows.append({"method": label, "run": name, **r})
             first_speeds.setdefault(label, speeds)
     entries = table(rows)
-    out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "episodes.csv", _csv(rows))
     atomic_write_text(out / "table.csv", _csv(entries))
     atomic_write_text(out / "table.md", markdown(entries))
@@ -391,6 +425,7 @@ def evaluate(
     sim = base.sim
     layout = SumoSession(sim).layout
     time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
+    journal.remove()  # every result is written: a rerun evaluates afresh
     return entries
 
 
@@ -503,6 +538,11 @@ def main(argv: list[str] | None = None) -> None:
         except (CheckpointError, ConfigError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(2)
+        except KeyboardInterrupt:
+            kept = EpisodeJournal(folder / JOURNAL).resumed
+            print(f"\ninterrupted: {kept} finished episodes are kept in {folder / JOURNAL}; "
+                  "run the same command again to go on from there", file=sys.stderr)  # fmt: skip
+            sys.exit(130)
 
     if not profiles:
         print(markdown(table_for(args.out, None)))

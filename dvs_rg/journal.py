@@ -1,0 +1,68 @@
+"""Finished episodes kept as they finish, so that a stopped evaluation goes on where it stopped.
+
+An evaluation of several methods on 24 seeds takes hours; a late failure or a Ctrl-C used
+to lose all of it. :class:`EpisodeJournal` appends each finished episode to
+``OUT/episodes.partial.jsonl`` (one JSON line; a torn last line is ignored), keyed by what
+the episode depends on: the method's name, its weights (a trained policy) or its settings,
+the environment config, the sensor-fault profile and the demand seed. Rerunning the same
+command reads them back and runs only the rest; the journal is removed once the results are
+written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+
+JOURNAL = "episodes.partial.jsonl"
+
+
+def policy_id(policy) -> str:
+    """What a policy is: no control, a trained module (a hash of its weights) or a
+    controller factory (its type and settings)."""
+    if policy is None:
+        return "no_vsl"
+    if isinstance(policy, torch.nn.Module):
+        digest = hashlib.sha256()
+        for name, tensor in policy.state_dict().items():
+            digest.update(name.encode())
+            digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+        return f"module:{digest.hexdigest()[:20]}"
+    settings = getattr(policy, "config", None) or getattr(policy, "limits", None)
+    name = getattr(policy, "__qualname__", type(policy).__qualname__)
+    return f"{getattr(policy, '__module__', '')}.{name}({settings!r})"
+
+
+def episode_key(name: str, policy, env_cfg, seed: int, faults) -> str:
+    text = f"{name}|{policy_id(policy)}|{env_cfg!r}|{faults!r}|{seed}"
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+class EpisodeJournal:
+    """``(row, speeds)`` of finished episodes by key, appended to ``path`` as they finish."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.done: dict[str, tuple[dict, np.ndarray]] = {}
+        if self.path.exists():
+            for line in self.path.read_text().splitlines():
+                try:
+                    record = json.loads(line)
+                except json.JSONDecodeError:  # a line torn by a crash
+                    continue
+                self.done[record["key"]] = (record["row"], np.asarray(record["speeds"], dtype=np.float32))
+        self.resumed = len(self.done)
+
+    def add(self, key: str, row: dict, speeds: np.ndarray) -> None:
+        self.done[key] = (row, speeds)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a") as f:
+            f.write(json.dumps({"key": key, "row": row, "speeds": np.asarray(speeds).tolist()}) + "\n")
+            f.flush()
+
+    def remove(self) -> None:
+        self.path.unlink(missing_ok=True)

@@ -1,0 +1,105 @@
+"""Nothing a long evaluation did is lost: finished episodes are kept as they finish, a rerun
+goes on from them, Ctrl-C stops cleanly, and a folder that cannot be made fails at once."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from dvs_rg.config import EnvConfig
+from dvs_rg.errors import ConfigError
+from dvs_rg.evaluate import evaluate, rule_policy
+from dvs_rg.journal import JOURNAL, EpisodeJournal
+from tests.conftest import SHORT
+
+ROOT = Path(__file__).resolve().parents[1]
+SEEDS = [20001, 20002]
+
+
+class FailsOnce:
+    """DVS-Rule, but the first use (while ``flag`` is absent) stops like a Ctrl-C would."""
+
+    def __init__(self, flag: Path) -> None:
+        self.flag = flag
+
+    def __call__(self, env):
+        if not self.flag.exists():
+            self.flag.touch()
+            raise KeyboardInterrupt
+        return rule_policy(env)
+
+
+def _evaluate(out: Path, flag: Path | None = None):
+    controllers = [("late", FailsOnce(flag))] if flag is not None else [("late", rule_policy)]
+    return evaluate([], SEEDS, out, fixed=[[25.0] * 5], controllers=controllers)
+
+
+@pytest.fixture(autouse=True)
+def _short_window(monkeypatch):
+    import dvs_rg.evaluate as ev
+
+    monkeypatch.setattr(ev, "_baseline_env", lambda runs: EnvConfig(sim=replace(SHORT)))
+
+
+def test_a_stopped_evaluation_goes_on_from_its_finished_episodes(tmp_path, capfd):
+    stopped = tmp_path / "stopped"
+    with pytest.raises(KeyboardInterrupt):
+        _evaluate(stopped, tmp_path / "flag")
+    journal = EpisodeJournal(stopped / JOURNAL)
+    assert journal.resumed == 3 * len(SEEDS)  # no_vsl, rule and the plan ran before the stop
+    assert not (stopped / "episodes.csv").exists()
+    capfd.readouterr()
+    _evaluate(stopped, tmp_path / "flag")
+    assert f"{3 * len(SEEDS)} finished episodes kept" in capfd.readouterr().err
+    assert not (stopped / JOURNAL).exists()  # every result written: the journal goes
+    fresh = tmp_path / "fresh"
+    _evaluate(fresh)
+    assert (stopped / "episodes.csv").read_text() == (fresh / "episodes.csv").read_text()
+
+
+def test_a_torn_last_line_is_ignored(tmp_path):
+    journal = EpisodeJournal(tmp_path / JOURNAL)
+    journal.add("a", {"seed": 1, "tts_system": 2.0}, [[1.0, 2.0]])
+    with (tmp_path / JOURNAL).open("a") as f:
+        f.write('{"key": "b", "row": {"se')
+    again = EpisodeJournal(tmp_path / JOURNAL)
+    assert set(again.done) == {"a"} and again.done["a"][0]["tts_system"] == 2.0
+
+
+def test_an_out_folder_that_cannot_be_made_fails_before_any_episode():
+    with pytest.raises(ConfigError, match="--out"):
+        evaluate([], SEEDS, Path("/proc/dvs_rg_eval"), controllers=[])
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "dvs_rg.evaluate", "--out", "/proc/dvs_rg_eval", "--seeds", "20001"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert proc.returncode == 2 and "/proc/dvs_rg_eval" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert time.perf_counter() - start < 60  # no episode ran
+
+
+def test_ctrl_c_on_two_jobs_keeps_the_finished_episodes_and_says_so(tmp_path):
+    out = tmp_path / "eval"
+    cmd = [sys.executable, "-m", "dvs_rg.evaluate", "--out", str(out), "--jobs", "2", "--seeds",
+           *map(str, range(20001, 20007)), "--fixed", "20,20,20,20,20"]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            start_new_session=True)  # fmt: skip
+    journal = out / JOURNAL
+    deadline = time.time() + 240
+    while time.time() < deadline and not (journal.exists() and journal.read_text().count("\n") >= 2):
+        time.sleep(0.5)
+    assert journal.exists(), "no episode finished within the time allowed"
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-2000:]
+    assert "Traceback" not in err and "InvalidStateError" not in err
+    assert "finished episodes are kept" in err
+    assert len(err.splitlines()) < 10
+    assert EpisodeJournal(journal).resumed >= 2
