@@ -64,6 +64,10 @@ def safe_load(path: Path, what: str = "checkpoint") -> Any:
         raise CheckpointError(f"{path} is not a readable {what} (truncated or corrupt): {exc}") from None
     except (EOFError, RuntimeError, zipfile.BadZipFile, ValueError) as exc:
         raise CheckpointError(f"{path} is not a readable {what} (truncated or corrupt): {exc}") from None
+    except OSError as exc:  # a zip cut inside a record: torch's reader seeks past the end (EINVAL)
+        raise CheckpointError(
+            f"{path} is not a readable {what} (truncated or corrupt): {exc.strerror or exc}"
+        ) from None
 
 
 def _torch_file(path: Path) -> bool:

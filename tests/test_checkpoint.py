@@ -88,3 +88,19 @@ def test_resuming_needs_the_learners_state(tmp_path):
     assert load_checkpoint(path)["iteration"] == 3  # enough to evaluate
     with pytest.raises(CheckpointError, match="key 'learner' is missing"):
         load_checkpoint(path, resume=True)
+
+
+@pytest.mark.parametrize("size", [200, 5_000, 30_000, 50_000])
+def test_a_truncated_policy_file_is_named_at_every_cut(tmp_path, size):
+    """A policy file cut anywhere (a copy stopped early) is one error naming the file, from
+    the loader that evaluate, replay and train resume= share."""
+    from dvs_rg.policy import load_policy
+
+    whole = (ROOT / "policies" / "lanedrop_eidm" / "td3_seed0.pt").read_bytes()
+    assert len(whole) > size
+    cut = tmp_path / "cut.pt"
+    cut.write_bytes(whole[:size])
+    with pytest.raises(CheckpointError, match=f"{cut} is not a readable policy file .truncated or corrupt."):
+        load_policy(cut)
+    with pytest.raises(CheckpointError, match=f"{cut} is not a readable checkpoint"):
+        load_checkpoint(cut)
