@@ -3,6 +3,7 @@ compose time with the key's name. ``conf/`` holds the YAML that fills them."""
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -96,6 +97,10 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         check(self.num_workers >= 1, "env.num_workers", self.num_workers, "a number >= 1")
+        if self.collector != "ray":  # each worker is a SUMO process on this machine
+            most = 4 * (os.cpu_count() or 1)
+            check(self.num_workers <= most, "env.num_workers", self.num_workers,
+                  f"at most {most} (4 SUMO processes per CPU here; env.collector=ray spreads more over a cluster)")  # fmt: skip
         check(self.demand_pool >= 1, "env.demand_pool", self.demand_pool, "a number >= 1")
         check(len(self.eval_demand_seeds) >= 1, "env.eval_demand_seeds", self.eval_demand_seeds,
               "at least one seed")  # fmt: skip

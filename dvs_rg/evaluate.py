@@ -397,8 +397,10 @@ def evaluate(
     journal = EpisodeJournal(out / JOURNAL)
     total = len(methods) * len(seeds)
     kept = f"; {journal.resumed} finished episodes kept from a stopped run" if journal.resumed else ""
-    print(f"[evaluate] {len(methods)} methods x {len(seeds)} seeds = {total} episodes into {out}{kept}",
+    replaces = "; it replaces the results already there" if (out / "episodes.csv").exists() else ""
+    print(f"[evaluate] {len(methods)} methods x {len(seeds)} seeds = {total} episodes into {out}{kept}{replaces}",
           file=sys.stderr, flush=True)  # fmt: skip
+    journal.on_add = _progress(total, journal.resumed)
     results = iter(run_all(methods, seeds, faults, jobs, ray, journal=journal))
     for name, method, _, _ in methods:
         label = method if group else name
@@ -427,6 +429,21 @@ def evaluate(
     time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
     journal.remove()  # every result is written: a rerun evaluates afresh
     return entries
+
+
+def _progress(total: int, done: int):
+    """A progress line on stderr every tenth of the episodes (and at the last), so that a
+    long evaluation is never silent; plain lines, as they read in a log file too."""
+    state = {"done": done, "shown": done * 10 // max(total, 1)}
+
+    def step() -> None:
+        state["done"] += 1
+        tenth = state["done"] * 10 // max(total, 1)
+        if tenth > state["shown"] or state["done"] == total:
+            state["shown"] = tenth
+            print(f"[evaluate] {state['done']}/{total} episodes", file=sys.stderr, flush=True)
+
+    return step
 
 
 #: Sensor-fault profiles, one YAML file each (``conf/faults/NAME.yaml``).

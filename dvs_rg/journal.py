@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +57,8 @@ class EpisodeJournal:
                     continue
                 self.done[record["key"]] = (record["row"], np.asarray(record["speeds"], dtype=np.float32))
         self.resumed = len(self.done)
+        #: Called after each :meth:`add` (a progress line).
+        self.on_add: Callable[[], None] | None = None
 
     def add(self, key: str, row: dict, speeds: np.ndarray) -> None:
         self.done[key] = (row, speeds)
@@ -63,6 +66,8 @@ class EpisodeJournal:
         with self.path.open("a") as f:
             f.write(json.dumps({"key": key, "row": row, "speeds": np.asarray(speeds).tolist()}) + "\n")
             f.flush()
+        if self.on_add is not None:
+            self.on_add()
 
     def remove(self) -> None:
         self.path.unlink(missing_ok=True)

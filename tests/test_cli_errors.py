@@ -40,6 +40,7 @@ def _refused(proc: subprocess.CompletedProcess, message: str) -> None:
         ("env.sim.v_min=50", "error: env.sim.v_min=50.0 is not allowed: a speed below v_max=30.76"),
         ("algo.iterations=0", "error: algo.iterations=0 is not allowed: a number >= 1"),
         ("seed=-1", "error: seed=-1 is not allowed: a whole number in [0, 2**31)"),
+        ("env.num_workers=200", "error: env.num_workers=200 is not allowed: at most"),
         ("out_dir={tmp}/config.json", "error: out_dir='{tmp}/config.json' is not allowed: it is a file, not a folder"),
         ("hydra.run.dir={tmp}/config.json/run",
          "error: hydra.run.dir='{tmp}/config.json/run' is not allowed: {tmp}/config.json is a file, not a folder"),
