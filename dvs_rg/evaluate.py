@@ -16,7 +16,6 @@ difference against No-VSL with its 95 % confidence interval (:mod:`dvs_rg.paired
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -26,6 +25,11 @@ from collections.abc import Callable
 from dataclasses import asdict, replace
 from functools import partial
 from pathlib import Path
+
+if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_rg.evaluate_cli)
+    from dvs_rg.evaluate_cli import parse as _parse_early
+
+    _parse_early(sys.argv[1:], __doc__)
 
 import numpy as np
 import torch
@@ -43,7 +47,8 @@ from dvs_rg.distributed import TaskRunner
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.envs.setup import configure, fault_transform
-from dvs_rg.errors import ConfigError, check_out_dir
+from dvs_rg.errors import ConfigError
+from dvs_rg.evaluate_cli import CHECKPOINTS, TEST_SEEDS, parse
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.journal import JOURNAL, EpisodeJournal, episode_key
@@ -52,9 +57,6 @@ from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.session import SumoSession
 
-#: Test demand seeds: disjoint from training's SeedSequence draws and from the validation
-#: seeds 10001-10008 that training evaluates on.
-TEST_SEEDS = tuple(range(20001, 20009))
 #: Table columns. ``tts_system`` and ``trips`` count every vehicle, queued for insertion
 #: too, so holding traffic outside the network cannot improve them (TST and AWT can).
 COLUMNS = ("tts_system", "trips", "tst", "tst_paper", "awt", "bt", "npc", "delay", "backlog", "return")
@@ -68,10 +70,6 @@ def _env(env_cfg: EnvConfig, seeds: list[int], faults: FaultConfig | None = None
 def _typed(schema, values: dict):
     """``values`` (a run's saved config section) as ``schema``, defaults for newer keys."""
     return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
-
-
-#: Which policy of a run to evaluate: the best on the validation seeds, or the last.
-CHECKPOINTS = ("best", "last")
 
 
 def policy_file(run_dir: Path, checkpoint: str = "best") -> Path:
@@ -488,49 +486,14 @@ def robustness(tables: dict[str, list[dict]], keys=("return", "awt", "tst")) -> 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m dvs_rg.evaluate", description=__doc__)
-    parser.add_argument("runs", nargs="*", type=Path, help="run folders or sweep folders")
-    parser.add_argument("--policy", nargs="+", type=Path, default=[], metavar="FILE",
-                        help="policy files (policy.pt), evaluated like runs, with or without them")  # fmt: skip
-    parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--seeds", type=int, nargs="+", default=None, help=f"default {TEST_SEEDS}")
-    parser.add_argument("--episodes", type=int, default=None, help="the first N test seeds")
-    parser.add_argument("--per-run", action="store_true", help="one row per run instead of per method")
-    parser.add_argument("--fixed", action="append", default=[], metavar="V1,V2,...",
-                        help="also evaluate a fixed plan of limits (m/s, one per lane); repeatable")  # fmt: skip
-    parser.add_argument("--jobs", type=int, default=1, help="parallel processes (one episode each)")
-    parser.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
-                        help="run the episodes as Ray tasks: on a local Ray instance, or on the cluster at "
-                             "ADDRESS (needs the [ray] extra); the rows equal a serial run's")  # fmt: skip
-    parser.add_argument("--checkpoint", choices=CHECKPOINTS, default="best",
-                        help="each run's policy: the best on the validation seeds (best.pt, "
-                             "else the last) or the last (checkpoint.pt); default best")  # fmt: skip
-    parser.add_argument("--faults", nargs="+", default=None, metavar="PROFILE",
-                        help="sensor-fault profiles (conf/faults/*.yaml): one table per profile in "
-                             "OUT/PROFILE/ and OUT/robustness.md")  # fmt: skip
-    parser.add_argument("--mtfc", action="store_true", help="also evaluate MTFC (one PI loop, default gains)")
-    parser.add_argument("--mtfc-lanes", action="store_true",
-                        help="also evaluate lane-differentiated MTFC (a PI loop per lane)")  # fmt: skip
-    args = parser.parse_args(argv)
-    # every number, path and file is checked here, before SUMO starts: one line each
-    if args.jobs < 1:
-        parser.error(f"--jobs={args.jobs} is not allowed: a number >= 1")
-    for seed in args.seeds or []:
-        if not 0 <= seed < 2**31:
-            parser.error(f"--seeds {seed} is not allowed: demand seeds in [0, 2**31)")
+    parser, args = parse(argv, __doc__)
     try:
-        check_out_dir(args.out)
         profiles = {name: fault_profile(name) for name in args.faults or []}
     except ConfigError as exc:
         parser.error(str(exc))
     seeds = list(args.seeds or TEST_SEEDS)
     if args.episodes is not None:
-        if args.episodes < 1:
-            parser.error(f"--episodes={args.episodes} is not allowed: a number >= 1")
         seeds = seeds[: args.episodes]
-    for path in args.runs:
-        if not path.exists():
-            parser.error(f"{path}: no such run or sweep folder")
     run_dirs = find_run_dirs(args.runs)
     if args.runs and not run_dirs:
         parser.error(f"no checkpoint.pt under {[str(p) for p in args.runs]}")

@@ -125,3 +125,23 @@ def test_a_fixed_plan_at_the_bounds_is_posted_and_outside_them_is_named_as_typed
     fixed_limits_policy([12.88, 30.76, 20.0, 20.0, 20.0])(env)  # 12.88 is the float32 bound as typed
     with pytest.raises(ConfigError, match=r"speeds in \[12.88, 30.76\] m/s"):
         fixed_limits_policy([5.0, 20.0, 20.0, 20.0, 20.0])(env)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--seeds", "abc", "--out", "x"], "argument --seeds: invalid int value: 'abc'"),
+        (["--jobs", "0", "--out", "x"], "--jobs=0 is not allowed: a number >= 1"),
+        (["--episodes", "0", "--out", "x"], "--episodes=0 is not allowed"),
+    ],
+)
+def test_evaluate_refuses_a_typo_before_torch_and_sumo_load(tmp_path, args, message):
+    """A bad number is one line at once: the command line is read before the heavy imports
+    (it took 8-24 s of imports before; issue 23). ``-X importtime`` shows what loaded."""
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "dvs_rg.evaluate", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert proc.returncode == 2 and message in proc.stderr
+    imported = {line.split("|")[-1].strip() for line in proc.stderr.splitlines() if "import time:" in line}
+    assert "torch" not in imported and "libsumo" not in imported and "torchrl" not in imported

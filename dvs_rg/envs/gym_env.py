@@ -20,13 +20,12 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from dvs_rg import ENV_ID, register  # noqa: F401 (their home is the package)
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
 from dvs_rg.errors import check
 from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
-
-ENV_ID = "dvs_rg/Merge-v0"
 
 
 class MergeGymEnv(gym.Env):
@@ -108,9 +107,3 @@ class MergeGymEnv(gym.Env):
 
     def close(self) -> None:
         self.session.close()
-
-
-def register() -> None:
-    """Register ``dvs_rg/Merge-v0`` with Gymnasium (idempotent)."""
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="dvs_rg.envs.gym_env:MergeGymEnv")

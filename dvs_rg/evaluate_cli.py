@@ -1,0 +1,59 @@
+"""The command line of ``python -m dvs_rg.evaluate``, read and checked before torch and SUMO
+load: a typo or a bad number is one error line at once, not after seconds of imports."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from dvs_rg.errors import ConfigError, check_out_dir
+
+#: The default test demand seeds (disjoint from training's and from validation's 10001-).
+TEST_SEEDS = tuple(range(20001, 20009))
+#: Which policy of a run is evaluated: best.pt (picked on the validation seeds) or the last.
+CHECKPOINTS = ("best", "last")
+
+
+def parse(argv: list[str] | None = None, description: str | None = None):
+    """``(parser, args)`` of the evaluate command, the cheap checks done (argparse exits on
+    a bad value with one ``error:`` line)."""
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.evaluate", description=description)
+    parser.add_argument("runs", nargs="*", type=Path, help="run folders or sweep folders")
+    parser.add_argument("--policy", nargs="+", type=Path, default=[], metavar="FILE",
+                        help="policy files (policy.pt), evaluated like runs, with or without them")  # fmt: skip
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, help=f"default {TEST_SEEDS}")
+    parser.add_argument("--episodes", type=int, default=None, help="the first N test seeds")
+    parser.add_argument("--per-run", action="store_true", help="one row per run instead of per method")
+    parser.add_argument("--fixed", action="append", default=[], metavar="V1,V2,...",
+                        help="also evaluate a fixed plan of limits (m/s, one per lane); repeatable")  # fmt: skip
+    parser.add_argument("--jobs", type=int, default=1, help="parallel processes (one episode each)")
+    parser.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                        help="run the episodes as Ray tasks: on a local Ray instance, or on the cluster at "
+                             "ADDRESS (needs the [ray] extra); the rows equal a serial run's")  # fmt: skip
+    parser.add_argument("--checkpoint", choices=CHECKPOINTS, default="best",
+                        help="each run's policy: the best on the validation seeds (best.pt, "
+                             "else the last) or the last (checkpoint.pt); default best")  # fmt: skip
+    parser.add_argument("--faults", nargs="+", default=None, metavar="PROFILE",
+                        help="sensor-fault profiles (conf/faults/*.yaml): one table per profile in "
+                             "OUT/PROFILE/ and OUT/robustness.md")  # fmt: skip
+    parser.add_argument("--mtfc", action="store_true", help="also evaluate MTFC (one PI loop, default gains)")
+    parser.add_argument("--mtfc-lanes", action="store_true",
+                        help="also evaluate lane-differentiated MTFC (a PI loop per lane)")  # fmt: skip
+    args = parser.parse_args(argv)
+    # every number and path is checked here, before torch and SUMO load: one line each
+    if args.jobs < 1:
+        parser.error(f"--jobs={args.jobs} is not allowed: a number >= 1")
+    for seed in args.seeds or []:
+        if not 0 <= seed < 2**31:
+            parser.error(f"--seeds {seed} is not allowed: demand seeds in [0, 2**31)")
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes={args.episodes} is not allowed: a number >= 1")
+    try:
+        check_out_dir(args.out)
+    except ConfigError as exc:
+        parser.error(str(exc))
+    for path in args.runs:
+        if not path.exists():
+            parser.error(f"{path}: no such run or sweep folder")
+    return parser, args
