@@ -83,7 +83,10 @@ robustness: $(STAMP)
 # The headroom study: what a controller that does not learn can gain on each scenario preset
 # (python -m dvs_rg.headroom; benchmarks/results/headroom/). Episodes and Optuna studies are
 # kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~2.5 h on
-# 2 cores). These are the commands, in the order, that made the committed results.
+# 2 cores). These are the commands, in the order, that made the committed results, with the
+# old open-loop search (16 CMA-ES trials from no control). The open-loop searches are now
+# dvs_rg.search.box_search (every corner, a Sobol design, then --fixed/--piecewise CMA-ES
+# trials), so re-running them evaluates the new plans (issue 21: the rerun is pending).
 HEADROOM := benchmarks/results/headroom
 HEADROOM_RUN := --out $(HEADROOM) --jobs 2 --val-seeds 10001 10002 10003 10004 10005 10006
 HEADROOM_SCREEN := $(HEADROOM_RUN) --objectives efficiency --kinds fixed feedback per_seed \

@@ -5,9 +5,10 @@
 ``SCENARIO`` is a preset of ``conf/scenario/`` (or a YAML path); ``--set`` changes one of
 its simulation values. For that scenario the study
 
-- fits open-loop limit plans with CMA-ES (Optuna's ``CmaEsSampler``, started at no
-  control) on the validation seeds: ``fixed`` (one limit per controlled lane all window
-  long) and ``piecewise`` (``--segments`` equal time segments, one limit per lane each);
+- fits open-loop limit plans on the validation seeds with a search that covers the whole
+  box (:func:`dvs_rg.search.box_search`: every corner, a Sobol design, then CMA-ES from the
+  best point): ``fixed`` (one limit per controlled lane all window long) and ``piecewise``
+  (``--segments`` equal time segments, one limit per lane each);
 - tunes the feedback controllers that do not learn on the validation seeds: MTFC
   (uniform and lane-differentiated) by CMA-ES on their gains and target; DVS-Rule as it is;
 - scores each fitted controller on the test seeds, paired against No-VSL on every seed,
@@ -19,8 +20,9 @@ its simulation values. For that scenario the study
   bounds what a controller could gain on the seed (loosely: the best of many plans on one
   chaotic seed is partly luck).
 
-Every episode is cached in ``OUT/SCENARIO/episodes.jsonl`` and every search in an Optuna
-SQLite study, so a stopped study resumes where it stopped. ``OUT/SCENARIO/rows.json`` holds
+Every episode is cached in ``OUT/SCENARIO/episodes.jsonl`` (the open-loop searches' points
+depend on their seed only, so a rerun replays them from the cache) and every feedback and
+per-seed search in an Optuna SQLite study, so a stopped study resumes where it stopped. ``OUT/SCENARIO/rows.json`` holds
 the scenario's rows; ``OUT/summary.json``, ``summary.md`` and ``headroom.png`` gather every
 scenario under ``OUT``.
 """
@@ -177,10 +179,18 @@ def objective_value(rows: list[dict], base: list[dict], objective: str) -> float
 # -- the study ---------------------------------------------------------------------------------
 @dataclass
 class Budget:
-    """Evaluations per search (each on every validation seed) and the sizes of the study."""
+    """Evaluations per search (each on every validation seed) and the sizes of the study.
 
-    fixed: int = 16
-    piecewise: int = 12
+    An open-loop search (:func:`dvs_rg.search.box_search`) evaluates every corner of the
+    box (``corners=1``: 2^lanes plans; a piecewise plan holds each lane's corner over its
+    segments), then ``*_sobol`` space-filling plans, then ``fixed``/``piecewise`` CMA-ES
+    plans from the best so far."""
+
+    fixed: int = 24
+    fixed_sobol: int = 16
+    piecewise: int = 32
+    piecewise_sobol: int = 32
+    corners: int = 1
     feedback: int = 8
     per_seed_seeds: int = 2
     per_seed_evals: int = 8
@@ -188,13 +198,20 @@ class Budget:
 
     def __post_init__(self) -> None:
         for f in fields(self):
+            low = 0 if f.name in ("fixed_sobol", "piecewise_sobol", "corners") else 1
             check(
-                getattr(self, f.name) >= 1,
+                getattr(self, f.name) >= low,
                 f"--{f.name.replace('_', '-')}",
                 getattr(self, f.name),
-                "a number >= 1",
+                f"a number >= {low}",
             )
+        check(self.corners in (0, 1), "--corners", self.corners, "1 (every corner of the box first) or 0")
         check(self.segments <= 16, "--segments", self.segments, "a number in [1, 16]")
+
+    def open_loop(self, kind: str, lanes: int) -> int:
+        """The evaluations of one open-loop search over ``lanes`` controlled lanes."""
+        sobol, cma = (self.fixed_sobol, self.fixed) if kind == "fixed" else (self.piecewise_sobol, self.piecewise)
+        return self.corners * 2**lanes + sobol + cma
 
 
 @dataclass
@@ -305,14 +322,32 @@ class Study:
 
     # -- the parts of the study --
     def open_loop(self, kind: str, objective: str) -> dict:
+        """The corner-and-space-filling search, then CMA-ES, on the validation seeds
+        (:func:`dvs_rg.search.box_search`); its plan scored on the test seeds. Every episode
+        comes from the cache when the search is rerun (its points depend on its seed only)."""
+        from dvs_rg.search import box_search
+
         started = time.perf_counter()
         segments = 1 if kind == "fixed" else self.budget.segments
-        space, x0 = self._lane_space(segments)
-        evals = self.budget.fixed if kind == "fixed" else self.budget.piecewise
-        params, _, done = self._search(f"{kind}-{objective}", space, x0, self._plan_builder(segments),
-                                       self.val_seeds, evals, objective)  # fmt: skip
-        plan = self._plan_builder(segments)(params)
-        return self._score(kind, objective, plan, done, started, {"plan": [list(s) for s in plan.limits]})
+        sim = self.env_cfg.sim
+        n = segments * self.lanes
+        base = self._run(None, self.val_seeds)
+
+        def score(x) -> float:
+            rows = self._run(self._plan([float(v) for v in x], segments), self.val_seeds)
+            if self._bar is not None:
+                self._bar.update(1)
+            return objective_value(rows, base, objective)
+
+        b = self.budget
+        sobol, cma = (b.fixed_sobol, b.fixed) if kind == "fixed" else (b.piecewise_sobol, b.piecewise)
+        lanes = [[s * self.lanes + j for s in range(segments)] for j in range(self.lanes)]  # a lane's segments
+        result = box_search(score, [sim.v_min] * n, [sim.v_max] * n, sobol=sobol, cmaes=cma, corner_groups=lanes,
+                            seed=0, use_corners=bool(b.corners))  # fmt: skip
+        plan = self._plan([float(v) for v in result.best], segments)
+        return self._score(kind, objective, plan, result.evaluations, started,
+                           {"plan": [list(s) for s in plan.limits], "search": result.stage_counts(),
+                            "validation_objective": result.value})  # fmt: skip
 
     def feedback(self, objective: str) -> list[dict]:
         from dvs_rg.algorithms.mtfc import MtfcConfig
@@ -391,7 +426,8 @@ class Study:
     def total_evaluations(self) -> int:
         b = self.budget
         per_objective = (
-            ("fixed" in self.kinds) * b.fixed + ("piecewise" in self.kinds) * b.piecewise
+            ("fixed" in self.kinds) * b.open_loop("fixed", self.lanes)
+            + ("piecewise" in self.kinds) * b.open_loop("piecewise", self.lanes)
             + ("feedback" in self.kinds) * 2 * b.feedback
             + ("per_seed" in self.kinds) * b.per_seed_seeds * b.per_seed_evals
         )  # fmt: skip

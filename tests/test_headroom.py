@@ -67,10 +67,14 @@ def test_presets_and_overrides_are_validated():
         scenario_preset("paper", ["demand_scale=-1"])
     with pytest.raises(ConfigError, match="--segments"):
         Budget(segments=0)
+    with pytest.raises(ConfigError, match="--corners"):
+        Budget(corners=2)
+    assert Budget().open_loop("fixed", 4) == 16 + 16 + 24  # every corner of the lane drop first
 
 
 def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, short_config):
-    budget = Budget(fixed=2, piecewise=2, feedback=1, per_seed_seeds=1, per_seed_evals=2, segments=2)
+    budget = Budget(fixed=2, fixed_sobol=1, piecewise=2, piecewise_sobol=1, corners=0, feedback=1,
+                    per_seed_seeds=1, per_seed_evals=2, segments=2)  # fmt: skip
 
     def study():
         return Study("short", EnvConfig(sim=short_config), {"window_end": 3120}, tmp_path, budget,
@@ -87,7 +91,8 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
         "mtfc_lanes",
     ]
     fixed = rows[0]
-    assert len(fixed["plan"]) == 1 and len(fixed["plan"][0]) == 5 and fixed["evaluations"] == 2
+    assert len(fixed["plan"]) == 1 and len(fixed["plan"][0]) == 5 and fixed["evaluations"] == 3
+    assert fixed["search"] == {"sobol": 1, "cmaes": 2}
     assert all(math.isfinite(r["tts_system_change_pct"]) for r in rows)
     assert rows[-1]["ci_low_pct"] is None  # one seed: no interval, written as null (valid JSON)
     assert first.episodes.computed > 0
