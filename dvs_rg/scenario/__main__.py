@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.preset is not None:
             from dvs_rg.headroom import scenario_preset
 
-            spec = scenario_preset(args.preset)[1].spec()
+            spec = scenario_preset(args.preset)[1].spec(args.seed)  # the seed's own demand level
         else:
             spec = get_scenario(args.scenario)
         paths = write_scenario(spec, args.seed, args.out)

@@ -3,11 +3,27 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
+
+import numpy as np
 
 from dvs_rg.errors import ConfigError, check
 
 REWARD_FORMS = ("gated", "dense")
+#: List-valued fields, checked on their own.
+_LISTS = ("controlled_areas", "demand_scale_range", "incident_duration")
+
+
+@dataclass(frozen=True)
+class Incident:
+    """One lane of ``edge`` crawls at ``speed`` m/s over ``[start, end)`` s; ``lane_share``
+    in [0, 1) picks the lane among the edge's lanes (index ``int(lane_share * lanes)``)."""
+
+    edge: str | None
+    start: int
+    end: int
+    lane_share: float
+    speed: float
 
 
 @dataclass
@@ -50,13 +66,25 @@ class SimConfig:
     heavy_share: float | None = None
     #: Driver model: "paper" (Table I) or "eidm" (a capacity-drop variant, never the default).
     driver: str = "paper"
+    # -- traffic that differs from seed to seed (a preset where no single plan is best) -----
+    #: Each demand seed draws its own demand level, uniform in [low, high] (it replaces
+    #: demand_scale); None: every seed at demand_scale.
+    demand_scale_range: list[float] | None = None
+    #: The share of demand seeds with an incident: one lane of ``incident_edge`` crawls at
+    #: ``incident_speed`` for a duration drawn in ``incident_duration`` (s), from a time drawn
+    #: in the window. Drawn from the demand seed alone: the same for every controller.
+    incident_probability: float = 0.0
+    #: The incident's edge; None: the scenario's first throughput edge (after the bottleneck).
+    incident_edge: str | None = None
+    incident_duration: list[int] = field(default_factory=lambda: [600, 1200])
+    incident_speed: float = 1.0
 
     def __post_init__(self) -> None:
         from dvs_rg.scenario.spec import get_scenario
 
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "controlled_areas" or (value is None and "None" in f.type):
+            if f.name in _LISTS or (value is None and "None" in f.type):
                 continue
             kind = {"int": int, "float": (int, float), "str": str}[f.type.split(" | ")[0]]
             check(
@@ -128,17 +156,63 @@ class SimConfig:
         for key in ("offramp_share", "heavy_share"):
             value = getattr(self, key)
             check(value is None or 0 <= value <= 1, key, value, "null (the scenario's) or a share in [0, 1]")
+        if self.demand_scale_range is not None:
+            r = self.demand_scale_range
+            check(isinstance(r, list | tuple) and len(r) == 2 and all(isinstance(v, int | float) for v in r)
+                  and 0 < r[0] < r[1] <= 5, "demand_scale_range", r,
+                  "null or [low, high] with 0 < low < high <= 5")  # fmt: skip
+            self.demand_scale_range = [float(v) for v in r]
+        check(0 <= self.incident_probability <= 1, "incident_probability", self.incident_probability,
+              "a share of the demand seeds in [0, 1]")  # fmt: skip
+        d = self.incident_duration
+        longest = window if self.incident_probability > 0 else math.inf  # no incident: any window
+        check(isinstance(d, list | tuple) and len(d) == 2 and all(isinstance(v, int) for v in d)
+              and 0 < d[0] <= d[1] <= longest, "incident_duration", d,
+              f"[shortest, longest] whole seconds within the window ({window} s)")  # fmt: skip
+        self.incident_duration = [int(v) for v in d]
+        check(math.isfinite(self.incident_speed) and self.incident_speed > 0, "incident_speed",
+              self.incident_speed, "a crawling speed > 0 m/s")  # fmt: skip
         self.spec()  # the variant exists for this scenario (an on-ramp to scale, a known driver)
+        if self.incident_edge is not None:
+            edges = {e for route in (r for o in self.spec().origins for r in o.routes) for e in route.edges}
+            check(self.incident_edge in edges, "incident_edge", self.incident_edge,
+                  f"null or an edge that traffic uses: {sorted(edges)}")  # fmt: skip
 
-    def spec(self):
-        """The scenario of this config: the named one with its demand and driver variant."""
+    def spec(self, seed: int | None = None):
+        """The scenario of this config: the named one with its demand and driver variant;
+        with ``seed``, at that demand seed's level (:meth:`demand_level`)."""
         from dvs_rg.scenario.spec import get_scenario
         from dvs_rg.scenario.variant import scenario_variant
 
+        scale = self.demand_scale if seed is None else self.demand_level(seed)
         return scenario_variant(
-            get_scenario(self.scenario), self.demand_scale, self.onramp_scale,
+            get_scenario(self.scenario), scale, self.onramp_scale,
             self.offramp_share, self.heavy_share, self.driver,
         )  # fmt: skip
+
+    def _draws(self, seed: int, stream: int, n: int) -> np.ndarray:
+        return np.random.default_rng(np.random.SeedSequence([int(seed), stream])).random(n)
+
+    def demand_level(self, seed: int) -> float:
+        """Demand seed ``seed``'s volume scale: drawn in ``demand_scale_range``, else demand_scale."""
+        if self.demand_scale_range is None:
+            return self.demand_scale
+        low, high = self.demand_scale_range
+        return round(low + (high - low) * float(self._draws(seed, 0x5CA1E, 1)[0]), 4)
+
+    def incident(self, seed: int) -> Incident | None:
+        """Demand seed ``seed``'s incident, or None (drawn from the seed alone)."""
+        if self.incident_probability == 0:
+            return None
+        happens, when, length, lane = self._draws(seed, 0x1AC1D, 4)
+        if happens >= self.incident_probability:
+            return None
+        shortest, longest = self.incident_duration
+        duration = shortest + int(length * (longest - shortest + 1))
+        latest = max(self.window_begin, self.window_end - duration)
+        start = self.window_begin + int(when * (latest - self.window_begin + 1))
+        return Incident(self.incident_edge, start, min(start + duration, self.window_end), float(lane),
+                        self.incident_speed)  # fmt: skip
 
     def controlled(self, default: str) -> tuple[str, ...]:
         """The controlled areas; ``default`` (the scenario's) when none are set."""

@@ -95,6 +95,7 @@ class SumoSession:
         #: The compiled per-second readings (dvs_rg.sim.native), once built; None: Python.
         self._compiled = None
         self._native_tried = False
+        self._incident = None
 
     # -- lifecycle -------------------------------------------------------------------------
     def reset(self, seed: int) -> Readings:
@@ -129,7 +130,26 @@ class SumoSession:
             speed += spd
         self.time = int(lib.simulation.getTime())
         self._begin_episode()
+        self._incident = self._place_incident(c.incident(seed))
         return Readings(occupancy / c.control_interval, speed / c.control_interval)
+
+    def _place_incident(self, incident):
+        """``(lane id, start, end, crawl speed, the lane's own limit)`` of this episode's
+        incident, or None."""
+        if incident is None:
+            return None
+        edge = incident.edge or self.layout.throughput_edges[0]
+        lanes = self._lib.edge.getLaneNumber(edge)
+        lane = f"{edge}_{min(lanes - 1, int(incident.lane_share * lanes))}"
+        return lane, incident.start, incident.end, incident.speed, self._lib.lane.getMaxSpeed(lane)
+
+    def _incident_step(self, t: int) -> None:
+        """Start or clear the incident at second ``t`` (the time the next step begins)."""
+        lane, start, end, crawl, limit = self._incident
+        if t == start:
+            self._lib.lane.setMaxSpeed(lane, crawl)
+        elif t == end:
+            self._lib.lane.setMaxSpeed(lane, limit)
 
     def close(self) -> None:
         """Close SUMO if this session runs it."""
@@ -150,7 +170,8 @@ class SumoSession:
 
         Builds the demand and the warm-up state first if they are not cached.
         """
-        route_file = build_demand(self.spec, seed)
+        spec = self.spec if self.config.demand_scale_range is None else self.config.spec(seed)
+        route_file = build_demand(spec, seed)  # at the seed's own level with demand_scale_range
         state_file = self._warm_state(seed, route_file)
         return self._command(route_file, seed) + ["--load-state", str(state_file)]
 
@@ -261,7 +282,10 @@ class SumoSession:
         start = clock()
         sumo_s = 0.0
         native = self._native
-        for _ in range(c.control_interval):
+        incident = self._incident is not None
+        for second in range(c.control_interval):
+            if incident:
+                self._incident_step(self.time + second)
             tick = clock()
             lib.simulationStep()
             sumo_s += clock() - tick
