@@ -55,7 +55,7 @@ from dvs_rg.journal import JOURNAL, EpisodeJournal, episode_key
 from dvs_rg.paired import paired_differences, paired_markdown
 from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.sim.config import SimConfig
-from dvs_rg.sim.session import SumoSession
+from dvs_rg.sim.session import controlled_lanes, scenario_layout
 
 #: Table columns. ``tts_system`` and ``trips`` count every vehicle, queued for insertion
 #: too, so holding traffic outside the network cannot improve them (TST and AWT can).
@@ -280,7 +280,7 @@ def check_plan(plan: str, sim: SimConfig) -> list[float]:
         limits = [float(v) for v in plan.split(",")]
     except ValueError:
         raise ConfigError(f"--fixed {plan} is not allowed: comma-separated speeds in m/s") from None
-    lanes = len(SumoSession(sim).controlled_lanes)  # read from the network; SUMO not started
+    lanes = len(controlled_lanes(sim))  # read from the network; SUMO not started
     if len(limits) != lanes:
         raise ConfigError(
             f"--fixed {plan} is not allowed: {lanes} speeds, one per controlled lane ({len(limits)} given)"
@@ -423,7 +423,7 @@ def evaluate(
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
     box_plots(rows, out)
     sim = base.sim
-    layout = SumoSession(sim).layout
+    layout = scenario_layout(sim)
     time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
     journal.remove()  # every result is written: a rerun evaluates afresh
     return entries

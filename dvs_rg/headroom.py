@@ -236,11 +236,10 @@ class Study:
         self.folder = self.out / self.name
         self.folder.mkdir(parents=True, exist_ok=True)
         self.episodes = Episodes(self.folder / "episodes.jsonl", self.jobs, self.ray)
-        from dvs_rg.sim.session import SumoSession
+        from dvs_rg.sim.session import controlled_lanes, scenario_layout
 
-        session = SumoSession(self.env_cfg.sim)
-        self.lanes = len(session.controlled_lanes)
-        self.layout = session.layout
+        self.lanes = len(controlled_lanes(self.env_cfg.sim))
+        self.layout = scenario_layout(self.env_cfg.sim)
         self.storage = f"sqlite:///{(self.folder / 'optuna.db').resolve()}"
         self._bar = None
 

@@ -29,7 +29,7 @@ from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
 from dvs_rg.files import atomic_path
 from dvs_rg.scenario.network import network_hash
 from dvs_rg.sim.config import SimConfig
-from dvs_rg.sim.session import SumoSession
+from dvs_rg.sim.session import controlled_lanes, scenario_layout
 
 FORMAT = "dvs-rg-policy"
 VERSION = 1
@@ -50,12 +50,11 @@ def fingerprint(sim: SimConfig) -> dict[str, Any]:
 
     Reads the (cached) network; SUMO is not started.
     """
-    session = SumoSession(sim)
     return {
         "scenario": sim.scenario,
         "network_hash": network_hash(sim.spec()),
-        "lane_ids": list(session.layout.lane_ids),
-        "controlled_lanes": list(session.controlled_lanes),
+        "lane_ids": list(scenario_layout(sim).lane_ids),
+        "controlled_lanes": list(controlled_lanes(sim)),
     }
 
 

@@ -48,7 +48,7 @@ from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
 from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.seeding import IterationSeeds
-from dvs_rg.sim.session import SumoSession
+from dvs_rg.sim.session import scenario_layout
 from dvs_rg.timing import iteration_timing
 
 register_configs()
@@ -136,7 +136,7 @@ class Run:
         self.env = self._make_env() if cfg.env.collector == "parallel" else worker_env(cfg.env, cfg.seed)
         try:
             adjacency = lane_adjacency(cfg.env.sim)
-            layout = SumoSession(cfg.env.sim).layout  # read from the network; SUMO not started
+            layout = scenario_layout(cfg.env.sim)  # read from the network; SUMO not started
             self.actor, self.learner = build_learner(
                 cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule, cfg.mtfc,
                 (cfg.env.sim.window_begin, cfg.env.sim.window_end),

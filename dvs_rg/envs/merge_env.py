@@ -21,7 +21,7 @@ from dvs_rg.envs.parallel import SumoParallelEnv
 from dvs_rg.envs.transforms import LaneDensity, LaneNodeFeatures, SharedLimit
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.metrics import METRIC_NAMES
-from dvs_rg.sim.session import Readings, SumoSession
+from dvs_rg.sim.session import Readings, SumoSession, scenario_layout
 
 
 class MergeEnv(EnvBase):
@@ -189,7 +189,7 @@ def make_parallel_env(
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
     if pipe_timeout is not None:
         parallel.pipe_timeout = float(pipe_timeout)
-    layout = SumoSession(config or SimConfig()).layout  # read from the network; SUMO not started
+    layout = scenario_layout(config or SimConfig())  # read from the network; SUMO not started
     env = TransformedEnv(parallel, _features(layout))
     env.set_seed(seed)
     return env
@@ -219,4 +219,4 @@ def with_shared_limit(env: TransformedEnv) -> TransformedEnv:
 
 def lane_adjacency(config: SimConfig | None) -> torch.Tensor:
     """The lane graph E of the scenario of ``config``."""
-    return torch.as_tensor(SumoSession(config or SimConfig()).layout.adjacency())
+    return torch.as_tensor(scenario_layout(config or SimConfig()).adjacency())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import subprocess
 from pathlib import Path
 
@@ -49,6 +50,8 @@ def _netconvert(spec: ScenarioSpec, output: Path) -> None:
         raise RuntimeError(f"netconvert failed on {spec.source_dir}:\n{proc.stdout}{proc.stderr}")
 
 
+@functools.cache
 def _netconvert_version() -> str:
+    """netconvert's version line, asked once per process (the wheel's binary does not change)."""
     proc = subprocess.run([sumo_binary("netconvert"), "--version"], capture_output=True, text=True)
     return proc.stdout.splitlines()[0] if proc.stdout else ""

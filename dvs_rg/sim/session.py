@@ -30,6 +30,25 @@ from dvs_rg.sim.native import native_readings
 _ACTIVE: SumoSession | None = None
 
 
+_LAYOUTS: dict[str, Layout] = {}
+
+
+def scenario_layout(config: SimConfig) -> Layout:
+    """The lanes, areas and graph of ``config``'s network, read once per process (the
+    network is built, or taken from the cache; SUMO is not started)."""
+    spec = config.spec()
+    key = repr(spec)  # a spec holds dicts: not hashable
+    if key not in _LAYOUTS:
+        _LAYOUTS[key] = read_layout(spec, build_network(spec))
+    return _LAYOUTS[key]
+
+
+def controlled_lanes(config: SimConfig) -> tuple[str, ...]:
+    """The lanes that get one limit each under ``config``, in action order."""
+    layout = scenario_layout(config)
+    return tuple(layout.lanes_in(config.controlled(layout.controlled_area)))
+
+
 def _raw(lib, domain: str, name: str):
     """libsumo's compiled getter behind ``lib.<domain>.<name>``, skipping its Python wrapper.
 
@@ -83,9 +102,9 @@ class SumoSession:
         self.gui_args = list(gui_args)
         self.spec = config.spec()
         self.net_file = build_network(self.spec)
-        self.layout: Layout = read_layout(self.spec, self.net_file)
+        self.layout: Layout = scenario_layout(config)
         #: The lanes that get one limit each, in action order.
-        self.controlled_lanes = self.layout.lanes_in(config.controlled(self.layout.controlled_area))
+        self.controlled_lanes = controlled_lanes(config)
         self.metrics = EpisodeMetrics(config.window_end - config.window_begin)
         self.time = config.window_begin
         self.sumo_wall_s = 0.0
