@@ -13,7 +13,7 @@ from dvs_rg.files import atomic_path
 
 FORMAT = "dvs-rg-checkpoint"
 VERSION = 1
-#: The policy of the best validation return, beside ``checkpoint.pt`` (the last one).
+#: The policy of the best validation score (``logger.select``), beside ``checkpoint.pt`` (the last one).
 BEST = "best.pt"
 
 

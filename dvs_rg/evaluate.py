@@ -4,7 +4,7 @@
 
 No control (every lane at v_max), DVS-Rule and every trained run run the same episodes
 (one per seed) through the same environment; a trained run's deterministic policy is read
-from its ``best.pt`` (the best validation return during training; ``--checkpoint last``:
+from its ``best.pt`` (the best validation score during training, ``logger.select``; ``--checkpoint last``:
 ``checkpoint.pt``, the final policy). ``--policy FILE ...`` adds shared policy files
 (``policy.pt``, :mod:`dvs_rg.policy`), each refused unless its scenario and lanes are the
 ones its config builds here. Writes

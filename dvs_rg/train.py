@@ -7,7 +7,7 @@ their gradient steps; DVS-Rule and no control only collect. A crashed or hung wo
 restarts the workers and repeats the iteration (``env.max_worker_restarts``). Every
 ``eval_every`` iterations the deterministic policy runs on the held-out demand seeds;
 every ``checkpoint_every`` iterations and at the end a checkpoint is written atomically,
-and the policy of the best validation return so far goes to ``best.pt``.
+and the policy of the best validation score so far (``logger.select``) goes to ``best.pt``.
 ``resume=PATH`` continues exactly where the checkpoint stopped: each iteration's demand
 and sampling depend only on the seed and the iteration's index. A resume goes on in the
 run's own folder and is checked before anything is written (:func:`check_resume`): a

@@ -60,9 +60,6 @@ def _raw(lib, domain: str, name: str):
     )
 
 
-HALTING_SPEED = 0.1  # m/s, SUMO's halting threshold and the metrics' "stopped"
-
-
 @dataclass(frozen=True)
 class Readings:
     """Lane readings averaged over the last control interval, in state-lane order."""
