@@ -74,7 +74,7 @@ def _typed(schema, values: dict):
 
 def policy_file(run_dir: Path, checkpoint: str = "best") -> Path:
     """The file ``checkpoint`` reads in ``run_dir``: ``best.pt`` (the policy of the best
-    validation return) when asked for and present, else ``checkpoint.pt`` (the last)."""
+    validation score, ``logger.select``) when asked for and present, else ``checkpoint.pt`` (the last)."""
     if checkpoint not in CHECKPOINTS:
         raise ConfigError(f"checkpoint={checkpoint!r} is not allowed: one of {CHECKPOINTS}")
     best = Path(run_dir) / BEST
