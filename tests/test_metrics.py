@@ -7,7 +7,7 @@ import math
 import pytest
 
 from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
-from dvs_rg.sim.safety import lane_conflicts, time_to_collision
+from tests.safety_oracle import lane_conflicts, time_to_collision
 
 
 def test_merge_efficiency_gated_and_dense():

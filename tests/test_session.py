@@ -77,7 +77,7 @@ def test_advancing_past_the_window_is_an_error(session):
 
 def test_in_process_conflict_count_matches_the_reference_ttc(session):
     """The inlined hot path counts exactly what :func:`lane_conflicts` counts."""
-    from dvs_rg.sim.safety import lane_conflicts
+    from tests.safety_oracle import lane_conflicts
 
     session.reset(16)
     lib = session._lib
