@@ -27,6 +27,7 @@ EXPERIMENTS = {
     "mtfc_lanes": (None, False, "mtfc"),
     "mtfc_lanedrop": (None, False, "mtfc"),
     "rg_congested": ("graph", False, "ppo"),
+    "rg_signal": ("graph", False, "ppo"),
     "ppo_congested": ("flat", False, "ppo"),
     "td3_congested": ("flat", False, "td3"),
 }
@@ -59,7 +60,7 @@ def test_every_experiment_composes(experiment):
     if state is not None:  # a learner: the paper's budget of 100 training episodes
         assert cfg.model.state == state
         # but DVS-RG on the congested preset: 300, whose antithetic pairs need more episodes (issue 20)
-        budget = 300 if experiment in ("rg_congested", "ppo_congested") else 100
+        budget = 300 if experiment in ("rg_congested", "ppo_congested", "rg_signal") else 100
         assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == budget
 
 
