@@ -6,7 +6,8 @@ Each run trains SB3's own algorithm, with its defaults but for the sizes below, 
 Gymnasium env ``dvs_rg/Merge-v0`` with ``preset=lanedrop_eidm`` and ``reward="system"``:
 the scenario, demand schedule and training reward that DVS-RG trains on (its own demand
 pool of 16 seeds per training seed). The budget is the project's: ``--episodes`` training
-episodes (default 300, DVS-RG's). The final policy (SB3 keeps no validation selection)
+episodes (default: the project's counterpart's, 300 for PPO as DVS-RG/DVS-PPO, 100 for TD3
+as DVS-TD3). The final policy (SB3 keeps no validation selection)
 then runs deterministically on the test seeds, and No-VSL on the same seeds through the
 same env; the rows go to ``--out/episodes.csv`` and the paired table to ``--out/paired.md``.
 A finished run (its ``model.zip`` and rows) is skipped on a rerun; ``--out/sb3.json``
@@ -29,6 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
 TEST_SEEDS = tuple(range(20001, 20025))
 ALGOS = ("ppo", "td3")
+#: Training episodes per run: those of the project's learner of the same kind.
+BUDGET = {"ppo": 300, "td3": 100}
 
 
 def make_env(seed: int, demand_seeds=None, **overrides):
@@ -78,6 +81,9 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
     rows_file = folder / "rows.json"
     if rows_file.is_file():
         saved = json.loads(rows_file.read_text())
+        if saved.get("episodes") != episodes or [r["seed"] for r in saved["rows"]] != list(test_seeds):
+            sys.exit(f"error: {folder} was trained for {saved.get('episodes')} episodes and scored on other "
+                     f"seeds than asked ({episodes} episodes now): use another --out")  # fmt: skip
         return saved["rows"], saved["train_wall_s"]
     folder.mkdir(parents=True, exist_ok=True)
     env = make_env(seed, **overrides)
@@ -95,7 +101,7 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
                 for s in test_seeds]  # fmt: skip
     finally:
         test_env.close()
-    atomic_write_text(rows_file, json.dumps({"rows": rows, "train_wall_s": wall}, indent=1))
+    atomic_write_text(rows_file, json.dumps({"rows": rows, "train_wall_s": wall, "episodes": episodes}, indent=1))
     return rows, wall
 
 
@@ -119,13 +125,15 @@ def main(argv: list[str] | None = None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("--algos", nargs="+", choices=ALGOS, default=list(ALGOS))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--episodes", type=int, default=300, help="training episodes per run (DVS-RG's: 300)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help=f"training episodes per run (default per algorithm: {BUDGET})")  # fmt: skip
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(TEST_SEEDS))
     parser.add_argument("--window-end", type=int, default=None, help="a shorter window (tests)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/congested/sb3")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
+    if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes {args.episodes} is not allowed: a number of episodes >= 1")
+    budget = {a: args.episodes or BUDGET[a] for a in args.algos}
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
@@ -138,7 +146,7 @@ def main(argv: list[str] | None = None) -> None:
     walls = {}
     for seed in args.seeds:
         for algo in args.algos:
-            got, walls[f"sb3_{algo}_seed{seed}"] = run(algo, seed, args.episodes, args.out, args.test_seeds, overrides)
+            got, walls[f"sb3_{algo}_seed{seed}"] = run(algo, seed, budget[algo], args.out, args.test_seeds, overrides)
             rows += got
     metrics = ("tts_system", "trips", "tst", "awt", "npc", "delay")
     header = ["method", "run", "seed", *metrics]
@@ -148,7 +156,7 @@ def main(argv: list[str] | None = None) -> None:
     per_run = paired_differences([{**r, "method": r["run"]} for r in rows], metrics)
     text = paired_markdown(entries + per_run, metrics)
     atomic_write_text(args.out / "paired.md", text)
-    record = {"preset": PRESET, "reward": "system", "episodes": args.episodes, "seeds": args.seeds,
+    record = {"preset": PRESET, "reward": "system", "episodes": budget, "seeds": args.seeds,
               "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
               "window_end": args.window_end, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
     atomic_write_text(args.out / "sb3.json", json.dumps(record, indent=1))
