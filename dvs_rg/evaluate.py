@@ -368,13 +368,16 @@ def evaluate(
     controllers: list[tuple[str, object]] = (),
     policies: list[Path] = (),
     ray: str | None = None,
+    keep_episodes: bool = False,
 ) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
     profile ``faults`` (default none), in ``jobs`` processes (or as Ray tasks on ``ray``); write the episodes, the table
     and the figures (box plots; time-space diagram of the first seed per method).
     ``checkpoint`` picks each run's policy: "best" (on the validation seeds) or "last".
     ``controllers``: more ``(name, policy factory)`` methods (``mtfc_policy()``);
-    ``policies``: policy files (``policy.pt``), evaluated like runs (:func:`load_policy_method`)."""
+    ``policies``: policy files (``policy.pt``), evaluated like runs (:func:`load_policy_method`).
+    Finished episodes are kept in ``out/episodes.partial.jsonl`` as they finish and reused by
+    a rerun; the file goes once the results are written, unless ``keep_episodes``."""
     sources = [*run_dirs, *policies]
     loaded = [load_run(d, checkpoint) for d in run_dirs] + [load_policy_method(p) for p in policies]
     runs = _unique_names(loaded, sources)
@@ -425,7 +428,8 @@ def evaluate(
     sim = base.sim
     layout = scenario_layout(sim)
     time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
-    journal.remove()  # every result is written: a rerun evaluates afresh
+    if not keep_episodes:
+        journal.remove()  # every result is written: a rerun evaluates afresh
     return entries
 
 
@@ -514,7 +518,7 @@ def main(argv: list[str] | None = None) -> None:
     def table_for(folder: Path, profile: FaultConfig | None) -> list[dict]:
         try:
             return evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs,
-                            args.checkpoint, controllers, args.policy, args.ray)  # fmt: skip
+                            args.checkpoint, controllers, args.policy, args.ray, args.keep_episodes)  # fmt: skip
         except (CheckpointError, ConfigError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(2)

@@ -40,6 +40,9 @@ def parse(argv: list[str] | None = None, description: str | None = None):
     parser.add_argument("--mtfc", action="store_true", help="also evaluate MTFC (one PI loop, default gains)")
     parser.add_argument("--mtfc-lanes", action="store_true",
                         help="also evaluate lane-differentiated MTFC (a PI loop per lane)")  # fmt: skip
+    parser.add_argument("--keep-episodes", action="store_true",
+                        help="keep OUT/episodes.partial.jsonl when done, so that a later evaluation into OUT "
+                             "with more methods runs only the new ones")  # fmt: skip
     args = parser.parse_args(argv)
     # every number and path is checked here, before torch and SUMO load: one line each
     if args.jobs < 1:

@@ -64,6 +64,18 @@ def test_a_stopped_evaluation_goes_on_from_its_finished_episodes(tmp_path, capfd
     assert (stopped / "episodes.csv").read_text() == (fresh / "episodes.csv").read_text()
 
 
+def test_kept_episodes_serve_a_later_evaluation_with_more_methods(tmp_path, capfd):
+    out = tmp_path / "eval"
+    evaluate([], SEEDS, out, controllers=[], keep_episodes=True)
+    assert EpisodeJournal(out / JOURNAL).resumed == 2 * len(SEEDS)  # no_vsl and rule, kept
+    capfd.readouterr()
+    _evaluate(out)  # adds the plan and one controller: only they run
+    assert f"{2 * len(SEEDS)} finished episodes kept" in capfd.readouterr().err
+    fresh = tmp_path / "fresh"
+    _evaluate(fresh)
+    assert (out / "episodes.csv").read_text() == (fresh / "episodes.csv").read_text()
+
+
 def test_a_torn_last_line_is_ignored(tmp_path):
     journal = EpisodeJournal(tmp_path / JOURNAL)
     journal.add("a", {"seed": 1, "tts_system": 2.0}, [[1.0, 2.0]])
