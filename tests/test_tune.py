@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -45,3 +46,29 @@ def test_the_shipped_space_loads():
     from dvs_rg.tune import CONF
 
     assert "algo.lr" in load_space(CONF / "tune" / "ppo.yaml")
+
+
+SPACES = sorted((Path(__file__).resolve().parents[1] / "conf" / "tune").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("space_file", SPACES, ids=[p.stem for p in SPACES])
+def test_every_shipped_space_composes_with_its_extremes(space_file):
+    """Each key of a shipped space is a real setting: its lowest and highest values (first and
+    last choices) compose with +experiment=rg_congested into a valid config."""
+    from hydra import compose, initialize_config_dir
+
+    from dvs_rg.config import register_configs, to_dataclass
+    space = load_space(space_file)
+    register_configs()
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    for end in (0, -1):
+        values = {k: (s["choices"][end] if s["type"] == "categorical" else (s["low"], s["high"])[end])
+                  for k, s in space.items()}  # fmt: skip
+        with initialize_config_dir(str(conf), version_base="1.3"):
+            overrides = ["+experiment=rg_congested", "out_dir=/tmp/x", *(f"{k}={v}" for k, v in values.items())]
+            cfg = compose("config", overrides)
+        typed = to_dataclass(cfg)
+        for key, value in values.items():
+            group, name = key.split(".")
+            got = getattr(getattr(typed, group), name)
+            assert got == value if isinstance(value, str) else got == pytest.approx(value)
