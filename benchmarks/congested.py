@@ -56,11 +56,20 @@ def train(runs: Path, experiments: list[str], seeds: list[int], overrides: list[
     return walls
 
 
-def ship_policies(runs: Path, dest: Path) -> list[str]:
-    """Each finished run's selected ``policy.pt`` as ``dest/<method>_seed<k>.pt``."""
+def finished(run: Path) -> bool:
+    """Whether ``run`` holds a checkpoint of its last iteration."""
+    config, history = run / "config.json", run / "history.json"
+    if not (run / "checkpoint.pt").is_file() or not config.is_file() or not history.is_file():
+        return False
+    iterations = json.loads(config.read_text())["algo"]["iterations"]
+    return json.loads(history.read_text())[-1].get("iteration", 0) >= iterations
+
+
+def ship_policies(runs: list[Path], dest: Path) -> list[str]:
+    """Each run's selected ``policy.pt`` as ``dest/<method>_seed<k>.pt``."""
     dest.mkdir(parents=True, exist_ok=True)
     shipped = []
-    for policy in sorted(runs.glob("*_seed*/policy.pt")):
+    for policy in sorted(r / "policy.pt" for r in runs if (r / "policy.pt").is_file()):
         name = policy.parent.name.replace("_congested", "")
         shutil.copyfile(policy, dest / f"{name}.pt")
         shipped.append(str(dest / f"{name}.pt"))
@@ -72,6 +81,8 @@ def run_times(runs: Path) -> dict[str, float]:
     validation episodes come on top)."""
     out = {}
     for history in sorted(runs.glob("*_seed*/history.json")):
+        if not finished(history.parent):
+            continue
         records = [r for r in json.loads(history.read_text()) if "timing" in r]
         out[history.parent.name] = (
             sum(r["timing"]["collect_s"] + r["timing"]["update_s"] for r in records) / 60
@@ -122,12 +133,12 @@ def _across_runs(rows: list[dict], method: str, baseline: str, metric: str = "tt
             "hi": float(diffs.mean() + half)}  # fmt: skip
 
 
-def time_to_solution(runs: Path, share: float = 0.05) -> dict[str, dict]:
+def time_to_solution(runs: list[Path], share: float = 0.05) -> dict[str, dict]:
     """Per run: the first validation whose ``tts_system`` beats the run's own No-VSL
     validation by ``share``, with the episodes and the wall minutes (collection, updates,
     validations) it took; None where no validation did."""
     out = {}
-    for history in sorted(runs.glob("*_seed*/history.json")):
+    for history in sorted(r / "history.json" for r in runs):
         records = json.loads(history.read_text())
         base = next((r["eval_no_control"]["tts_system"] for r in records if "eval_no_control" in r), None)
         config = json.loads((history.parent / "config.json").read_text())
@@ -162,8 +173,9 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     atomic_write_text(folder / "paired_per_run.md", paired_markdown(per_run, COLUMNS))
     pair = [r for r in rows if r["method"] in ("rg_congested", "ppo_congested")]
     graph = paired_differences(pair, COLUMNS, baseline="ppo_congested")
-    atomic_write_text(folder / "graph_value.csv", _csv(graph))
-    atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline="ppo_congested"))
+    if graph:  # both learners evaluated
+        atomic_write_text(folder / "graph_value.csv", _csv(graph))
+        atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline="ppo_congested"))
     rg = _entry(entries, "rg_congested")
     plan_name = "fixed[" + ",".join(f"{v:g}" for v in plan) + "]"
     trips_base = sum(r["trips"] for r in rows if r["method"] == "no_vsl") / max(
@@ -183,7 +195,8 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
             "DVS-RG − constant plan CI below 0 (stretch)": None if vs_plan is None else vs_plan["tts_system_hi"] < 0,
         }
     lines = ["| method − No-VSL | tts_system (veh·h) | trips | NPC |", "|---|---|---|---|"]
-    for e in entries + per_run:
+    methods = {e["method"] for e in entries}
+    for e in entries + [e for e in per_run if e["method"] not in methods]:  # then each training run
         lines.append(
             f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |"
         )
@@ -223,6 +236,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--jobs", type=int, default=2, help="parallel evaluation processes")
     parser.add_argument("--policy", nargs="+", type=Path, default=[], metavar="FILE",
                         help="shared policy files evaluated beside the runs (e.g. policies/lanedrop_eidm/td3_seed*.pt)")
+    parser.add_argument("--keep-episodes", action="store_true",
+                        help="keep the evaluation's episodes (OUT/eval/episodes.partial.jsonl) for a later one with more runs")  # fmt: skip
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for every training run")
     args = parser.parse_args(argv)
     for seed in args.seeds:
@@ -237,20 +252,26 @@ def main(argv: list[str] | None = None) -> None:
         for name, wall in train(args.runs, args.experiments, args.seeds, args.overrides).items():
             record["wall_s"][name] = record["wall_s"].get(name, 0.0) + wall
     if args.stage in ("all", "evaluate"):
-        if not list(args.runs.glob("*_seed*/checkpoint.pt")):
-            sys.exit(f"error: no trained runs under {args.runs}: run the train stage first")
-        evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out / "eval"),
+        # the chosen experiments' and seeds' finished runs only (a run still training is left out)
+        folders = [args.runs / f"{exp}_seed{s}" for s in args.seeds for exp in args.experiments]
+        runs = [str(f) for f in folders if finished(f)]
+        if not runs:
+            sys.exit(f"error: no finished runs of {args.experiments} under {args.runs}: run the train stage first")
+        evaluate = [py, "-m", "dvs_rg.evaluate", *runs, "--out", str(args.out / "eval"),
                     "--jobs", str(args.jobs), "--mtfc-lanes", "--fixed", ",".join(f"{v:g}" for v in plan),
                     "--seeds", *map(str, args.test_seeds)]  # fmt: skip
         if args.policy:
             evaluate += ["--policy", *map(str, args.policy)]
-        record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out),
+        if args.keep_episodes:
+            evaluate.append("--keep-episodes")
+        record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", *runs, "--out", str(args.out),
                                            "--metric", "tts_system"])  # fmt: skip
         record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
         record["targets"] = write_targets(args.out / "eval", plan)
-        record["time_to_solution"] = time_to_solution(args.runs)
-        record["policies"] = ship_policies(args.runs, args.policies)
+        record["time_to_solution"] = time_to_solution([Path(r) for r in runs])
+        record["policies"] = ship_policies([Path(r) for r in runs], args.policies)
+        record["evaluated_runs"] = runs
     record.update(
         {
             "scenario": SCENARIO,
@@ -261,6 +282,7 @@ def main(argv: list[str] | None = None) -> None:
             "training_minutes": run_times(args.runs),
             "runs": {
                 p.parent.name: json.loads(p.read_text()) for p in sorted(args.runs.glob("*/config.json"))
+                if finished(p.parent)
             },
         }
     )
