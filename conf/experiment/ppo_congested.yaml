@@ -1,29 +1,8 @@
 # @package _global_
-# DVS-PPO (the same PPO on the flat lane vector) on the congested preset (lanedrop_eidm,
-# make congested): every setting of rg_congested.yaml but the state, so that DVS-RG − DVS-PPO
-# is the graph's value (README "The congested preset", issue 20's diagnosis).
-# Budget: 50 iterations x 3 episodes x 2 workers = 300 training episodes (~20 min on 2 cores).
+# DVS-PPO (the same PPO on the flat lane vector) on the congested preset (make congested):
+# every setting of rg_congested but the state, so that DVS-RG − DVS-PPO is the graph's value.
 defaults:
+  - /experiment/shared/ppo_signal
   - override /scenario: lanedrop_eidm
   - override /model: flat
 experiment: ppo_congested
-model:
-  init_limit: 28.0   # start near no control (as DVS-TD3 does): mid-range limits cost TTS on every lane
-  init_std: 1.0      # ±1 std covers about 20-30 m/s around the start
-  state_independent_scale: true
-  critic_time: true
-env:
-  paired_demand: true
-  reward:
-    form: system
-  eval_demand_seeds: [10001, 10002, 10003, 10004]
-algo:
-  iterations: 50
-  episodes_per_iteration: 3   # three antithetic pairs an update: one pair's gradient is a single random direction
-  exploration: episode
-  antithetic: true
-  advantage: paired
-  lr: 1.0e-3   # the KL stop bounds each iteration's step; 3e-4 moved the mean too little
-  reward_loc: -1.0
-logger:
-  select: tts_system
