@@ -349,9 +349,16 @@ def _baseline_env(runs: list) -> EnvConfig:
         return EnvConfig()
     sims = [replace(r[3].sim, controlled_areas=None) for r in runs]
     if any(sim != sims[0] for sim in sims):
+        first = asdict(sims[0])
+        differs = []
+        for r, sim in zip(runs[1:], sims[1:], strict=True):
+            fields_ = {k: v for k, v in asdict(sim).items() if first[k] != v}
+            if fields_:
+                shown = ", ".join(f"{k}={v!r} (not {first[k]!r})" for k, v in fields_.items())
+                differs.append(f"{r[0]} has {shown}")
         raise CheckpointError(
-            "the runs simulate different windows or scenarios and cannot share one table: "
-            + "; ".join(f"{r[0]}: {sim}" for r, sim in zip(runs, sims, strict=True))
+            f"the runs simulate different scenarios and cannot share one table: against {runs[0][0]}, "
+            + "; ".join(differs)
         )
     return EnvConfig(sim=sims[0])
 

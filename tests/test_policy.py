@@ -119,8 +119,10 @@ def test_a_policy_of_another_window_than_the_runs_is_refused(smoke_run, tmp_path
     state["config"]["env"]["sim"]["window_end"] = 3120
     path = tmp_path / "policy.pt"
     torch.save(state, path)
-    with pytest.raises(CheckpointError, match="different windows or scenarios"):
+    with pytest.raises(CheckpointError, match="different scenarios") as exc:
         evaluate([smoke_run], [20001], tmp_path / "eval", policies=[path])
+    # the field that differs is named, with both values, not two whole configs
+    assert "window_end=3120 (not 3240)" in str(exc.value) and len(str(exc.value)) < 300
 
 
 class _Payload:
