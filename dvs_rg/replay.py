@@ -373,7 +373,7 @@ def main(argv: list[str] | None = None) -> dict:
     )
     parser.add_argument("--delay", type=int, default=0, metavar="MS",
                         help="sumo-gui's delay per simulated second in ms (default 0)")  # fmt: skip
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     args = parser.parse_args(argv)
     if not 0 <= args.seed < 2**31:
         parser.error(f"--seed={args.seed} is not allowed: a demand seed in [0, 2**31)")
@@ -396,8 +396,10 @@ def main(argv: list[str] | None = None) -> dict:
         except ConfigError as exc:
             parser.error(f"--window-end={args.window_end}: {exc}")
     try:
+        # the bar only on a terminal: in a file its redraws would mix into the interval lines
+        progress = not args.no_progress and sys.stderr.isatty()
         return replay(method, args.seed, args.window_end, args.gui, args.snapshot, args.every, args.delay,
-                      not args.no_progress)  # fmt: skip
+                      progress)  # fmt: skip
     except (ReplayError, ConfigError, SumoNotFoundError) as exc:
         parser.error(str(exc))
     except Exception as exc:  # a SUMO or TraCI failure mid-episode: one line, not a traceback
