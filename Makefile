@@ -100,6 +100,7 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom paper $(HEADROOM_SCREEN) --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
+	$(PY) -m dvs_rg.headroom lanedrop_eidm_incident lanedrop_eidm_levels --out $(HEADROOM) --jobs 2 --baseline-only
 
 # DVS-RG and DVS-PPO on the congested preset (lanedrop_eidm), 3 training seeds of 300
 # episodes each (~20 min a run on 2 cores; finished runs are skipped), then them, the

@@ -596,6 +596,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.add_argument(f"--{f.name.replace('_', '-')}", type=int, default=f.default,
                             help=f"budget: {f.name} (default {f.default})")  # fmt: skip
     parser.add_argument("--summary-only", action="store_true", help="only gather OUT/*/rows.json")
+    parser.add_argument("--baseline-only", action="store_true",
+                        help="only No-VSL on the test seeds of each preset (OUT/PRESET/baseline.json)")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     try:
@@ -615,7 +617,11 @@ def main(argv: list[str] | None = None) -> None:
             study = Study(label, EnvConfig(sim=sim), values, args.out, budget, args.val_seeds, args.test_seeds,
                           tuple(args.objectives), tuple(args.kinds), args.jobs, not args.no_progress,
                           args.ray)  # fmt: skip
-            study.run()
+            if args.baseline_only:
+                study.baseline()
+                study.episodes.close()
+            else:
+                study.run()
     rows = write_summary(args.out)
     print(summary_markdown(rows))
     for row in rows:
