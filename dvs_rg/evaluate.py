@@ -404,7 +404,7 @@ def evaluate(
         raise ConfigError(f"--out={str(out)!r} is not allowed: it cannot be made ({exc.strerror})") from None
     journal = EpisodeJournal(out / JOURNAL)
     total = len(methods) * len(seeds)
-    kept = f"; {journal.resumed} finished episodes kept from a stopped run" if journal.resumed else ""
+    kept = f"; {journal.resumed} finished episodes kept from an earlier run" if journal.resumed else ""
     replaces = "; it replaces the results already there" if (out / "episodes.csv").exists() else ""
     print(f"[evaluate] {len(methods)} methods x {len(seeds)} seeds = {total} episodes into {out}{kept}{replaces}",
           file=sys.stderr, flush=True)  # fmt: skip
