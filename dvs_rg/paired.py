@@ -3,9 +3,9 @@
 Every method runs the same demand seeds as the baseline, so the per-seed difference
 removes most of the spread between demands (which is several times larger than the
 effects of control). For each method and metric: the mean difference, its 95 %
-confidence interval (Student's t over the demand seeds, the runs of a method averaged per
-seed first, so that the baseline episode each run shares counts once) and the number of
-seeds on which the method did better.
+confidence interval (Student's t over the demand seeds, the runs of a method, and of the
+baseline, averaged per seed first, so that each seed counts once) and the number of seeds
+on which the method did better.
 """
 
 from __future__ import annotations
@@ -42,9 +42,14 @@ def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str
     """One entry per method other than ``baseline``: for each metric, ``{m}_diff`` (mean of
     method − baseline), ``{m}_lo``/``{m}_hi`` (95 % CI), ``{m}_diff_%`` (against the
     baseline's mean) and ``{m}_better`` (seeds where the method did better)."""
-    base = {r["seed"]: r for r in rows if r["method"] == baseline}
-    if not base:
+    # a baseline of several runs (DVS-PPO's training seeds) is averaged per seed like any method
+    grouped: dict[int, list[dict]] = defaultdict(list)
+    for r in rows:
+        if r["method"] == baseline:
+            grouped[r["seed"]].append(r)
+    if not grouped:
         return []
+    base = {seed: {m: float(np.mean([r[m] for r in group])) for m in metrics} for seed, group in grouped.items()}
     per_seed: dict[str, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
         if r["method"] != baseline and r["seed"] in base:

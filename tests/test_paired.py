@@ -33,6 +33,15 @@ def test_differences_pair_by_seed_average_the_runs_and_count_the_better_seeds():
     assert "| rg | 3 | +2.00 [" in text and "3/3" in text
 
 
+def test_a_baseline_of_several_runs_is_averaged_per_seed_too():
+    """DVS-RG − DVS-PPO with three PPO runs: each seed's baseline is the mean of its runs, not
+    the last run read (which once made the graph's value +0.8 instead of -4.1 veh·h)."""
+    rows = [_row("ppo", s, r, 0.0) for s in (1, 2) for r in (10.0, 20.0, 60.0)]  # per seed: mean 30
+    rows += [_row("rg", s, 35.0, 0.0) for s in (1, 2)]
+    (entry,) = paired_differences(rows, ("return",), baseline="ppo")
+    assert entry["return_diff"] == pytest.approx(5.0)  # 35 - 30, not 35 - 60
+
+
 def test_without_the_baseline_there_is_nothing_to_pair():
     assert paired_differences([_row("rg", 1, 50.0, 3.0)], ("return",)) == []
 
