@@ -94,11 +94,11 @@ class TaskRunner:
         yield from self._pool.map(fn, tasks)
 
     def terminate(self) -> None:
-        """Stop at once (Ctrl-C): the pool's processes are killed, their tasks dropped."""
+        """Stop soon (Ctrl-C, a failed task): the tasks not started are cancelled and the
+        running ones finish (pool processes ignore Ctrl-C), so no process is killed under
+        the pool's feeder threads, whose errors on cancelled work were tracebacks."""
         if self._pool is not None:
-            for process in list(getattr(self._pool, "_processes", {}).values()):
-                process.terminate()
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
     def close(self) -> None:
