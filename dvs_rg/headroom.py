@@ -110,22 +110,23 @@ def _episode(task: tuple) -> dict:
 
 class Episodes:
     """Episode results by (controller, scenario, seed), computed in ``jobs`` processes and
-    appended to ``path`` one JSON line each (a torn last line is ignored on reading)."""
+    appended to ``path`` one JSON line each (an :class:`~dvs_rg.journal.EpisodeJournal`
+    without lane speeds; a torn last line is ignored on reading)."""
 
     def __init__(self, path: Path, jobs: int, ray: str | None = None) -> None:
+        from dvs_rg.journal import EpisodeJournal
+
         self.path = path
         self.jobs = jobs
         self.ray = ray
-        self.done: dict[str, dict] = {}
+        self.journal = EpisodeJournal(path)
         self.computed = 0
-        if path.exists():
-            for line in path.read_text().splitlines():
-                try:
-                    record = json.loads(line)
-                except json.JSONDecodeError:
-                    continue
-                self.done[record["key"]] = record["row"]
         self._runner = TaskRunner(jobs, ray)  # its process pool is kept across calls
+
+    @property
+    def done(self) -> dict:
+        """The cached episodes by key."""
+        return self.journal.done
 
     @staticmethod
     def key(factory, env_cfg: EnvConfig, seed: int) -> str:
@@ -136,16 +137,11 @@ class Episodes:
         keys = [self.key(factory, env_cfg, s) for s in seeds]
         todo = [(k, s) for k, s in zip(keys, seeds, strict=True) if k not in self.done]
         if todo:
-            tasks = [(factory, env_cfg, s) for _, s in todo]
-            rows = self._runner.map(_episode, tasks)
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            with self.path.open("a") as f:
-                for (k, _), row in zip(todo, rows, strict=True):
-                    self.done[k] = row
-                    f.write(json.dumps({"key": k, "row": row}) + "\n")
-                f.flush()
+            rows = self._runner.map(_episode, [(factory, env_cfg, s) for _, s in todo])
+            for (k, _), row in zip(todo, rows, strict=True):
+                self.journal.add(k, row)
             self.computed += len(todo)
-        return [self.done[k] for k in keys]
+        return [self.done[k][0] for k in keys]
 
     def close(self) -> None:
         self._runner.close()

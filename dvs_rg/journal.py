@@ -44,27 +44,34 @@ def episode_key(name: str, policy, env_cfg, seed: int, faults) -> str:
 
 
 class EpisodeJournal:
-    """``(row, speeds)`` of finished episodes by key, appended to ``path`` as they finish."""
+    """``(row, speeds)`` of finished episodes by key, appended to ``path`` as they finish
+    (``speeds`` None where they were not kept: the headroom study's cache)."""
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
-        self.done: dict[str, tuple[dict, np.ndarray]] = {}
+        self.done: dict[str, tuple[dict, np.ndarray | None]] = {}
         if self.path.exists():
             for line in self.path.read_text().splitlines():
                 try:
                     record = json.loads(line)
                 except json.JSONDecodeError:  # a line torn by a crash
                     continue
-                self.done[record["key"]] = (record["row"], np.asarray(record["speeds"], dtype=np.float32))
+                speeds = record.get("speeds")
+                self.done[record["key"]] = (
+                    record["row"], None if speeds is None else np.asarray(speeds, dtype=np.float32)
+                )
         self.resumed = len(self.done)
         #: Called after each :meth:`add` (a progress line).
         self.on_add: Callable[[], None] | None = None
 
-    def add(self, key: str, row: dict, speeds: np.ndarray) -> None:
+    def add(self, key: str, row: dict, speeds: np.ndarray | None = None) -> None:
         self.done[key] = (row, speeds)
+        record = {"key": key, "row": row}
+        if speeds is not None:
+            record["speeds"] = np.asarray(speeds).tolist()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with self.path.open("a") as f:
-            f.write(json.dumps({"key": key, "row": row, "speeds": np.asarray(speeds).tolist()}) + "\n")
+            f.write(json.dumps(record) + "\n")
             f.flush()
         if self.on_add is not None:
             self.on_add()

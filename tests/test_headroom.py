@@ -120,3 +120,26 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
           progress=False).run()  # fmt: skip
     assert len(json.loads((tmp_path / "short" / "rows.json").read_text())) == len(rows)
     assert (tmp_path / "headroom.png").stat().st_size > 0
+
+
+def test_the_committed_episode_caches_are_still_hit(tmp_path):
+    """A SimConfig field added later (the varying-traffic ones) must not change the repr that
+    keys the committed caches: reading No-VSL's test episodes back runs no episode."""
+    import shutil
+    from pathlib import Path
+
+    from dvs_rg.headroom import TEST_SEEDS, Episodes
+
+    committed = Path(__file__).resolve().parents[1] / "benchmarks/results/headroom"
+    for preset in ("lanedrop_eidm", "lanedrop_eidm_incident"):
+        cache = tmp_path / preset / "episodes.jsonl"
+        cache.parent.mkdir()
+        shutil.copyfile(committed / preset / "episodes.jsonl", cache)
+        episodes = Episodes(cache, jobs=1)
+        try:
+            rows = episodes.run(None, EnvConfig(sim=scenario_preset(preset)[1]), list(TEST_SEEDS))
+        finally:
+            episodes.close()
+        assert episodes.computed == 0 and len(rows) == len(TEST_SEEDS)
+        baseline = json.loads((committed / preset / "baseline.json").read_text())
+        assert sum(r["tts_system"] for r in rows) / len(rows) == pytest.approx(baseline["tts_system"])

@@ -84,7 +84,7 @@ class MergeGymEnv(gym.Env):
             demand_seed = self.schedule.next_seed()
         self._clipped = 0
         readings = self.session.reset(demand_seed)
-        self._tts_system = self.session.metrics.as_dict()["tts_system"]
+        self._tts_system = self.session.metrics.tts_system_s / 3600.0
         return self._features(readings), {"demand_seed": demand_seed, "time": self.session.time}
 
     def step(self, action):
@@ -93,14 +93,14 @@ class MergeGymEnv(gym.Env):
         self._clipped += clipped
         result = self.session.advance(limits)
         info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time}
-        metrics = self.session.metrics.as_dict()
         reward = float(result.reward)
         if self.reward_form == "system":  # SystemTimeReward's: the step's growth of tts_system
-            reward = -self._system_scale * (metrics["tts_system"] - self._tts_system)
+            tts_system = self.session.metrics.tts_system_s / 3600.0
+            reward = -self._system_scale * (tts_system - self._tts_system)
             info["paper_reward"] = float(result.reward)
-        self._tts_system = metrics["tts_system"]
+            self._tts_system = tts_system
         if result.done:
-            info.update(metrics)
+            info.update(self.session.metrics.as_dict())
             info["clipped_actions"] = float(self._clipped)
         # the window's end is a time limit: truncated, not terminated
         return self._features(result.readings), reward, False, result.done, info

@@ -29,8 +29,6 @@ from torchrl.modules import ProbabilisticActor
 
 from dvs_rg.errors import check
 
-EXPLORATIONS = ("step", "episode", "ar1")
-
 
 class CorrelatedExploration(TensorDictModuleBase):
     """Collect with ``actor``'s distribution and time-correlated pre-tanh noise.
@@ -97,7 +95,3 @@ class CorrelatedExploration(TensorDictModuleBase):
             tensordict.set("action", action)
             tensordict.set("action_log_prob", dist.log_prob(action))
         return tensordict
-
-    def reset_noise(self) -> None:
-        """Forget the held noise (the next call draws afresh)."""
-        self._noise = self._time = None

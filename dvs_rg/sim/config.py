@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
 from dvs_rg.errors import ConfigError, check
 
 REWARD_FORMS = ("gated", "dense")
+#: Fields for traffic that differs by seed (added after caches keyed by the repr existed).
+_VARYING = ("demand_scale_range", "incident_probability", "incident_edge", "incident_duration", "incident_speed")
 #: List-valued fields, checked on their own.
 _LISTS = ("controlled_areas", "demand_scale_range", "incident_duration")
 
@@ -177,6 +179,19 @@ class SimConfig:
             edges = {e for route in (r for o in self.spec().origins for r in o.routes) for e in route.edges}
             check(self.incident_edge in edges, "incident_edge", self.incident_edge,
                   f"null or an edge that traffic uses: {sorted(edges)}")  # fmt: skip
+
+    def __repr__(self) -> str:
+        """The dataclass repr, without the seed-varying traffic fields while they are at their
+        defaults: a config's repr keys the headroom study's episode cache, and the caches
+        written before those fields existed stay valid."""
+        shown = []
+        for f in fields(self):
+            value = getattr(self, f.name)
+            default = f.default_factory() if f.default_factory is not MISSING else f.default
+            if f.name in _VARYING and value == default:
+                continue
+            shown.append(f"{f.name}={value!r}")
+        return f"{type(self).__name__}({', '.join(shown)})"
 
     def spec(self, seed: int | None = None):
         """The scenario of this config: the named one with its demand and driver variant;
