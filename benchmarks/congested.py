@@ -26,12 +26,13 @@ from pathlib import Path
 
 from benchmarks.common import load_record, run_command
 from dvs_rg.files import atomic_write_text
+from dvs_rg.seeds import STUDY_TEST
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "lanedrop_eidm"
 EXPERIMENTS = ("rg_congested", "ppo_congested", "td3_congested")
 SEEDS = (0, 1, 2)
-TEST_SEEDS = tuple(range(20001, 20025))
+TEST_SEEDS = STUDY_TEST
 #: The best constant plan known on this preset until the whole-box headroom search lands
 #: (issue 21): lane 0 at v_max, lanes 1-3 at v_min, read off the DVS-TD3 policy that posts
 #: the same limits on all 80 intervals (-13 % tts_system on 12 fresh seeds, issue 20).

@@ -39,11 +39,12 @@ from dvs_rg.config import EnvConfig, RewardConfig
 from dvs_rg.evaluate import mtfc_policy
 from dvs_rg.files import atomic_write_text
 from dvs_rg.headroom import Episodes, scenario_preset
+from dvs_rg.seeds import first_validation
 from dvs_rg.sim.config import SimConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
-VALIDATION = tuple(range(10001, 10013))
+VALIDATION = first_validation(12)
 #: The system-time return of an episode: −tts_system (veh·h) · 3600 / (Δt · system_ref),
 #: as env.reward.form=system scores it (dvs_rg.envs.transforms.SystemTimeReward).
 SYSTEM_UNITS = 3600.0 / (SimConfig().control_interval * RewardConfig().system_ref)

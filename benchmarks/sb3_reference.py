@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg.files import atomic_write_text
+from dvs_rg.seeds import STUDY_TEST
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
-TEST_SEEDS = tuple(range(20001, 20025))
+TEST_SEEDS = STUDY_TEST
 ALGOS = ("ppo", "td3")
 #: Training episodes per run: those of the project's learner of the same kind.
 BUDGET = {"ppo": 300, "td3": 100}

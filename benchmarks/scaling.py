@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from benchmarks.common import parse_args, write_result
+from dvs_rg.seeds import first_test
 
 ROOT = Path(__file__).resolve().parents[1]
 CORES = (8, 32, 128)
@@ -86,7 +87,7 @@ def amdahl(speedup: float) -> dict:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--jobs", type=int, default=4, help="jobs in each sweep")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[20001, 20002, 20003, 20004])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(first_test(4)))
     parser.add_argument("--iterations", type=int, default=4, help="per run, the first left out")
     args = parse_args(parser, "scaling", argv)
     try:

@@ -16,6 +16,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.errors import ConfigError, check, check_out_dir
+from dvs_rg.seeds import TRAIN_VALIDATION
 from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
@@ -73,7 +74,7 @@ class EnvConfig:
     #: Distinct training demands per worker (each warmed up once).
     demand_pool: int = 16
     #: Held-out demand seeds for evaluation; training never draws small seeds like these.
-    eval_demand_seeds: list[int] = field(default_factory=lambda: list(range(10001, 10009)))
+    eval_demand_seeds: list[int] = field(default_factory=lambda: list(TRAIN_VALIDATION))
     #: Every worker of an iteration runs the same demand seed, so that the differences
     #: between their episodes are the policy's (common random numbers).
     paired_demand: bool = False

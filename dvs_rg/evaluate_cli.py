@@ -7,9 +7,10 @@ import argparse
 from pathlib import Path
 
 from dvs_rg.errors import ConfigError, check_out_dir
+from dvs_rg.seeds import EVALUATE_TEST
 
 #: The default test demand seeds (disjoint from training's and from validation's 10001-).
-TEST_SEEDS = tuple(range(20001, 20009))
+TEST_SEEDS = EVALUATE_TEST
 #: Which policy of a run is evaluated: best.pt (picked on the validation seeds) or the last.
 CHECKPOINTS = ("best", "last")
 

@@ -47,6 +47,7 @@ from dvs_rg.distributed import TaskRunner
 from dvs_rg.errors import ConfigError, check
 from dvs_rg.files import atomic_write_text
 from dvs_rg.paired import ci_half_width
+from dvs_rg.seeds import HEADROOM_VALIDATION, STUDY_TEST
 from dvs_rg.sim.config import SimConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "conf" / "scenario"
@@ -56,8 +57,8 @@ OBJECTIVES = ("efficiency", "safety")
 SAFETY_TTS_WEIGHT = 4.0
 #: The defaults (6 validation seeds and the :class:`Budget`) keep a study of both objectives
 #: under an hour a scenario on 2 cores: about 800 episodes of 3-5 s in 2 processes.
-VAL_SEEDS = tuple(range(10001, 10007))
-TEST_SEEDS = tuple(range(20001, 20025))
+VAL_SEEDS = HEADROOM_VALIDATION
+TEST_SEEDS = STUDY_TEST
 
 
 # -- plans and controllers as picklable policy factories --------------------------------------

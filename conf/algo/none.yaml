@@ -2,4 +2,3 @@
 # then the validation episodes; no gradient steps.
 name: no_vsl
 iterations: 1
-episodes_per_iteration: 1

@@ -1,18 +1,5 @@
-# The freeway merge (docs/SCENARIO.md); every key of sim is a SimConfig field.
-sim:
-  scenario: merge
-  window_begin: 3000
-  window_end: 5400
-  warmup_begin: 2700
-  control_interval: 30
-  v_min: 12.88
-  v_max: 30.76
-  v_c_min: 5.0
-  ttc_threshold: 3.0
-  reward_form: gated
-  time_to_teleport: -1
-num_workers: 2
-demand_pool: 16
-# validation seeds: every eval_every iterations, and the pick of best.pt
-eval_demand_seeds: [10001, 10002, 10003, 10004, 10005, 10006, 10007, 10008]
-shared_limit: false
+# The environment: EnvConfig's defaults (dvs_rg/config.py, the one home of each default):
+# the freeway merge of docs/SCENARIO.md (its sim window 3000-5400 s after a warm-up from
+# 2700 s, 30-s control intervals, limits in [12.88, 30.76] m/s), 2 SUMO workers, 16
+# training demands per worker, and validation seeds 10001-10008 (dvs_rg/seeds.py) for
+# eval_every and the pick of best.pt. The scenario group (conf/scenario/) sets env.sim.

@@ -1,7 +1,4 @@
-# TensorBoard events, evaluation and checkpoints under the run's output folder.
-eval_every: 10
-eval_jobs: 2   # processes for the validation episodes
-checkpoint_every: 5
-progress: true
-backend: tensorboard   # or wandb, mlflow, csv (torchrl's logger classes; wandb/mlflow if installed)
-csv: true              # every scalar also in RUN/csv/scalars/
+# TensorBoard events, evaluation and checkpoints under the run's output folder:
+# LoggerConfig's defaults (dvs_rg/config.py): validation every 10 iterations on 2
+# processes, a checkpoint every 5, every scalar also in RUN/csv/scalars/. Other backends:
+# logger.backend=wandb|mlflow|csv (torchrl's logger classes; wandb/mlflow if installed).

@@ -3,5 +3,4 @@ state: density
 hidden: [256, 256]
 critic_hidden: [256, 256]
 activation: relu
-squash: tanh
 init_limit: 28.0

@@ -1,13 +1,5 @@
-# DVS-RG: H' = sigmoid(E V W^T) on the 22 lane nodes, then an MLP.
-state: graph
-embed_dim: 8
-hidden: [64, 64]
-share_encoder: false
-self_loops: true
-normalize_adjacency: false
-# initial policy: mean limit (m/s, null = middle of the range, 21.8 m/s) and pre-tanh std;
-# std 1.0 explores about 14-29 m/s (±1 std). Measured: a fixed 28 m/s on every lane, the
-# old start, is the worst fixed plan tried (AWT +41 % on the validation seeds), and PPO
-# started there stayed within 1 m/s of it for 100 episodes.
-init_limit: null
-init_std: 1.0
+# DVS-RG: H' = sigmoid(E V W^T) on the 22 lane nodes, then an MLP: ModelConfig's defaults
+# (dvs_rg/config.py): embed_dim 8, hidden [64, 64], separate encoders for actor and critic,
+# self-loops, no adjacency normalisation, a mid-range start (init_limit null: 21.8 m/s) with
+# pre-tanh std 1.0 (about 14-29 m/s at ±1 std; a fixed 28 m/s everywhere, the old start, was
+# the worst fixed plan tried, and PPO started there stayed within 1 m/s of it).

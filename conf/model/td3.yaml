@@ -3,5 +3,4 @@ state: flat
 hidden: [256, 256]
 critic_hidden: [256, 256]
 activation: relu
-squash: tanh
 init_limit: 28.0   # the actor starts at 28 m/s on every lane (the reproduced runs; PPO starts mid-range)

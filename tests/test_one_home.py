@@ -1,0 +1,78 @@
+"""One home for every default and every seed split (issue 22): the group YAMLs name only
+what differs from their dataclass, and no module spells a seed range of its own."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dvs_rg import config, seeds
+from dvs_rg.envs.episodes import DemandSchedule
+from dvs_rg.sim.config import SimConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+#: Each config group and the dataclass that holds its defaults.
+SCHEMAS = {"algo": config.AlgoConfig, "model": config.ModelConfig, "env": config.EnvConfig,
+           "logger": config.LoggerConfig, "scenario": SimConfig}  # fmt: skip
+#: Keys a group file may restate: the option's identity.
+IDENTITY = {"algo": {"name"}, "scenario": {"scenario"}}
+
+
+def restated(cls, data: dict, prefix: str = ""):
+    """The keys of ``data`` whose value equals ``cls``'s default (nested dataclasses too)."""
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    for key, value in data.items():
+        assert key in known, f"{prefix}{key} is not a field of {cls.__name__}"
+        f = known[key]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        if dataclasses.is_dataclass(default) and isinstance(value, dict):
+            yield from restated(type(default), value, f"{prefix}{key}.")
+        elif value == default:
+            yield f"{prefix}{key}"
+
+
+@pytest.mark.parametrize("path", sorted(p for g in SCHEMAS for p in (CONF / g).glob("*.yaml")), ids=str)
+def test_a_group_file_names_only_what_differs_from_its_dataclass(path):
+    group = path.parent.name
+    data = yaml.safe_load(path.read_text()) or {}
+    twice = [k for k in restated(SCHEMAS[group], data) if k not in IDENTITY.get(group, set())]
+    assert not twice, f"{path.relative_to(ROOT)} restates the defaults of {SCHEMAS[group].__name__}: {twice}"
+
+
+def test_the_check_catches_a_restated_default():
+    assert list(restated(config.AlgoConfig, {"gamma": 0.99, "lr": 1.0})) == ["gamma"]
+    assert list(restated(config.EnvConfig, {"sim": {"v_min": 12.88}, "num_workers": 4})) == ["sim.v_min"]
+
+
+#: A seed range or list spelled in code: range(10001, ...), [20001, 20002, ...].
+SPELLED = re.compile(r"range\(\s*[12]000\d|\[\s*[12]000\d\s*,")
+
+
+def test_no_module_spells_a_seed_split_of_its_own():
+    files = [*(ROOT / "dvs_rg").rglob("*.py"), *(ROOT / "benchmarks").glob("*.py")]
+    offenders = [str(p.relative_to(ROOT)) for p in files
+                 if p.name != "seeds.py" and SPELLED.search(p.read_text())]  # fmt: skip
+    assert not offenders, f"seed splits spelled outside dvs_rg/seeds.py: {offenders}"
+
+
+def test_every_configured_validation_set_is_a_prefix_of_the_split():
+    for path in CONF.rglob("*.yaml"):
+        for found in re.findall(r"eval_demand_seeds:\s*\[([^\]]*)\]", path.read_text()):
+            listed = tuple(int(s) for s in found.split(","))
+            assert listed == seeds.first_validation(len(listed)), path
+    assert tuple(config.EnvConfig().eval_demand_seeds) == seeds.TRAIN_VALIDATION
+
+
+def test_the_splits_are_disjoint_and_training_never_draws_a_held_out_seed():
+    held_out = set(seeds.first_validation(seeds.SPLIT_SIZE)) | set(seeds.first_test(seeds.SPLIT_SIZE))
+    assert len(held_out) == 2 * seeds.SPLIT_SIZE
+    for base in range(64):  # run seeds 0-63, every demand of their pools
+        schedule = DemandSchedule(pool=16, base=base)
+        assert not {schedule.next_seed() for _ in range(16)} & held_out
+    with pytest.raises(Exception, match="test seeds"):
+        seeds.first_test(0)
