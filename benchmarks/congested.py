@@ -26,6 +26,7 @@ from pathlib import Path
 
 from benchmarks.common import load_record, run_command
 from dvs_rg.files import atomic_write_text
+from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.seeds import STUDY_TEST
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -103,7 +104,6 @@ def _cell(e: dict | None, m: str) -> str:
 
 def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
     """``method − baseline`` paired per test seed (None when either is absent)."""
-    from dvs_rg.evaluate import COLUMNS
     from dvs_rg.paired import paired_differences
 
     pair = [r for r in rows if r["method"] in (method, baseline)]
@@ -164,7 +164,7 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
     (DVS-RG − DVS-PPO per test seed and over training seeds), DVS-RG against lane MTFC and
     the constant plan, and whether each target of issue 20 holds."""
-    from dvs_rg.evaluate import COLUMNS, _csv
+    from dvs_rg.evaluate import _csv
     from dvs_rg.paired import paired_differences, paired_markdown, read_episodes
 
     rows = read_episodes(folder / "episodes.csv")

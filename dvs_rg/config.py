@@ -16,14 +16,13 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.errors import ConfigError, check, check_out_dir
+from dvs_rg.metric_registry import SELECT
 from dvs_rg.seeds import TRAIN_VALIDATION
 from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
 ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule", "mtfc")
 REWARDS = ("paper", "hybrid", "system")
-#: Validation scores that can pick best.pt, and the sign that makes higher better.
-SELECT = {"return": 1.0, "tts_system": -1.0}
 #: How a run's workers collect (``env.collector``; :mod:`dvs_rg.collectors`).
 COLLECTORS = ("parallel", "processes", "ray")
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.

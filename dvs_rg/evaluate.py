@@ -52,6 +52,7 @@ from dvs_rg.evaluate_cli import CHECKPOINTS, TEST_SEEDS, parse
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.journal import JOURNAL, EpisodeJournal, episode_key
+from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import paired_differences, paired_markdown
 from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.sim.config import SimConfig
@@ -59,7 +60,6 @@ from dvs_rg.sim.session import controlled_lanes, scenario_layout
 
 #: Table columns. ``tts_system`` and ``trips`` count every vehicle, queued for insertion
 #: too, so holding traffic outside the network cannot improve them (TST and AWT can).
-COLUMNS = ("tts_system", "trips", "tst", "tst_paper", "awt", "bt", "npc", "delay", "backlog", "return")
 
 
 def _env(env_cfg: EnvConfig, seeds: list[int], faults: FaultConfig | None = None) -> EnvBase:

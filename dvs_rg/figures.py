@@ -8,10 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg.files import atomic_path
-
-BOX_METRICS = (("tts_system", "TTS system (veh·h)"), ("tst", "TST (veh·s)"),
-               ("awt", "AWT (s)"), ("bt", "BT (veh/h)"), ("npc", "NPC (veh·s)"),
-               ("delay", "delay (s)"))  # fmt: skip
+from dvs_rg.metric_registry import BOX_METRICS
 
 
 def _pyplot():

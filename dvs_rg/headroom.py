@@ -46,6 +46,7 @@ from dvs_rg.config import EnvConfig
 from dvs_rg.distributed import TaskRunner
 from dvs_rg.errors import ConfigError, check
 from dvs_rg.files import atomic_write_text
+from dvs_rg.metric_registry import COLUMNS, METRICS
 from dvs_rg.paired import ci_half_width
 from dvs_rg.seeds import HEADROOM_VALIDATION, STUDY_TEST
 from dvs_rg.sim.config import SimConfig
@@ -431,7 +432,6 @@ class Study:
 
     def baseline(self) -> dict:
         """No-VSL on the test seeds (mean and std of every metric): ``baseline.json``."""
-        from dvs_rg.evaluate import COLUMNS
 
         rows = self._run(None, self.test_seeds)
         record = {"scenario": self.name, "params": self.params, "seeds": len(rows)}
@@ -550,8 +550,7 @@ def summary_markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-BASELINE_COLUMNS = (("tts_system", "tts_system (veh·h)"), ("trips", "trips"), ("tst_paper", "TST paper"),
-                    ("tst", "TST (veh·s)"), ("awt", "AWT (s)"), ("npc", "NPC"), ("backlog", "backlog"))  # fmt: skip
+BASELINE_COLUMNS = tuple((k, METRICS[k].titled) for k in ("tts_system", "trips", "tst_paper", "tst", "awt", "npc", "backlog"))
 
 
 def baseline_markdown(baselines: list[dict]) -> str:

@@ -18,8 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: Metrics where a larger value is better; for every other one, smaller is better.
-HIGHER_IS_BETTER = ("return", "bt", "trips")
+from dvs_rg.metric_registry import COLUMNS, HIGHER_IS_BETTER
 
 
 def t95(df: int) -> float:
@@ -103,7 +102,7 @@ def read_episodes(path: Path) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> None:
     """``python -m dvs_rg.paired EVAL_DIR``: (re)write ``paired.md``/``.csv`` from its ``episodes.csv``."""
-    from dvs_rg.evaluate import COLUMNS, _csv
+    from dvs_rg.evaluate import _csv
     from dvs_rg.files import atomic_write_text
 
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.paired", description=main.__doc__)

@@ -44,7 +44,8 @@ from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError, SumoNotFoundError, check_out_dir
-from dvs_rg.evaluate import COLUMNS, _env, load_policy_method, load_run, mtfc_policy, rule_policy
+from dvs_rg.evaluate import _env, load_policy_method, load_run, mtfc_policy, rule_policy
+from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
 
 #: The controllers that do not learn, by name (their policy factories; None: no control).

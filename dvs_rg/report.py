@@ -18,8 +18,8 @@ import numpy as np
 
 from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.files import atomic_path, atomic_write_text
+from dvs_rg.metric_registry import REPORT
 
-EVAL_KEYS = ("return", "tts_system", "trips", "awt", "tst", "bt", "npc", "delay")
 #: How the third panel and the summary name a metric.
 LABELS = {"tts_system": "held-out tts_system (veh·h)", "awt": "held-out AWT (s)", "trips": "held-out trips",
           "tst": "held-out TST (veh·s)", "bt": "held-out BT (veh/h)", "npc": "held-out NPC",
@@ -98,7 +98,7 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
                     float(np.mean([f.get(k, np.nan) for f in finals])),
                     float(np.std([f.get(k, np.nan) for f in finals])),
                 ]  # fmt: skip
-                for k in EVAL_KEYS
+                for k in REPORT
             },
         }
         baseline += [
@@ -106,7 +106,7 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
         ]
     if baseline:
         summary["no_control"] = {
-            k: [float(np.mean([b.get(k, np.nan) for b in baseline])), 0.0] for k in EVAL_KEYS
+            k: [float(np.mean([b.get(k, np.nan) for b in baseline])), 0.0] for k in REPORT
         }
     return summary
 
@@ -130,7 +130,7 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path, metric: s
             ax.fill_between(x, mean - std, mean + std, alpha=0.2)
         if "no_control" in summary:
             ax.axhline(
-                summary["no_control"][key if key in EVAL_KEYS else "return"][0],
+                summary["no_control"][key if key in REPORT else "return"][0],
                 color="k",
                 ls="--",
                 label="no control (held-out)",
@@ -148,11 +148,11 @@ def plot_curves(runs: dict[str, list[dict]], summary: dict, out: Path, metric: s
 
 
 def summary_markdown(summary: dict) -> str:
-    head = "| method | seeds | " + " | ".join(EVAL_KEYS) + " |"
-    lines = [head, "|" + "---|" * (len(EVAL_KEYS) + 2)]
+    head = "| method | seeds | " + " | ".join(REPORT) + " |"
+    lines = [head, "|" + "---|" * (len(REPORT) + 2)]
     for name, row in summary.items():
         seeds = ",".join(map(str, row.get("seeds", []))) or "-"
-        cells = [f"{row[k][0]:.2f} ± {row[k][1]:.2f}" for k in EVAL_KEYS]
+        cells = [f"{row[k][0]:.2f} ± {row[k][1]:.2f}" for k in REPORT]
         lines.append(f"| {name} | {seeds} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

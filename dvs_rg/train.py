@@ -37,15 +37,16 @@ from tqdm import tqdm
 from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.collectors import WorkerCollectors, worker_env
-from dvs_rg.config import SELECT, TrainConfig, register_configs, to_dataclass
+from dvs_rg.config import TrainConfig, register_configs, to_dataclass
 from dvs_rg.distributed import TaskRunner, ray_module
 from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
 from dvs_rg.errors import ConfigError, check_out_dir
-from dvs_rg.evaluate import COLUMNS, run_all
+from dvs_rg.evaluate import run_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
+from dvs_rg.metric_registry import COLUMNS, EPISODE, SELECT
 from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.session import scenario_layout
@@ -56,7 +57,6 @@ register_configs()
 #: ``[dvs_rg] ...`` lines: on the console and in the run's train.log (conf/config.yaml).
 log = logging.getLogger("dvs_rg")
 
-METRICS = ("tts_system", "trips", "tst", "tst_paper", "awt", "bt", "npc", "delay", "backlog")
 
 #: A fault drill: with this variable set to a file's path, the first run that checkpoints
 #: iteration 1 while the file is absent creates it and exits at once, as a run on a lost
@@ -111,7 +111,7 @@ def validation_runner(cfg: TrainConfig) -> TaskRunner:
 
 def validation_score(scores: dict, select: str) -> float:
     """A validation result as one number, higher better: ``scores[select]`` signed by
-    :data:`~dvs_rg.config.SELECT` (``logger.select``)."""
+    :data:`~dvs_rg.metric_registry.SELECT` (``logger.select``)."""
     return SELECT[select] * scores[select]
 
 
@@ -387,7 +387,7 @@ class Run:
         # the paper's reward ½(v̄_MA + N̄PC), whatever reward the learner trains on
         paper = 0.5 * (batch["next", "v_ma"] + batch["next", "npc_share"])
         train["paper_return"] = float(paper.sum() / episodes)
-        train.update({k: float(final[k].mean()) for k in METRICS})
+        train.update({k: float(final[k].mean()) for k in EPISODE})
         train["v_ma"] = float(batch["next", "v_ma"].mean())
         train["npc_share"] = float(batch["next", "npc_share"].mean())
         # the posted limits (m/s): a policy stuck at its initial limits shows here first

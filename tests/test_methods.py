@@ -48,7 +48,8 @@ def test_every_method_trains_through_the_same_loop(sweep):
 
 
 def test_evaluation_on_two_seeds_gives_every_method_and_column_and_the_figures(sweep, tmp_path):
-    from dvs_rg.evaluate import COLUMNS, main
+    from dvs_rg.evaluate import main
+    from dvs_rg.metric_registry import COLUMNS
     from dvs_rg.report import main as report
 
     out = tmp_path / "eval"

@@ -147,7 +147,8 @@ class _Recording:
 
 def test_mtfc_runs_a_short_sumo_episode_with_finite_metrics_and_limits_in_range(short_config):
     from dvs_rg.config import EnvConfig
-    from dvs_rg.evaluate import COLUMNS, mtfc_policy, run_episodes
+    from dvs_rg.evaluate import mtfc_policy, run_episodes
+    from dvs_rg.metric_registry import COLUMNS
 
     # a low target: the loop restricts from the first interval on
     recording = _Recording(mtfc_policy(MtfcConfig(occupancy_target=0.02)))

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from dvs_rg import config, seeds
+from dvs_rg import config, metric_registry, seeds
 from dvs_rg.envs.episodes import DemandSchedule
 from dvs_rg.sim.config import SimConfig
 
@@ -76,3 +76,35 @@ def test_the_splits_are_disjoint_and_training_never_draws_a_held_out_seed():
         assert not {schedule.next_seed() for _ in range(16)} & held_out
     with pytest.raises(Exception, match="test seeds"):
         seeds.first_test(0)
+
+
+def test_every_episode_metric_is_registered_once_and_documented():
+    from dvs_rg.sim.metrics import METRIC_NAMES
+
+    # what an episode reports is what every table shows (teleports and clipped actions are
+    # diagnostics, 0 in every committed run)
+    assert set(metric_registry.EPISODE) == set(METRIC_NAMES) - {"teleports", "clipped_actions"}
+    doc = (ROOT / "docs" / "METRICS.md").read_text()
+    for m in metric_registry.METRICS.values():
+        if m.name != "return":
+            assert f"| `{m.name}` | {m.unit} |" in doc, f"docs/METRICS.md's table lacks {m.name} in {m.unit}"
+    assert metric_registry.SELECT == {"return": 1.0, "tts_system": -1.0}
+    assert set(metric_registry.HIGHER_IS_BETTER) == {"return", "bt", "trips"}
+    assert dict(metric_registry.BOX_METRICS)["tst"] == "TST (veh·s)"
+
+
+def test_no_module_keeps_a_metric_list_of_its_own():
+    # a view may pick a few metrics by name (replay's running ones, the robustness table's);
+    # a list of (nearly) all of them, which a new metric would have to join, lives in the
+    # registry alone
+    names = set(metric_registry.COLUMNS)
+    tuples = re.compile(r"\(([^()]*)\)")
+    offenders = []
+    for path in [*(ROOT / "dvs_rg").rglob("*.py"), *(ROOT / "benchmarks").glob("*.py")]:
+        if path.name == "metric_registry.py":
+            continue
+        for body in tuples.findall(path.read_text()):
+            items = {s.strip().strip("\"'") for s in body.split(",")}
+            if len(items & names) >= 8:
+                offenders.append(str(path.relative_to(ROOT)))
+    assert not offenders, f"metric lists outside dvs_rg/metric_registry.py: {offenders}"

@@ -56,7 +56,7 @@ def test_t_quantiles():
 
 
 def test_the_command_rewrites_paired_tables_from_an_evaluation_folder(tmp_path, capsys):
-    from dvs_rg.evaluate import COLUMNS
+    from dvs_rg.metric_registry import COLUMNS
     from dvs_rg.paired import main
 
     lines = ["method,run,seed," + ",".join(COLUMNS)]

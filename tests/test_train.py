@@ -155,7 +155,8 @@ def test_resume_from_a_missing_checkpoint_fails_clearly(tmp_path):
 
 
 def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
-    from dvs_rg.evaluate import COLUMNS, main
+    from dvs_rg.evaluate import main
+    from dvs_rg.metric_registry import COLUMNS
 
     out = tmp_path / "eval"
     main(
