@@ -164,18 +164,18 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
     (DVS-RG − DVS-PPO per test seed and over training seeds), DVS-RG against lane MTFC and
     the constant plan, and whether each target of issue 20 holds."""
-    from dvs_rg.evaluate import _csv
     from dvs_rg.paired import paired_differences, paired_markdown, read_episodes
+    from dvs_rg.tables import csv_text
 
     rows = read_episodes(folder / "episodes.csv")
     entries = paired_differences(rows, COLUMNS)
     per_run = paired_differences([{**r, "method": r["run"]} for r in rows], COLUMNS)
-    atomic_write_text(folder / "paired_per_run.csv", _csv(per_run))
+    atomic_write_text(folder / "paired_per_run.csv", csv_text(per_run))
     atomic_write_text(folder / "paired_per_run.md", paired_markdown(per_run, COLUMNS))
     pair = [r for r in rows if r["method"] in ("rg_congested", "ppo_congested")]
     graph = paired_differences(pair, COLUMNS, baseline="ppo_congested")
     if graph:  # both learners evaluated
-        atomic_write_text(folder / "graph_value.csv", _csv(graph))
+        atomic_write_text(folder / "graph_value.csv", csv_text(graph))
         atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline="ppo_congested"))
     rg = _entry(entries, "rg_congested")
     plan_name = "fixed[" + ",".join(f"{v:g}" for v in plan) + "]"

@@ -53,7 +53,7 @@ def evaluation_rate(seeds: list[int], cpus: int) -> float:
     import ray
 
     from dvs_rg.config import EnvConfig
-    from dvs_rg.evaluate import run_all
+    from dvs_rg.runner import run_all
 
     ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
     try:

@@ -195,8 +195,8 @@ def sumo_runner(name: str, jobs: int, cache_root: Path, overrides: list[str] = (
     and lane MTFC's; with the simulation config and the controlled lanes."""
     from dvs_rg.algorithms.mtfc import MtfcConfig
     from dvs_rg.config import EnvConfig
-    from dvs_rg.evaluate import mtfc_policy
     from dvs_rg.headroom import Episodes, PiecewisePlan, scenario_preset
+    from dvs_rg.methods import mtfc_policy
     from dvs_rg.sim.session import controlled_lanes
 
     label, sim, _ = scenario_preset(name, overrides)

@@ -112,13 +112,3 @@ def _ignore_interrupt() -> None:
     """A pool process leaves Ctrl-C to its parent, which stops the pool (no traceback per process)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-
-def map_tasks(
-    fn: Callable, tasks: Sequence, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0
-) -> list:
-    """``[fn(t) for t in tasks]`` once, on a :class:`TaskRunner` of these settings."""
-    runner = TaskRunner(jobs, ray_address, cpus)
-    try:
-        return runner.map(fn, tasks)
-    finally:
-        runner.close()

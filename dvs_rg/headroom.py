@@ -97,17 +97,18 @@ def describe(factory) -> str:
     if hasattr(factory, "config"):  # a factory holding a config dataclass (mtfc_policy)
         return f"{type(factory).__name__}({factory.config!r})"
     if callable(factory) and hasattr(factory, "__qualname__"):
-        return f"{factory.__module__}.{factory.__qualname__}"
+        # a factory's name where it was first defined (the committed caches are keyed by it)
+        return getattr(factory, "cache_name", f"{factory.__module__}.{factory.__qualname__}")
     return repr(factory)
 
 
 # -- episodes: a pool of SUMO processes and a cache on disk ------------------------------------
 def _episode(task: tuple) -> dict:
     """One episode's row (evaluate's picklable unit of work, without faults or speeds)."""
-    from dvs_rg.evaluate import _episode as evaluate_episode
+    from dvs_rg.runner import run_episode
 
     factory, env_cfg, seed = task
-    return evaluate_episode((factory, env_cfg, seed, None))[0]
+    return run_episode((factory, env_cfg, seed, None))[0]
 
 
 class Episodes:
@@ -348,7 +349,7 @@ class Study:
 
     def feedback(self, objective: str) -> list[dict]:
         from dvs_rg.algorithms.mtfc import MtfcConfig
-        from dvs_rg.evaluate import mtfc_policy, rule_policy
+        from dvs_rg.methods import mtfc_policy, rule_policy
 
         rows: list[dict] = []
         if self.env_cfg.sim.controlled_areas:  # DVS-Rule and MTFC set the DSA lanes only
@@ -409,7 +410,7 @@ class Study:
     def factory_of(self, row: dict):
         """The controller a row of this study scored, rebuilt from the row (None: a bound)."""
         from dvs_rg.algorithms.mtfc import MtfcConfig
-        from dvs_rg.evaluate import mtfc_policy, rule_policy
+        from dvs_rg.methods import mtfc_policy, rule_policy
 
         sim = self.env_cfg.sim
         if "plan" in row:

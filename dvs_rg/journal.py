@@ -34,8 +34,11 @@ def policy_id(policy) -> str:
             digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
         return f"module:{digest.hexdigest()[:20]}"
     settings = getattr(policy, "config", None) or getattr(policy, "limits", None)
-    name = getattr(policy, "__qualname__", type(policy).__qualname__)
-    return f"{getattr(policy, '__module__', '')}.{name}({settings!r})"
+    cached = getattr(policy, "cache_name", None)  # a factory's name where it was first defined
+    if cached is None:
+        name = getattr(policy, "__qualname__", type(policy).__qualname__)
+        cached = f"{getattr(policy, '__module__', '')}.{name}"
+    return f"{cached}({settings!r})"
 
 
 def episode_key(name: str, policy, env_cfg, seed: int, faults) -> str:

@@ -102,8 +102,8 @@ def read_episodes(path: Path) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> None:
     """``python -m dvs_rg.paired EVAL_DIR``: (re)write ``paired.md``/``.csv`` from its ``episodes.csv``."""
-    from dvs_rg.evaluate import _csv
     from dvs_rg.files import atomic_write_text
+    from dvs_rg.tables import csv_text
 
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.paired", description=main.__doc__)
     parser.add_argument("folder", type=Path, help="an evaluation folder (holds episodes.csv)")
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> None:
     entries = paired_differences(read_episodes(source), COLUMNS)
     if not entries:
         parser.error(f"{source} has no no_vsl episodes to pair with")
-    atomic_write_text(args.folder / "paired.csv", _csv(entries))
+    atomic_write_text(args.folder / "paired.csv", csv_text(entries))
     text = paired_markdown(entries, COLUMNS)
     atomic_write_text(args.folder / "paired.md", text)
     print(text)

@@ -44,9 +44,10 @@ from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError, SumoNotFoundError, check_out_dir
-from dvs_rg.evaluate import _env, load_policy_method, load_run, mtfc_policy, rule_policy
+from dvs_rg.methods import load_policy_method, load_run, mtfc_policy, rule_policy
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
+from dvs_rg.runner import episode_env
 
 #: The controllers that do not learn, by name (their policy factories; None: no control).
 BASELINES = {
@@ -275,7 +276,7 @@ def replay(
             raise ReplayError(
                 "--gui needs a display (DISPLAY is not set): use --snapshot DIR to run it under Xvfb"
             )
-        env = _env(env_cfg, [seed])
+        env = episode_env(env_cfg, [seed])
         stack.callback(env.close, raise_if_closed=False)
         session = env.base_env.session
         view: _GuiView | None = None

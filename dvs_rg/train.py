@@ -43,11 +43,11 @@ from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
 from dvs_rg.errors import ConfigError, check_out_dir
-from dvs_rg.evaluate import run_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
 from dvs_rg.metric_registry import COLUMNS, EPISODE, SELECT
 from dvs_rg.policy import POLICY, fingerprint, save_policy
+from dvs_rg.runner import run_all
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.session import scenario_layout
 from dvs_rg.timing import iteration_timing

@@ -52,7 +52,7 @@ def test_resume_and_evaluate_refuse_a_crafted_pickle_without_running_it(tmp_path
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0 and "refused" in proc.stderr
     assert not marker.exists()
-    from dvs_rg.evaluate import load_run
+    from dvs_rg.methods import load_run
 
     with pytest.raises(CheckpointError, match="refused"):
         load_run(path.parent)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from dvs_rg.distributed import TaskRunner, map_tasks
+from dvs_rg.distributed import TaskRunner
 
 
 def _pid(_: object) -> int:
@@ -28,5 +28,9 @@ def test_a_runner_keeps_its_processes_across_calls_until_closed():
 
 
 def test_results_keep_the_order_of_the_tasks():
-    assert map_tasks(abs, [-3, 1, -2], jobs=2) == [3, 1, 2]
+    runner = TaskRunner(jobs=2)
+    try:
+        assert runner.map(abs, [-3, 1, -2]) == [3, 1, 2]
+    finally:
+        runner.close()
     assert TaskRunner(jobs=1).map(abs, [-3, 1, -2]) == [3, 1, 2]  # serially, in this process

@@ -15,8 +15,9 @@ import pytest
 
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError
-from dvs_rg.evaluate import evaluate, rule_policy
+from dvs_rg.evaluate import evaluate
 from dvs_rg.journal import JOURNAL, EpisodeJournal
+from dvs_rg.methods import rule_policy
 from tests.conftest import SHORT
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,7 +46,7 @@ def _evaluate(out: Path, flag: Path | None = None):
 def _short_window(monkeypatch):
     import dvs_rg.evaluate as ev
 
-    monkeypatch.setattr(ev, "_baseline_env", lambda runs: EnvConfig(sim=replace(SHORT)))
+    monkeypatch.setattr(ev, "baseline_env", lambda runs: EnvConfig(sim=replace(SHORT)))
 
 
 def test_a_stopped_evaluation_goes_on_from_its_finished_episodes(tmp_path, capfd):

@@ -75,7 +75,8 @@ def test_evaluate_a_policy_file_like_a_run(smoke_run, tmp_path):
 
 
 def test_a_policy_of_another_scenario_is_refused_naming_it(smoke_run, tmp_path):
-    from dvs_rg.evaluate import load_policy_method, main
+    from dvs_rg.evaluate import main
+    from dvs_rg.methods import load_policy_method
 
     lanedrop = fingerprint(SimConfig(scenario="lanedrop"))
     path = _edited(smoke_run, tmp_path, **lanedrop)
@@ -104,7 +105,7 @@ def test_a_policy_of_another_scenario_is_refused_naming_it(smoke_run, tmp_path):
     ],
 )
 def test_a_policy_of_another_lane_layout_or_network_is_refused(smoke_run, tmp_path, change, message):
-    from dvs_rg.evaluate import load_policy_method
+    from dvs_rg.methods import load_policy_method
 
     if change.get("lane_ids") == "drop m5_4":
         change = {"lane_ids": [lane for lane in fingerprint(SimConfig())["lane_ids"] if lane != "m5_4"]}
@@ -136,7 +137,8 @@ class _Payload:
 
 
 def test_a_crafted_pickle_in_a_policy_file_is_refused_and_its_code_never_runs(tmp_path):
-    from dvs_rg.evaluate import load_policy_method, main
+    from dvs_rg.evaluate import main
+    from dvs_rg.methods import load_policy_method
 
     marker = tmp_path / "pwned"
     path = tmp_path / "policy.pt"
@@ -180,8 +182,9 @@ def test_a_foreign_or_incomplete_policy_file_is_named(tmp_path, change, message)
 
 
 def test_replay_of_the_smoke_policy_gives_the_evaluation_episode(smoke_run, capsys):
-    from dvs_rg.evaluate import load_policy_method, run_episodes
+    from dvs_rg.methods import load_policy_method
     from dvs_rg.replay import main
+    from dvs_rg.runner import run_episodes
 
     result = main([str(smoke_run / "policy.pt"), "--seed", "20001", "--no-progress"])
     lines = capsys.readouterr().out.splitlines()

@@ -8,9 +8,10 @@ import pytest
 
 from dvs_rg.algorithms.baselines import fixed_limits_policy
 from dvs_rg.config import EnvConfig
-from dvs_rg.distributed import map_tasks
+from dvs_rg.distributed import TaskRunner
 from dvs_rg.errors import ConfigError
-from dvs_rg.evaluate import mtfc_policy, run_all
+from dvs_rg.methods import mtfc_policy
+from dvs_rg.runner import run_all
 from dvs_rg.sim.config import SimConfig
 
 SHORT = EnvConfig(sim=SimConfig(scenario="lanedrop", driver="eidm", window_begin=3000, window_end=3240))
@@ -46,7 +47,7 @@ def test_headroom_episodes_on_ray_equal_the_serial_ones(ray_local, tmp_path):
 def test_without_ray_the_error_names_the_extra(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
     with pytest.raises(ConfigError, match=r"\.\[ray\]"):
-        map_tasks(len, [[1]], ray_address="local")
+        TaskRunner(1, "local").map(len, [[1]])
     from hydra import compose, initialize_config_dir
 
     from dvs_rg.train import run

@@ -13,8 +13,9 @@ from pathlib import Path
 import pytest
 
 from dvs_rg.config import AlgoConfig, EnvConfig, TrainConfig
-from dvs_rg.evaluate import rule_policy, run_episodes
+from dvs_rg.methods import rule_policy
 from dvs_rg.policy import fingerprint, save_policy
+from dvs_rg.runner import run_episodes
 from tests.conftest import SHORT
 
 ROOT = Path(__file__).resolve().parents[1]

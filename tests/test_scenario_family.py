@@ -96,7 +96,7 @@ def test_lanedrop_episode_runs_and_counts_the_system(short_config):
     from dataclasses import replace
 
     from dvs_rg.config import EnvConfig
-    from dvs_rg.evaluate import run_episodes
+    from dvs_rg.runner import run_episodes
 
     sim = replace(short_config, scenario="lanedrop")
     row = run_episodes(None, EnvConfig(sim=sim), [7])[0]

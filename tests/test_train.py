@@ -187,7 +187,7 @@ def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
     evals = {j: [r["eval"] for r in h if "eval" in r] for j, h in histories.items()}
     assert len(evals[1]) == 2 and evals[1] == evals[2]
 
-    from dvs_rg.evaluate import policy_file
+    from dvs_rg.methods import policy_file
 
     run = runs[2]
     best = load_checkpoint(run / "best.pt")
@@ -204,15 +204,15 @@ def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
 
 def test_an_unknown_checkpoint_choice_is_refused(tmp_path):
     from dvs_rg.errors import ConfigError
-    from dvs_rg.evaluate import policy_file
+    from dvs_rg.methods import policy_file
 
     with pytest.raises(ConfigError, match="checkpoint='first' is not allowed"):
         policy_file(tmp_path, "first")
 
 
 def test_runs_of_one_name_from_two_sweeps_keep_apart_in_the_table():
-    from dvs_rg.evaluate import _unique_names
+    from dvs_rg.methods import unique_names
 
     runs = [("rg_seed0", "rg", None, None), ("rg_seed0", "rg", None, None), ("ppo_seed0", "ppo", None, None)]
     dirs = [Path("sweepA/rg_seed0"), Path("sweepB/rg_seed0"), Path("sweepA/ppo_seed0")]
-    assert [r[0] for r in _unique_names(runs, dirs)] == ["sweepA/rg_seed0", "sweepB/rg_seed0", "ppo_seed0"]
+    assert [r[0] for r in unique_names(runs, dirs)] == ["sweepA/rg_seed0", "sweepB/rg_seed0", "ppo_seed0"]

@@ -1,0 +1,191 @@
+"""Methods: what each evaluated controller is, and where its policy comes from.
+
+A method is ``(name, experiment, policy, env_cfg)``: a trained run (its ``best.pt`` or
+last checkpoint), a shared policy file (``policy.pt``), or a controller that does not learn
+(a factory called with the environment: :func:`rule_policy`, :class:`mtfc_policy`). Every
+file is checked against this scenario before SUMO starts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, replace
+from functools import partial
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+from torchrl.envs import EnvBase
+
+from dvs_rg.algorithms.mtfc import MtfcConfig
+from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
+from dvs_rg.algorithms.rule import RuleConfig
+from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint
+from dvs_rg.config import EnvConfig, ModelConfig
+from dvs_rg.envs.merge_env import lane_adjacency
+from dvs_rg.errors import ConfigError
+from dvs_rg.evaluate_cli import CHECKPOINTS
+from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
+from dvs_rg.runner import episode_env
+from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.session import controlled_lanes
+
+#: Where the controller factories were first defined: the episode caches (the headroom
+#: study's, evaluate's journal) name a factory by it, so the committed caches stay valid.
+CACHE_MODULE = "dvs_rg.evaluate"
+
+
+def typed_section(schema, values: dict):
+    """``values`` (a run's saved config section) as ``schema``, defaults for newer keys."""
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
+
+
+def policy_file(run_dir: Path, checkpoint: str = "best") -> Path:
+    """The file ``checkpoint`` reads in ``run_dir``: ``best.pt`` (the policy of the best
+    validation score, ``logger.select``) when asked for and present, else ``checkpoint.pt`` (the last)."""
+    if checkpoint not in CHECKPOINTS:
+        raise ConfigError(f"checkpoint={checkpoint!r} is not allowed: one of {CHECKPOINTS}")
+    best = Path(run_dir) / BEST
+    return best if checkpoint == "best" and best.exists() else Path(run_dir) / "checkpoint.pt"
+
+
+def load_run(run_dir: Path, checkpoint: str = "best") -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """A trained run's name, experiment, deterministic policy and environment config;
+    ``checkpoint`` picks its policy (:func:`policy_file`)."""
+    state = load_checkpoint(policy_file(run_dir, checkpoint))
+    return _method(state["config"], state["actor"], run_dir)
+
+
+def check_policy(path: Path) -> dict:
+    """A policy file's contents, refused (:class:`CheckpointError`) unless the scenario
+    that its config builds here is the one it was trained on (name, lanes, network hash)."""
+    state = load_policy(path)
+    env_cfg: EnvConfig = typed_section(EnvConfig, state["config"]["env"])
+    check_fingerprint(path, state["fingerprint"], fingerprint(env_cfg.sim))
+    return state
+
+
+def load_policy_method(path: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """A policy file's name, experiment, deterministic policy and environment config, as
+    :func:`load_run` gives them for a run; checked against this scenario (:func:`check_policy`)."""
+    state = check_policy(path)
+    return _method(state["config"], state["actor"], path)
+
+
+def _method(raw: dict, actor_state: dict, source: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+    """The method of a saved config and actor: ``(name, experiment, policy, env_cfg)``."""
+    env_cfg: EnvConfig = typed_section(EnvConfig, raw["env"])
+    model: ModelConfig = typed_section(ModelConfig, raw["model"])
+    name = raw["algo"]["name"]
+    if name in CONTROLLERS:
+        rule = typed_section(RuleConfig, raw.get("rule", {}))
+        mtfc = typed_section(MtfcConfig, raw.get("mtfc", {}))
+        policy = None if name == "no_vsl" else partial(_controller, name, rule, mtfc=mtfc)
+        return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], policy, env_cfg
+    env = episode_env(spec_window(env_cfg), [0])
+    try:
+        actor = build_eval_actor(model, name, env, lane_adjacency(env_cfg.sim))
+    finally:
+        env.close()
+    try:
+        actor.load_state_dict(actor_state)
+    except RuntimeError as exc:
+        raise CheckpointError(f"{source}: the saved actor does not fit its config ({exc})") from None
+    return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], actor, env_cfg
+
+
+def spec_window(env_cfg: EnvConfig) -> EnvConfig:
+    """``env_cfg`` with a one-interval window: enough to read the specs without a long run."""
+    sim = env_cfg.sim
+    return replace(env_cfg, sim=replace(sim, window_end=sim.window_begin + sim.control_interval))
+
+
+def _controller(name: str, rule: RuleConfig, env: EnvBase, mtfc: MtfcConfig | None = None):
+    return make_controller(name, env, env.base_env.layout, rule, mtfc)
+
+
+def rule_policy(env: EnvBase):
+    """DVS-Rule with its default thresholds, on ``env``'s layout and limits."""
+    return _controller("rule", RuleConfig(), env)
+
+
+class mtfc_policy:  # noqa: N801 (used like rule_policy)
+    """MTFC with ``config`` (default: the uniform loop's starting gains) on ``env``'s layout
+    and limits. Called with the env, it returns the policy (picklable, for parallel
+    evaluation): ``run_episodes(mtfc_policy(MtfcConfig(k_p=1.0)), env_cfg, seeds)``."""
+
+    def __init__(self, config: MtfcConfig | None = None) -> None:
+        self.config = config or MtfcConfig()
+
+    def __call__(self, env: EnvBase):
+        return _controller("mtfc", RuleConfig(), env, self.config)
+
+
+def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:
+    """The environment that the controllers that do not learn share with these runs and
+    policy files, read from their saved configs: every file is checked (policies against
+    this scenario, :func:`check_policy`) before SUMO starts."""
+    envs = []
+    for run_dir in run_dirs:
+        raw = load_checkpoint(policy_file(run_dir, checkpoint))["config"]
+        envs.append((f"{raw['experiment']}_seed{raw['seed']}", None, None, typed_section(EnvConfig, raw["env"])))
+    for path in policies:
+        try:
+            raw = check_policy(path)["config"]
+        except CheckpointError as exc:
+            raise CheckpointError(f"--policy {path}: {exc}") from None
+        envs.append((str(path), None, None, typed_section(EnvConfig, raw["env"])))
+    return baseline_env(envs)
+
+
+def unique_names(runs: list, run_dirs: list[Path]) -> list:
+    """Runs that share a name (``rg_seed0`` of two sweeps) are named by their folders."""
+    names = [r[0] for r in runs]
+    return [(str(d) if names.count(r[0]) > 1 else r[0], *r[1:]) for r, d in zip(runs, run_dirs, strict=True)]
+
+
+def baseline_env(runs: list) -> EnvConfig:
+    """The controllers that do not learn run on the runs' simulation, DSA lanes controlled."""
+    if not runs:
+        return EnvConfig()
+    sims = [replace(r[3].sim, controlled_areas=None) for r in runs]
+    if any(sim != sims[0] for sim in sims):
+        first = asdict(sims[0])
+        differs = []
+        for r, sim in zip(runs[1:], sims[1:], strict=True):
+            fields_ = {k: v for k, v in asdict(sim).items() if first[k] != v}
+            if fields_:
+                shown = ", ".join(f"{k}={v!r} (not {first[k]!r})" for k, v in fields_.items())
+                differs.append(f"{r[0]} has {shown}")
+        raise CheckpointError(
+            f"the runs simulate different scenarios and cannot share one table: against {runs[0][0]}, "
+            + "; ".join(differs)
+        )
+    return EnvConfig(sim=sims[0])
+
+
+def check_plan(plan: str, sim: SimConfig) -> list[float]:
+    """The limits of ``--fixed PLAN`` (comma-separated m/s): one per controlled lane of
+    ``sim``, each in [v_min, v_max], else a :class:`ConfigError` naming the plan as typed."""
+    try:
+        limits = [float(v) for v in plan.split(",")]
+    except ValueError:
+        raise ConfigError(f"--fixed {plan} is not allowed: comma-separated speeds in m/s") from None
+    lanes = len(controlled_lanes(sim))  # read from the network; SUMO not started
+    if len(limits) != lanes:
+        raise ConfigError(
+            f"--fixed {plan} is not allowed: {lanes} speeds, one per controlled lane ({len(limits)} given)"
+        )
+    if not all(sim.v_min <= v <= sim.v_max for v in limits):
+        raise ConfigError(f"--fixed {plan} is not allowed: speeds in [{sim.v_min:g}, {sim.v_max:g}] m/s")
+    return limits
+
+
+def find_run_dirs(paths: list[Path]) -> list[Path]:
+    found = []
+    for path in paths:
+        found += sorted(p.parent for p in Path(path).rglob("checkpoint.pt"))
+    return found
+
+
+rule_policy.cache_name = f"{CACHE_MODULE}.rule_policy"
+mtfc_policy.cache_name = f"{CACHE_MODULE}.mtfc_policy"
