@@ -36,9 +36,10 @@ import numpy as np
 
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.config import EnvConfig, RewardConfig
+from dvs_rg.episode_cache import Episodes
 from dvs_rg.files import atomic_write_text
-from dvs_rg.headroom import Episodes, scenario_preset
 from dvs_rg.methods import mtfc_policy
+from dvs_rg.presets import scenario_preset
 from dvs_rg.seeds import first_validation
 from dvs_rg.sim.config import SimConfig
 

@@ -193,10 +193,12 @@ def markdown(name: str, record: dict) -> str:
 def sumo_runner(name: str, jobs: int, cache_root: Path, overrides: list[str] = ()):
     """The preset's :data:`Runner` on real SUMO episodes through the headroom study's cache,
     and lane MTFC's; with the simulation config and the controlled lanes."""
+    from dvs_rg.algorithms.baselines import PiecewisePlan
     from dvs_rg.algorithms.mtfc import MtfcConfig
     from dvs_rg.config import EnvConfig
-    from dvs_rg.headroom import Episodes, PiecewisePlan, scenario_preset
+    from dvs_rg.episode_cache import Episodes
     from dvs_rg.methods import mtfc_policy
+    from dvs_rg.presets import scenario_preset
     from dvs_rg.sim.session import controlled_lanes
 
     label, sim, _ = scenario_preset(name, overrides)

@@ -102,12 +102,12 @@ def load_checkpoint(path: Path, resume: bool = False) -> dict[str, Any]:
         raise CheckpointError(
             f"{path} has checkpoint version {state.get('version')}; this dvs-rg reads {VERSION}"
         )
-    _require(path, state, {**REQUIRED, **(RESUME if resume else {})}, "")
-    _require(path, state["config"], CONFIG, "config.")
+    require_keys(path, state, {**REQUIRED, **(RESUME if resume else {})}, "")
+    require_keys(path, state["config"], CONFIG, "config.")
     return state
 
 
-def _require(path: Path, state: dict, keys: dict, prefix: str) -> None:
+def require_keys(path: Path, state: dict, keys: dict, prefix: str) -> None:
     """Each of ``keys`` is in ``state`` with its type, else a :class:`CheckpointError` naming it."""
     for key, kind in keys.items():
         if key not in state:

@@ -29,8 +29,13 @@ scenario under ``OUT``.
 
 from __future__ import annotations
 
-import argparse
-import hashlib
+import sys
+
+if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_rg.headroom_cli)
+    from dvs_rg.headroom_cli import parse as _parse_early
+
+    _parse_early(sys.argv[1:], __doc__)
+
 import json
 import time
 import warnings
@@ -38,116 +43,20 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
-import torch
-from omegaconf import OmegaConf
-from tensordict import TensorDictBase
 
+from dvs_rg.algorithms.baselines import PiecewisePlan
 from dvs_rg.config import EnvConfig
-from dvs_rg.distributed import TaskRunner
-from dvs_rg.errors import ConfigError, check
+from dvs_rg.episode_cache import Episodes, describe
+from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
-from dvs_rg.metric_registry import COLUMNS, METRICS
+from dvs_rg.headroom_cli import KINDS, OBJECTIVES, TEST_SEEDS, VAL_SEEDS, Budget, parse
+from dvs_rg.headroom_summary import meets_bar, row_id, summary_markdown, write_summary
+from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import ci_half_width
-from dvs_rg.seeds import HEADROOM_VALIDATION, STUDY_TEST
-from dvs_rg.sim.config import SimConfig
+from dvs_rg.presets import scenario_preset
 
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "conf" / "scenario"
-KINDS = ("fixed", "piecewise", "feedback", "per_seed")
-OBJECTIVES = ("efficiency", "safety")
 #: Weight of a TTS increase in the safety objective (NPC change + w · max(0, TTS change)).
 SAFETY_TTS_WEIGHT = 4.0
-#: The defaults (6 validation seeds and the :class:`Budget`) keep a study of both objectives
-#: under an hour a scenario on 2 cores: about 800 episodes of 3-5 s in 2 processes.
-VAL_SEEDS = HEADROOM_VALIDATION
-TEST_SEEDS = STUDY_TEST
-
-
-# -- plans and controllers as picklable policy factories --------------------------------------
-@dataclass(frozen=True)
-class PiecewisePlan:
-    """Limits ``[segment][lane]`` (m/s), each segment an equal share of the window.
-    Called with the environment, returns its policy (which reads the observation's time)."""
-
-    limits: tuple[tuple[float, ...], ...]
-    begin: int
-    end: int
-
-    def segment(self, t: int) -> int:
-        s = len(self.limits)
-        return min(s - 1, max(0, (t - self.begin) * s // (self.end - self.begin)))
-
-    def __call__(self, env):
-        spec = env.full_action_spec_unbatched["action"]
-        check(all(len(seg) == spec.shape[-1] for seg in self.limits), "plan", self.limits,
-              f"{spec.shape[-1]} limits per segment, one per controlled lane")  # fmt: skip
-        table = torch.tensor(self.limits, dtype=spec.dtype)
-
-        def policy(td: TensorDictBase) -> TensorDictBase:
-            t = int(td["time"].reshape(-1)[0])
-            td["action"] = table[self.segment(t)].expand(*td.batch_size, table.shape[-1]).clone()
-            return td
-
-        return policy
-
-
-def describe(factory) -> str:
-    """A stable text for a controller: a function by its name, an object by its repr."""
-    if factory is None:
-        return "no_vsl"
-    if hasattr(factory, "config"):  # a factory holding a config dataclass (mtfc_policy)
-        return f"{type(factory).__name__}({factory.config!r})"
-    if callable(factory) and hasattr(factory, "__qualname__"):
-        # a factory's name where it was first defined (the committed caches are keyed by it)
-        return getattr(factory, "cache_name", f"{factory.__module__}.{factory.__qualname__}")
-    return repr(factory)
-
-
-# -- episodes: a pool of SUMO processes and a cache on disk ------------------------------------
-def _episode(task: tuple) -> dict:
-    """One episode's row (evaluate's picklable unit of work, without faults or speeds)."""
-    from dvs_rg.runner import run_episode
-
-    factory, env_cfg, seed = task
-    return run_episode((factory, env_cfg, seed, None))[0]
-
-
-class Episodes:
-    """Episode results by (controller, scenario, seed), computed in ``jobs`` processes and
-    appended to ``path`` one JSON line each (an :class:`~dvs_rg.journal.EpisodeJournal`
-    without lane speeds; a torn last line is ignored on reading)."""
-
-    def __init__(self, path: Path, jobs: int, ray: str | None = None) -> None:
-        from dvs_rg.journal import EpisodeJournal
-
-        self.path = path
-        self.jobs = jobs
-        self.ray = ray
-        self.journal = EpisodeJournal(path)
-        self.computed = 0
-        self._runner = TaskRunner(jobs, ray)  # its process pool is kept across calls
-
-    @property
-    def done(self) -> dict:
-        """The cached episodes by key."""
-        return self.journal.done
-
-    @staticmethod
-    def key(factory, env_cfg: EnvConfig, seed: int) -> str:
-        text = f"{describe(factory)}|{env_cfg.sim!r}|{env_cfg.action_step}|{seed}"
-        return hashlib.sha256(text.encode()).hexdigest()[:20]
-
-    def run(self, factory, env_cfg: EnvConfig, seeds: list[int]) -> list[dict]:
-        keys = [self.key(factory, env_cfg, s) for s in seeds]
-        todo = [(k, s) for k, s in zip(keys, seeds, strict=True) if k not in self.done]
-        if todo:
-            rows = self._runner.map(_episode, [(factory, env_cfg, s) for _, s in todo])
-            for (k, _), row in zip(todo, rows, strict=True):
-                self.journal.add(k, row)
-            self.computed += len(todo)
-        return [self.done[k][0] for k in keys]
-
-    def close(self) -> None:
-        self._runner.close()
 
 
 # -- statistics --------------------------------------------------------------------------------
@@ -176,43 +85,6 @@ def objective_value(rows: list[dict], base: list[dict], objective: str) -> float
 
 
 # -- the study ---------------------------------------------------------------------------------
-@dataclass
-class Budget:
-    """Evaluations per search (each on every validation seed) and the sizes of the study.
-
-    An open-loop search (:func:`dvs_rg.search.box_search`) evaluates every corner of the
-    box (``corners=1``: 2^lanes plans; a piecewise plan holds each lane's corner over its
-    segments), then ``*_sobol`` space-filling plans, then ``fixed``/``piecewise`` CMA-ES
-    plans from the best so far."""
-
-    fixed: int = 24
-    fixed_sobol: int = 16
-    piecewise: int = 32
-    piecewise_sobol: int = 32
-    corners: int = 1
-    feedback: int = 8
-    per_seed_seeds: int = 2
-    per_seed_evals: int = 8
-    segments: int = 4
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            low = 0 if f.name in ("fixed_sobol", "piecewise_sobol", "corners") else 1
-            check(
-                getattr(self, f.name) >= low,
-                f"--{f.name.replace('_', '-')}",
-                getattr(self, f.name),
-                f"a number >= {low}",
-            )
-        check(self.corners in (0, 1), "--corners", self.corners, "1 (every corner of the box first) or 0")
-        check(self.segments <= 16, "--segments", self.segments, "a number in [1, 16]")
-
-    def open_loop(self, kind: str, lanes: int) -> int:
-        """The evaluations of one open-loop search over ``lanes`` controlled lanes."""
-        sobol, cma = (self.fixed_sobol, self.fixed) if kind == "fixed" else (self.piecewise_sobol, self.piecewise)
-        return self.corners * 2**lanes + sobol + cma
-
-
 @dataclass
 class Study:
     """One scenario's headroom study."""
@@ -450,11 +322,11 @@ class Study:
         rows: list[dict] = json.loads(rows_file.read_text()) if rows_file.exists() else []
 
         def keep(new: list[dict]) -> None:  # a part's rows replace that part's earlier rows
-            before = {_row_id(r): r for r in rows}
+            before = {row_id(r): r for r in rows}
             for r in new:  # wall time adds up over the invocations that ran the part
-                r["wall_s"] = round(r["wall_s"] + before.get(_row_id(r), {}).get("wall_s", 0.0), 1)
-            ids = {_row_id(r) for r in new}
-            rows[:] = [r for r in rows if _row_id(r) not in ids] + new
+                r["wall_s"] = round(r["wall_s"] + before.get(row_id(r), {}).get("wall_s", 0.0), 1)
+            ids = {row_id(r) for r in new}
+            rows[:] = [r for r in rows if row_id(r) not in ids] + new
             atomic_write_text(rows_file, json.dumps(rows, indent=1))
 
         self.baseline()
@@ -477,126 +349,8 @@ class Study:
         return rows
 
 
-# -- scenarios and the summary -----------------------------------------------------------------
-def scenario_preset(name: str, overrides: list[str] = ()) -> tuple[str, SimConfig, dict]:
-    """The preset ``conf/scenario/NAME.yaml`` (or a YAML path) with ``KEY=VALUE`` overrides:
-    its label, its simulation config and the values it sets."""
-    path = Path(name) if name.endswith((".yaml", ".yml")) else SCENARIO_DIR / f"{name}.yaml"
-    if not path.is_file():
-        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
-        raise ConfigError(f"scenario {name!r} is not allowed: known presets are {known} (or a .yaml path)")
-    values = dict(OmegaConf.to_container(OmegaConf.load(path)))
-    allowed = sorted(f.name for f in fields(SimConfig))
-    label = path.stem
-    for item in overrides:
-        key, sep, text = item.partition("=")
-        if not sep or key not in allowed:
-            raise ConfigError(f"--set {item!r} is not allowed: KEY=VALUE with KEY one of {allowed}")
-        values[key] = _typed_value(text)
-        label += f"@{key}={text}"
-    for key in values:
-        if key not in allowed:
-            raise ConfigError(f"{path}: unknown simulation parameter {key!r}: allowed keys are {allowed}")
-    merged = OmegaConf.merge(OmegaConf.structured(SimConfig), values)
-    sim: SimConfig = OmegaConf.to_object(merged)
-    return label, sim, values
-
-
-def _typed_value(text: str):
-    import yaml
-
-    return yaml.safe_load(text)
-
-
-def _row_id(row: dict) -> tuple:
-    return row["kind"], row["objective"], row.get("method")
-
-
-def write_summary(out: Path) -> list[dict]:
-    """Gather ``OUT/*/rows.json`` into ``summary.json``, ``summary.md`` and ``headroom.png``."""
-    rows = []
-    for path in sorted(out.glob("*/rows.json")):
-        rows += json.loads(path.read_text())
-    baselines = [json.loads(p.read_text()) for p in sorted(out.glob("*/baseline.json"))]
-    atomic_write_text(out / "summary.json", json.dumps(rows, indent=1))
-    atomic_write_text(out / "baselines.json", json.dumps(baselines, indent=1))
-    text = summary_markdown(rows)
-    if baselines:
-        text += "\nNo-VSL on the test seeds (mean ± std):\n\n" + baseline_markdown(baselines)
-    atomic_write_text(out / "summary.md", text)
-    if rows:
-        from dvs_rg.figures import headroom_figure
-
-        headroom_figure(rows, out / "headroom.png")
-    return rows
-
-
-def _ci(low: float | None, high: float | None) -> str:
-    return "[-]" if low is None else f"[{low:+.1f}, {high:+.1f}]"
-
-
-def summary_markdown(rows: list[dict]) -> str:
-    head = ("| scenario | kind | controller | objective | seeds | tts_system change [95 % CI] | "
-            "NPC change [95 % CI] | trips change | evaluations | wall (min) |")  # fmt: skip
-    lines = [head, "|" + "---|" * 10]
-    for r in rows:
-        who = r.get("method", "plan" if r["kind"] != "per_seed" else "plan per seed")
-        trips = f"{r['trips_change_pct']:+.1f} %" if "trips_change_pct" in r else "-"
-        lines.append(
-            f"| {r['scenario']} | {r['kind']} | {who} | {r['objective']} | {r['seeds']} | "
-            f"{r['tts_system_change_pct']:+.1f} % {_ci(r['ci_low_pct'], r['ci_high_pct'])} | "
-            f"{r['npc_change_pct']:+.1f} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])} | "
-            f"{trips} | {r['evaluations']} | {r['wall_s'] / 60:.1f} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-BASELINE_COLUMNS = tuple((k, METRICS[k].titled) for k in ("tts_system", "trips", "tst_paper", "tst", "awt", "npc", "backlog"))
-
-
-def baseline_markdown(baselines: list[dict]) -> str:
-    head = "| scenario | seeds | " + " | ".join(label for _, label in BASELINE_COLUMNS) + " |"
-    lines = [head, "|" + "---|" * (len(BASELINE_COLUMNS) + 2)]
-    for b in baselines:
-        cells = [f"{b[k]:.1f} ± {b[k + '_std']:.1f}" for k, _ in BASELINE_COLUMNS]
-        lines.append(f"| {b['scenario']} | {b['seeds']} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def meets_bar(row: dict) -> str | None:
-    """Which kind of headroom a row shows with its CI excluding zero, if any (issue bar):
-    efficiency ≥ 5 % TTS saved, or safety ≥ 10 % NPC cut with TTS not significantly worse."""
-    if row["kind"] == "per_seed" or row["ci_high_pct"] is None:
-        return None
-    if row["ci_high_pct"] < 0 and row["tts_system_change_pct"] <= -5:
-        return "efficiency"
-    if row["npc_ci_high_pct"] < 0 and row["npc_change_pct"] <= -10 and row["ci_low_pct"] <= 0:
-        return "safety"
-    return None
-
-
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m dvs_rg.headroom", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    parser.add_argument("scenario", nargs="*", help="presets of conf/scenario/ (or YAML paths)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="a simulation value of the preset (SimConfig field); repeatable")  # fmt: skip
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/headroom"))
-    parser.add_argument("--jobs", type=int, default=2, help="SUMO processes")
-    parser.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
-                        help="run the episodes as Ray tasks (local instance, or the cluster at ADDRESS)")  # fmt: skip
-    parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
-    parser.add_argument("--objectives", nargs="+", default=list(OBJECTIVES), choices=OBJECTIVES)
-    parser.add_argument("--val-seeds", type=int, nargs="+", default=list(VAL_SEEDS))
-    parser.add_argument("--test-seeds", type=int, nargs="+", default=list(TEST_SEEDS))
-    for f in fields(Budget):
-        parser.add_argument(f"--{f.name.replace('_', '-')}", type=int, default=f.default,
-                            help=f"budget: {f.name} (default {f.default})")  # fmt: skip
-    parser.add_argument("--summary-only", action="store_true", help="only gather OUT/*/rows.json")
-    parser.add_argument("--baseline-only", action="store_true",
-                        help="only No-VSL on the test seeds of each preset (OUT/PRESET/baseline.json)")  # fmt: skip
-    parser.add_argument("--no-progress", action="store_true")
-    args = parser.parse_args(argv)
+    parser, args = parse(argv, __doc__)
     try:
         if args.jobs < 1:
             raise ConfigError(f"--jobs={args.jobs} is not allowed: a number >= 1")

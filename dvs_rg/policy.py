@@ -24,7 +24,7 @@ from typing import Any
 import torch
 
 from dvs_rg.algorithms.registry import CONTROLLERS
-from dvs_rg.checkpoint import CONFIG, CheckpointError, _require, safe_load
+from dvs_rg.checkpoint import CONFIG, CheckpointError, require_keys, safe_load
 from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
 from dvs_rg.files import atomic_path
 from dvs_rg.scenario.network import network_hash
@@ -110,10 +110,10 @@ def load_policy(path: Path) -> dict[str, Any]:
         raise CheckpointError(
             f"{path} has policy version {state.get('version')}; this dvs-rg reads {VERSION}"
         )
-    _require(path, state, REQUIRED, "")
-    _require(path, state["config"], CONFIG, "config.")
-    _require(path, state["config"]["algo"], {"name": str}, "config.algo.")
-    _require(path, state["fingerprint"], FINGERPRINT, "fingerprint.")
+    require_keys(path, state, REQUIRED, "")
+    require_keys(path, state["config"], CONFIG, "config.")
+    require_keys(path, state["config"]["algo"], {"name": str}, "config.algo.")
+    require_keys(path, state["fingerprint"], FINGERPRINT, "fingerprint.")
     for key, value in state["actor"].items():
         if not isinstance(value, torch.Tensor):
             raise CheckpointError(f"{path}: key 'actor.{key}' is a {type(value).__name__}, not a Tensor")

@@ -181,7 +181,7 @@ def test_gymnasium_system_reward_on_a_preset_matches_the_torchrl_run():
     env's SystemTimeReward on the same scenario, demand and limits, and sums to −TTS_system."""
     from dvs_rg.config import EnvConfig, RewardConfig
     from dvs_rg.envs.setup import configure
-    from dvs_rg.headroom import scenario_preset
+    from dvs_rg.presets import scenario_preset
 
     sim = scenario_preset("lanedrop_eidm", ["window_end=3120"])[1]
     env = gym.make(dvs_rg.ENV_ID, demand_seeds=[5], preset="lanedrop_eidm", reward="system", window_end=3120)

@@ -8,18 +8,13 @@ import math
 
 import pytest
 
+from dvs_rg.algorithms.baselines import PiecewisePlan
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError
-from dvs_rg.headroom import (
-    Budget,
-    PiecewisePlan,
-    Study,
-    meets_bar,
-    objective_value,
-    paired_change,
-    scenario_preset,
-    write_summary,
-)
+from dvs_rg.headroom import Study, objective_value, paired_change
+from dvs_rg.headroom_cli import Budget
+from dvs_rg.headroom_summary import meets_bar, write_summary
+from dvs_rg.presets import scenario_preset
 
 
 def test_piecewise_plan_splits_the_window_into_equal_segments():
@@ -99,7 +94,7 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     # the per-seed best also weighs every controller the study scored (their runs are
     # open-loop sequences too), each rebuilt from its row
     assert rows[-1]["candidates"] == 1 + 5
-    from dvs_rg.headroom import describe
+    from dvs_rg.episode_cache import describe
 
     assert [describe(first.factory_of(r)) for r in rows[:-1]] == [r["controller"] for r in rows[:-1]]
     again = study()
@@ -128,7 +123,8 @@ def test_the_committed_episode_caches_are_still_hit(tmp_path):
     import shutil
     from pathlib import Path
 
-    from dvs_rg.headroom import TEST_SEEDS, Episodes
+    from dvs_rg.episode_cache import Episodes
+    from dvs_rg.headroom_cli import TEST_SEEDS
 
     committed = Path(__file__).resolve().parents[1] / "benchmarks/results/headroom"
     for preset in ("lanedrop_eidm", "lanedrop_eidm_incident"):

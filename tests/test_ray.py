@@ -37,7 +37,7 @@ def test_evaluation_on_ray_equals_the_serial_run(ray_local):
 
 
 def test_headroom_episodes_on_ray_equal_the_serial_ones(ray_local, tmp_path):
-    from dvs_rg.headroom import Episodes
+    from dvs_rg.episode_cache import Episodes
 
     serial = Episodes(tmp_path / "serial.jsonl", jobs=1).run(None, SHORT, [20003, 20004])
     on_ray = Episodes(tmp_path / "ray.jsonl", jobs=1, ray="local").run(None, SHORT, [20003, 20004])

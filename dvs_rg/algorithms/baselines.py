@@ -1,6 +1,9 @@
-"""Controllers that do not learn: no control (every controlled lane at v_max), fixed limits."""
+"""Controllers that do not learn: no control (every controlled lane at v_max), fixed limits,
+and piecewise-constant plans."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDictBase
@@ -43,3 +46,30 @@ class fixed_limits_policy:  # noqa: N801 (used like the function it replaced)
               f"speeds in [{float(low):g}, {float(high):g}] m/s")  # fmt: skip
 
         return ConstantLimits(action)
+
+
+@dataclass(frozen=True)
+class PiecewisePlan:
+    """Limits ``[segment][lane]`` (m/s), each segment an equal share of the window.
+    Called with the environment, returns its policy (which reads the observation's time)."""
+
+    limits: tuple[tuple[float, ...], ...]
+    begin: int
+    end: int
+
+    def segment(self, t: int) -> int:
+        s = len(self.limits)
+        return min(s - 1, max(0, (t - self.begin) * s // (self.end - self.begin)))
+
+    def __call__(self, env):
+        spec = env.full_action_spec_unbatched["action"]
+        check(all(len(seg) == spec.shape[-1] for seg in self.limits), "plan", self.limits,
+              f"{spec.shape[-1]} limits per segment, one per controlled lane")  # fmt: skip
+        table = torch.tensor(self.limits, dtype=spec.dtype)
+
+        def policy(td: TensorDictBase) -> TensorDictBase:
+            t = int(td["time"].reshape(-1)[0])
+            td["action"] = table[self.segment(t)].expand(*td.batch_size, table.shape[-1]).clone()
+            return td
+
+        return policy

@@ -48,7 +48,7 @@ class MergeGymEnv(gym.Env):
         check(system_ref > 0, "system_ref", system_ref, "a number of vehicles > 0")
         check(config is None or preset is None, "preset", preset, "None when a config is given")
         if preset is not None:
-            from dvs_rg.headroom import scenario_preset  # the presets of conf/scenario/
+            from dvs_rg.presets import scenario_preset  # the presets of conf/scenario/
 
             config = scenario_preset(preset, [f"{k}={v}" for k, v in overrides.items()])[1]
         self.config = config or sim_config(**overrides)

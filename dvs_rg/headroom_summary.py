@@ -1,0 +1,77 @@
+"""The headroom study's summary: every scenario's rows gathered into ``summary.json``,
+``summary.md``, ``baselines.json`` and ``headroom.png``, and the bar a row must clear."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from dvs_rg.files import atomic_write_text
+from dvs_rg.metric_registry import METRICS
+
+
+def row_id(row: dict) -> tuple:
+    return row["kind"], row["objective"], row.get("method")
+
+
+def write_summary(out: Path) -> list[dict]:
+    """Gather ``OUT/*/rows.json`` into ``summary.json``, ``summary.md`` and ``headroom.png``."""
+    rows = []
+    for path in sorted(out.glob("*/rows.json")):
+        rows += json.loads(path.read_text())
+    baselines = [json.loads(p.read_text()) for p in sorted(out.glob("*/baseline.json"))]
+    atomic_write_text(out / "summary.json", json.dumps(rows, indent=1))
+    atomic_write_text(out / "baselines.json", json.dumps(baselines, indent=1))
+    text = summary_markdown(rows)
+    if baselines:
+        text += "\nNo-VSL on the test seeds (mean ± std):\n\n" + baseline_markdown(baselines)
+    atomic_write_text(out / "summary.md", text)
+    if rows:
+        from dvs_rg.figures import headroom_figure
+
+        headroom_figure(rows, out / "headroom.png")
+    return rows
+
+
+def _ci(low: float | None, high: float | None) -> str:
+    return "[-]" if low is None else f"[{low:+.1f}, {high:+.1f}]"
+
+
+def summary_markdown(rows: list[dict]) -> str:
+    head = ("| scenario | kind | controller | objective | seeds | tts_system change [95 % CI] | "
+            "NPC change [95 % CI] | trips change | evaluations | wall (min) |")  # fmt: skip
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        who = r.get("method", "plan" if r["kind"] != "per_seed" else "plan per seed")
+        trips = f"{r['trips_change_pct']:+.1f} %" if "trips_change_pct" in r else "-"
+        lines.append(
+            f"| {r['scenario']} | {r['kind']} | {who} | {r['objective']} | {r['seeds']} | "
+            f"{r['tts_system_change_pct']:+.1f} % {_ci(r['ci_low_pct'], r['ci_high_pct'])} | "
+            f"{r['npc_change_pct']:+.1f} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])} | "
+            f"{trips} | {r['evaluations']} | {r['wall_s'] / 60:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+BASELINE_COLUMNS = tuple((k, METRICS[k].titled) for k in ("tts_system", "trips", "tst_paper", "tst", "awt", "npc", "backlog"))
+
+
+def baseline_markdown(baselines: list[dict]) -> str:
+    head = "| scenario | seeds | " + " | ".join(label for _, label in BASELINE_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * (len(BASELINE_COLUMNS) + 2)]
+    for b in baselines:
+        cells = [f"{b[k]:.1f} ± {b[k + '_std']:.1f}" for k, _ in BASELINE_COLUMNS]
+        lines.append(f"| {b['scenario']} | {b['seeds']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def meets_bar(row: dict) -> str | None:
+    """Which kind of headroom a row shows with its CI excluding zero, if any (issue bar):
+    efficiency ≥ 5 % TTS saved, or safety ≥ 10 % NPC cut with TTS not significantly worse."""
+    if row["kind"] == "per_seed" or row["ci_high_pct"] is None:
+        return None
+    if row["ci_high_pct"] < 0 and row["tts_system_change_pct"] <= -5:
+        return "efficiency"
+    if row["npc_ci_high_pct"] < 0 and row["npc_change_pct"] <= -10 and row["ci_low_pct"] <= 0:
+        return "safety"
+    return None
