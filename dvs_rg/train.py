@@ -22,7 +22,6 @@ import dataclasses
 import json
 import logging
 import os
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -47,6 +46,8 @@ from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
 from dvs_rg.metric_registry import COLUMNS, EPISODE, SELECT
 from dvs_rg.policy import POLICY, fingerprint, save_policy
+from dvs_rg.resume_rules import check_resume, hparams, task_overrides
+from dvs_rg.run_folders import adopt_hydra_output, hydra_output_dir, remove_if_empty
 from dvs_rg.runner import run_all
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.session import scenario_layout
@@ -315,7 +316,7 @@ class Run:
             if saved.exists()
             else "no checkpoint was written yet"
         )
-        overrides = " ".join(_task_overrides())
+        overrides = " ".join(task_overrides())
         return (
             f"{failure} during iteration {i + 1} after {self.restarts} restart(s) "
             f"(env.max_worker_restarts={self.cfg.env.max_worker_restarts}); {where}. "
@@ -370,7 +371,7 @@ class Run:
                 self.checkpoint()
                 if self.iteration == 1 < cfg.algo.iterations:
                     _crash_once_drill()
-        self.writer.hparams(_hparams(self.raw), {"hparam/final_eval_return": self._final("return")})
+        self.writer.hparams(hparams(self.raw), {"hparam/final_eval_return": self._final("return")})
         return self.history[-1]
 
     def _final(self, key: str) -> float:
@@ -416,86 +417,18 @@ class Run:
         self._shut_down()
 
 
-def _hparams(raw: dict) -> dict:
-    """The config as TensorBoard hparams: flat keys, plain values, others as text."""
-    return {
-        k: v if isinstance(v, int | float | str | bool) else str(v)
-        for k, v in _flat(raw).items()
-        if v is not None
-    }
 
 
-def _task_overrides() -> list[str]:
-    """The command line's overrides (without ``resume=``), for the resume hint."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-
-        return [o for o in HydraConfig.get().overrides.task if not o.startswith("resume=")]
-    except ValueError:  # not under @hydra.main
-        return []
 
 
-#: What a run is: resuming it under another experiment, seed or smoke is refused.
-IDENTITY = ("experiment", "seed", "smoke")
-#: What a resume may always change: the budget, the logging cadence, the fault handling.
-RESUMABLE = frozenset(
-    {"resume", "resume_with_changes", "out_dir", "algo.iterations", "logger.progress", "logger.eval_every",
-     "logger.eval_jobs", "logger.checkpoint_every", "env.pipe_timeout", "env.max_worker_restarts",
-     "env.ray_address"}
-)  # fmt: skip
 
 
-def _flat(values: dict, prefix: str = "") -> dict:
-    """``{"algo": {"lr": 1}}`` as ``{"algo.lr": 1}``; tuples as lists."""
-    flat: dict = {}
-    for key, value in values.items():
-        if isinstance(value, dict):
-            flat.update(_flat(value, f"{prefix}{key}."))
-        else:
-            flat[f"{prefix}{key}"] = list(value) if isinstance(value, tuple) else value
-    return flat
 
 
-def _value(value: object) -> str:
-    """A value as an override writes it: ``true``, ``null``, ``[64, 64]``, ``rg``."""
-    return value if isinstance(value, str) else json.dumps(value, default=str)
 
 
-def _override(key: str, value: object) -> str:
-    return f"+experiment={value}" if key == "experiment" else f"{key}={_value(value)}"
 
 
-def check_resume(where: str, saved: dict, cfg: TrainConfig) -> list[str]:
-    """Refuse (:class:`ConfigError`) to resume the run whose saved config is ``saved`` with
-    ``cfg`` unless it is the same run: the same experiment, seed and smoke, always, and the
-    same settings but for :data:`RESUMABLE` ones unless ``cfg.resume_with_changes``. A key
-    that the run's config lacks (it predates the key) counts as its default. Returns the
-    changed settings (``key=new (the run: old)``) that ``resume_with_changes`` let through."""
-    here = _flat(dataclasses.asdict(cfg))
-    defaults = _flat(dataclasses.asdict(TrainConfig(out_dir="")))
-    then = {**defaults, **_flat(saved)}
-    other = [k for k in IDENTITY if then.get(k) != here[k]]
-    if other:
-        differs = ", ".join(
-            f"{_override(k, then.get(k))} (this command: {_override(k, here[k])})" for k in other
-        )
-        same = " ".join(_override(k, then.get(k)) for k in IDENTITY)
-        raise ConfigError(
-            f"resume={where} is another run: it was started with {differs}; a run keeps its experiment, "
-            f"seed and smoke: resume it with {same} resume={where}"
-        )
-    changed = [
-        f"{k}={_value(v)} (the run: {_value(then[k]) if k in then else 'not set'})"
-        for k, v in here.items()
-        if k not in RESUMABLE and (k not in then or then[k] != v)
-    ]
-    if changed and not cfg.resume_with_changes:
-        shown = ", ".join(changed[:6]) + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
-        raise ConfigError(
-            f"resume={where}: this command changes the run's settings: {shown}; drop those overrides to "
-            "resume the run as it was, or add resume_with_changes=true to go on with this command's"
-        )
-    return changed
 
 
 def _iterations(n: int) -> str:
@@ -510,75 +443,18 @@ def _say(message: str) -> None:
         print(f"[dvs_rg] {message}", flush=True)
 
 
-def _hydra_output_dir() -> Path | None:
-    """The folder Hydra made for this job (``hydra.runtime.output_dir``); None without Hydra."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-
-        return Path(HydraConfig.get().runtime.output_dir)
-    except Exception:  # not under @hydra.main (compose, a test): no folder of Hydra's
-        return None
 
 
-def _remove_if_empty(folder: Path | None) -> None:
-    """Remove ``folder`` if it holds nothing but what Hydra writes before a job runs
-    (``.hydra/``, ``train.log``), and then its parents that this left empty below
-    ``outputs/`` (``outputs/rg/seed-1/``, ``outputs/``): a refused or relocated job leaves
-    no folder."""
-    if folder is None or not folder.is_dir() or folder in (Path.cwd(), *Path.cwd().parents):
-        return
-    if not {p.name for p in folder.iterdir()} <= {".hydra", "train.log"}:
-        return
-    shutil.rmtree(folder)
-    root = (Path.cwd() / "outputs").absolute()
-    parent = folder.absolute().parent
-    while (parent == root or root in parent.parents) and not any(parent.iterdir()):
-        parent.rmdir()
-        parent = parent.parent
 
 
-def _adopt_hydra_output(out_dir: Path) -> None:
-    """A run that goes on in ``out_dir`` while Hydra made another folder for the job (a
-    resume given ``hydra.run.dir``): train.log moves to ``out_dir`` and Hydra's folder goes."""
-    made = _hydra_output_dir()
-    if made is None or made.absolute() == out_dir.absolute():
-        return
-    root = logging.getLogger()
-    for handler in list(root.handlers):
-        if isinstance(handler, logging.FileHandler) and Path(handler.baseFilename).parent == made.absolute():
-            moved = logging.FileHandler(out_dir / Path(handler.baseFilename).name, delay=True)
-            moved.setFormatter(handler.formatter)
-            moved.setLevel(handler.level)
-            root.removeHandler(handler)
-            handler.close()
-            root.addHandler(moved)
-    _remove_if_empty(made)
 
 
-def _resume_folder(resume: str | None) -> Path | None:
-    """The run folder that ``resume=PATH`` names (PATH or the folder of its file), if it
-    holds a checkpoint.pt; None for no resume, ``auto`` or anything else."""
-    if not resume or resume == "auto":
-        return None
-    path = Path(resume)
-    folder = path if path.is_dir() else path.parent
-    return folder if (folder / "checkpoint.pt").is_file() else None
 
 
-def hydra_run_dir(resume: str | None, default: str) -> str:
-    """``hydra.run.dir``: a resumed run's own folder, else ``default`` (conf/config.yaml)."""
-    folder = _resume_folder(resume)
-    return default if folder is None else str(folder)
 
 
-def hydra_output_subdir(resume: str | None, output_dir: str) -> str | None:
-    """``hydra.output_subdir``: none when resuming in a folder that holds a checkpoint, so
-    that a resume keeps the run's ``.hydra/`` as it was; else ``.hydra``."""
-    return None if resume and (Path(output_dir) / "checkpoint.pt").is_file() else ".hydra"
 
 
-OmegaConf.register_new_resolver("dvs_rg.run_dir", hydra_run_dir, replace=True)
-OmegaConf.register_new_resolver("dvs_rg.output_subdir", hydra_output_subdir, replace=True)
 
 
 def run(cfg: DictConfig) -> dict:
@@ -612,7 +488,7 @@ def run(cfg: DictConfig) -> dict:
         typed = dataclasses.replace(
             typed, out_dir=str((folder if folder.is_dir() else folder.parent).absolute())
         )
-        _adopt_hydra_output(Path(typed.out_dir))
+        adopt_hydra_output(Path(typed.out_dir))
         if resumed["iteration"] >= typed.algo.iterations:
             _say(
                 f"run folder: {typed.out_dir} is complete ({_iterations(resumed['iteration'])}): nothing to do"
@@ -646,7 +522,7 @@ def main(cfg: DictConfig) -> None:
     try:
         run(cfg)
     except (ConfigError, CheckpointError) as exc:
-        _remove_if_empty(_hydra_output_dir())  # a refused job leaves no folder behind
+        remove_if_empty(hydra_output_dir())  # a refused job leaves no folder behind
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
     except WorkerFailure as exc:
