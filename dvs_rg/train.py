@@ -17,7 +17,6 @@ run's experiment, seed and smoke are what it is; its other settings may change o
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import logging
@@ -27,31 +26,27 @@ import time
 from pathlib import Path
 
 import hydra
-import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
-from torchrl.collectors import Collector
 from tqdm import tqdm
 
 from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
-from dvs_rg.collectors import WorkerCollectors, worker_env
+from dvs_rg.collection import Collection, WorkerFailure, spec_env
 from dvs_rg.config import TrainConfig, register_configs, to_dataclass
-from dvs_rg.distributed import TaskRunner, ray_module
-from dvs_rg.envs.merge_env import lane_adjacency, make_parallel_env
-from dvs_rg.envs.parallel import failed_workers
-from dvs_rg.envs.setup import configure
+from dvs_rg.distributed import ray_module
+from dvs_rg.envs.merge_env import lane_adjacency
 from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
-from dvs_rg.metric_registry import COLUMNS, EPISODE, SELECT
+from dvs_rg.metric_registry import EPISODE
 from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.resume_rules import check_resume, hparams, task_overrides
 from dvs_rg.run_folders import adopt_hydra_output, hydra_output_dir, remove_if_empty
-from dvs_rg.runner import run_all
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.session import scenario_layout
 from dvs_rg.timing import iteration_timing
+from dvs_rg.validation import validate, validation_runner, validation_score
 
 register_configs()
 
@@ -91,35 +86,6 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
 
-def evaluate(policy, cfg: TrainConfig, runner: TaskRunner) -> dict[str, float]:
-    """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
-    validation seeds, through the run's action path and without sensor faults, on
-    ``runner`` (:func:`validation_runner`)."""
-    methods = [("eval", "eval", policy, cfg.env)]
-    rows = [row for row, _ in run_all(methods, cfg.env.eval_demand_seeds, None, runner=runner)]
-    return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
-
-
-def validation_runner(cfg: TrainConfig) -> TaskRunner:
-    """Where a run's validation episodes go: ``logger.eval_jobs`` processes kept for the
-    run (the SUMO workers idle meanwhile), or with ``env.collector=ray`` Ray tasks on the
-    CPUs the run's idle worker actors hold."""
-    jobs = min(cfg.logger.eval_jobs, len(cfg.env.eval_demand_seeds))
-    if cfg.env.collector == "ray":
-        return TaskRunner(jobs, cfg.env.ray_address, cpus=0)
-    return TaskRunner(jobs)
-
-
-def validation_score(scores: dict, select: str) -> float:
-    """A validation result as one number, higher better: ``scores[select]`` signed by
-    :data:`~dvs_rg.metric_registry.SELECT` (``logger.select``)."""
-    return SELECT[select] * scores[select]
-
-
-class WorkerFailure(RuntimeError):
-    """SUMO workers crashed or hung more often than ``env.max_worker_restarts`` allows."""
-
-
 class Run:
     """One training run: env, collector, learner, logger and checkpoints."""
 
@@ -128,13 +94,13 @@ class Run:
         self.raw = raw
         self.out = Path(cfg.out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
-        self.restarts = 0
         torch.manual_seed(cfg.seed)
         self.seeds = IterationSeeds(cfg.seed, cfg.env.demand_pool, cfg.env.paired_demand)
-        self.workers: WorkerCollectors | None = None
+        self.collection: Collection | None = None
         self.validation = validation_runner(cfg)  # its processes are kept for the run
-        # parallel: the ParallelEnv; processes/ray: the specs only (SUMO starts on a reset)
-        self.env = self._make_env() if cfg.env.collector == "parallel" else worker_env(cfg.env, cfg.seed)
+        # parallel: the ParallelEnv; processes/ray: the specs only (SUMO starts on a reset);
+        # a restart of the workers replaces it in the collection
+        self.env = spec_env(cfg)
         try:
             adjacency = lane_adjacency(cfg.env.sim)
             layout = scenario_layout(cfg.env.sim)  # read from the network; SUMO not started
@@ -149,39 +115,20 @@ class Run:
                 self._restore(resumed)
             c = cfg.logger
             self.writer = RunLogger(self.out, c.backend, c.csv, f"{cfg.experiment}_seed{cfg.seed}")
-            if cfg.env.collector != "parallel":
-                self.workers = self._make_workers()
+            self.collection = Collection(cfg, self.env, self.learner.policy, self.seeds, self._restarted,
+                                         self._failure_message)  # fmt: skip
         except BaseException:
             self._shut_down()  # never leave SUMO workers (or validation processes) behind
             raise
 
-    def _make_workers(self) -> WorkerCollectors:
-        c = self.cfg
-        per_worker = c.env.sim.steps_per_episode * c.algo.episodes_per_iteration
-        return WorkerCollectors(
-            c.env.collector, c.env, self.learner.policy, per_worker, self.seeds, c.env.ray_address
-        )
-
     def _shut_down(self) -> None:
         try:
             self.validation.close()
-            if self.workers is not None:
-                self.workers.shutdown()
-                self.workers = None
         finally:
-            self.env.close(raise_if_closed=False)
-
-    @property
-    def frames_per_iteration(self) -> int:
-        c = self.cfg
-        return c.env.sim.steps_per_episode * c.algo.episodes_per_iteration * c.env.num_workers
-
-    def _make_env(self):
-        c = self.cfg.env
-        env = make_parallel_env(
-            c.sim, c.num_workers, demand_pool=c.demand_pool, seed=self.cfg.seed, pipe_timeout=c.pipe_timeout
-        )
-        return configure(env, c, training=True)
+            if self.collection is not None:
+                self.collection.close()  # its env may be a restarted one
+            else:
+                self.env.close(raise_if_closed=False)
 
     def _restore(self, state: dict) -> None:
         try:
@@ -233,83 +180,10 @@ class Run:
         # the same actor for sharing: weights, the config that rebuilds it, the scenario's fingerprint
         save_policy(self.out / POLICY, self.actor.state_dict(), self.raw, fingerprint(self.cfg.env.sim))
 
-    def _collect(self, i: int):
-        """One iteration's batch. A crashed or hung worker restarts the workers and the
-        iteration, which repeats exactly (its seeds depend only on the run's seed and i)."""
-        cfg = self.cfg
-        if self.workers is not None:
-            return self._collect_on_workers(i)
-        while True:
-            seed = self.seeds.sampling(i)
-            torch.manual_seed(seed)
-            collector = None
-            try:
-                # demand repeats every demand_pool iterations: a bounded number of warm-ups
-                # paired_demand: every worker gets the same seed (torchrl's static_seed)
-                self.env.set_seed(self.seeds.demand(i), static_seed=cfg.env.paired_demand)
-                collector = Collector(
-                    self.env, self.learner.policy, frames_per_batch=self.frames_per_iteration,
-                    total_frames=-1, reset_at_each_iter=True, auto_register_policy_transforms=False,
-                )  # fmt: skip
-                batch = next(iter(collector))
-                return seed, batch
-            except (RuntimeError, BrokenPipeError, EOFError, ConnectionError) as exc:
-                failure = self._worker_failure(exc)
-                if failure is None:
-                    raise
-                if self.restarts >= cfg.env.max_worker_restarts:
-                    self.env.base_env.kill_workers()  # a hung worker would stall the close
-                self._count_restart(failure, i, exc)
-                self._restart_env()
-            finally:
-                if collector is not None:
-                    collector.shutdown(close_env=False)
+    def _restarted(self, restarts: int, i: int) -> None:
+        self._log("faults", {"worker_restarts": restarts}, i)
 
-    def _collect_on_workers(self, i: int):
-        """:meth:`_collect` on worker processes or Ray actors: a failed worker restarts them
-        all (each worker's seeds depend only on the run's seed, i and its index)."""
-        seed = self.seeds.sampling(i)
-        while True:
-            torch.manual_seed(seed)
-            try:
-                return seed, self.workers.collect(i)
-            except Exception as exc:  # a dead process, a lost Ray actor or node
-                cause = str(exc).splitlines()[0] if str(exc) else ""
-                self._count_restart(f"a {self.cfg.env.collector} worker failed", i, exc,
-                                    f" ({type(exc).__name__}: {cause})")  # fmt: skip
-                with contextlib.suppress(Exception):  # the workers are being replaced anyway
-                    self.workers.shutdown()
-                self.workers = self._make_workers()
-
-    def _count_restart(self, failure: str, i: int, exc: BaseException, detail: str = "") -> None:
-        """Count one restart of the workers for ``failure`` in iteration ``i``, or raise
-        :class:`WorkerFailure` when ``env.max_worker_restarts`` are used up."""
-        limit = self.cfg.env.max_worker_restarts
-        if self.restarts >= limit:
-            raise WorkerFailure(self._failure_message(failure, i)) from exc
-        self.restarts += 1
-        tqdm.write(
-            f"[dvs_rg] {failure} during iteration {i + 1}{detail}; restarting the workers "
-            f"({self.restarts}/{limit}) and repeating the iteration"
-        )
-        self._log("faults", {"worker_restarts": self.restarts}, i)
-
-    def _worker_failure(self, exc: BaseException) -> str | None:
-        """ "SUMO worker N died/hung" when ``exc`` comes from a failed worker, else None."""
-        named = failed_workers(exc)
-        workers = self.env.base_env.worker_processes()
-        if named is None:
-            dead = [i for i, w in enumerate(workers) if not w.is_alive()]
-            if not dead:
-                return None
-            named = (dead, "dead")
-        indices, kind = named
-        pids = [str(workers[i].pid) for i in indices if i < len(workers)]
-        pid = f" (pid {', '.join(pids)})" if pids else ""
-        what = "died" if kind == "dead" else f"hung (no answer in {self.cfg.env.pipe_timeout:g} s)"
-        return f"SUMO worker {', '.join(map(str, indices))}{pid} {what}"
-
-    def _failure_message(self, failure: str, i: int) -> str:
+    def _failure_message(self, failure: str, i: int, restarts: int) -> str:
         saved = self.out / "checkpoint.pt"
         where = (
             f"the last checkpoint ({saved}) holds iteration {self.iteration}"
@@ -318,22 +192,15 @@ class Run:
         )
         overrides = " ".join(task_overrides())
         return (
-            f"{failure} during iteration {i + 1} after {self.restarts} restart(s) "
+            f"{failure} during iteration {i + 1} after {restarts} restart(s) "
             f"(env.max_worker_restarts={self.cfg.env.max_worker_restarts}); {where}. "
             f"Resume with: python -m dvs_rg.train {overrides} resume={self.out}".replace("  ", " ")
         )
 
-    def _restart_env(self) -> None:
-        try:
-            self.env.base_env.kill_workers()
-        finally:
-            self.env.close(raise_if_closed=False)
-        self.env = self._make_env()
-
     def train(self) -> dict:
         cfg = self.cfg
         if self.iteration == 0:
-            baseline = evaluate(None, cfg, self.validation)
+            baseline = validate(None, cfg, self.validation)
             self.history.append({"iteration": 0, "eval_no_control": baseline})
             self._log("eval_no_control", baseline, 0)
         bar = tqdm(
@@ -345,13 +212,12 @@ class Run:
         )
         for i in bar:
             start = time.perf_counter()
-            seed, batch = self._collect(i)
+            seed, batch = self.collection.collect(i)
             collect_s = time.perf_counter() - start
             start = time.perf_counter()
             self.learner.set_progress(i)
             stats = self.learner.update(batch, torch.Generator().manual_seed(seed))
-            if self.workers is not None:
-                self.workers.sync_weights()
+            self.collection.sync_weights()
             update_s = time.perf_counter() - start
             self.iteration = i + 1
             self.frames += batch.numel()
@@ -359,7 +225,7 @@ class Run:
             if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
                 start = time.perf_counter()
                 with torch.no_grad():
-                    record["eval"] = evaluate(self.actor, cfg, self.validation)
+                    record["eval"] = validate(self.actor, cfg, self.validation)
                 record["timing"]["validation_s"] = time.perf_counter() - start
                 self._log("timing", {"validation_s": record["timing"]["validation_s"]}, self.iteration)
                 self._log("eval", record["eval"], self.iteration)
@@ -396,7 +262,7 @@ class Run:
         train["limit_mean"] = float(limits.mean())
         train.update({f"limit_lane{j}": float(v) for j, v in enumerate(limits.mean(0))})
         # a ParallelEnv stepped from here waits for every worker at every step
-        timing = iteration_timing(batch, collect_s, update_s, per_step_sync=self.workers is None)
+        timing = iteration_timing(batch, collect_s, update_s, per_step_sync=self.collection.per_step_sync)
         self._log("charts", train, self.iteration)
         self._log("losses", stats, self.iteration)
         self._log("timing", timing, self.iteration)

@@ -83,7 +83,8 @@ def train_and_score(overrides: list[str], values: dict, folder: Path) -> float:
     from hydra import compose, initialize_config_dir
 
     from dvs_rg.config import register_configs, to_dataclass
-    from dvs_rg.train import run, validation_score
+    from dvs_rg.train import run
+    from dvs_rg.validation import validation_score
 
     register_configs()
     items = [*overrides, *(f"{k}={v}" for k, v in values.items()), f"out_dir={folder}", "resume=auto",

@@ -12,7 +12,7 @@ PACKAGE = ROOT / "dvs_rg"
 MOST_LINES = 400
 #: Modules still over MOST_LINES, with their length when this test was written: each may
 #: only shrink (the limit holds for every other module).
-STILL_LONG = {"dvs_rg.train": 534, "dvs_rg.sim.session": 428, "dvs_rg.replay": 415}
+STILL_LONG = {"dvs_rg.sim.session": 428, "dvs_rg.replay": 415}
 
 
 def _modules() -> dict[str, Path]:

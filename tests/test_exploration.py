@@ -142,7 +142,7 @@ def test_a_congested_batch_holds_mirrored_episode_noise_and_paired_advantages(tm
     cfg = apply_smoke(cfg)
     run = Run(cfg, {})
     try:
-        _, batch = run._collect(0)
+        _, batch = run.collection.collect(0)
         assert batch.shape == (2, 3 * cfg.env.sim.steps_per_episode)  # 3 episodes per worker
         assert torch.equal(batch["demand_seed"][0], batch["demand_seed"][1])
         z = _noise(batch)

@@ -1,0 +1,36 @@
+"""A run's validation: its deterministic policy on the validation seeds (``env.eval_demand_seeds``),
+scored as one number for ``logger.select`` (which picks ``best.pt``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dvs_rg.config import TrainConfig
+from dvs_rg.distributed import TaskRunner
+from dvs_rg.metric_registry import COLUMNS, SELECT
+from dvs_rg.runner import run_all
+
+
+def validate(policy, cfg: TrainConfig, runner: TaskRunner) -> dict[str, float]:
+    """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
+    validation seeds, through the run's action path and without sensor faults, on
+    ``runner`` (:func:`validation_runner`)."""
+    methods = [("eval", "eval", policy, cfg.env)]
+    rows = [row for row, _ in run_all(methods, cfg.env.eval_demand_seeds, None, runner=runner)]
+    return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
+
+
+def validation_runner(cfg: TrainConfig) -> TaskRunner:
+    """Where a run's validation episodes go: ``logger.eval_jobs`` processes kept for the
+    run (the SUMO workers idle meanwhile), or with ``env.collector=ray`` Ray tasks on the
+    CPUs the run's idle worker actors hold."""
+    jobs = min(cfg.logger.eval_jobs, len(cfg.env.eval_demand_seeds))
+    if cfg.env.collector == "ray":
+        return TaskRunner(jobs, cfg.env.ray_address, cpus=0)
+    return TaskRunner(jobs)
+
+
+def validation_score(scores: dict, select: str) -> float:
+    """A validation result as one number, higher better: ``scores[select]`` signed by
+    :data:`~dvs_rg.metric_registry.SELECT` (``logger.select``)."""
+    return SELECT[select] * scores[select]
