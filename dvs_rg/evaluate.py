@@ -55,7 +55,7 @@ from dvs_rg.methods import (
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import paired_differences, paired_markdown
 from dvs_rg.runner import run_all
-from dvs_rg.sim.session import scenario_layout
+from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.tables import csv_text, markdown, robustness, table
 
 

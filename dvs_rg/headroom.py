@@ -107,7 +107,7 @@ class Study:
         self.folder = self.out / self.name
         self.folder.mkdir(parents=True, exist_ok=True)
         self.episodes = Episodes(self.folder / "episodes.jsonl", self.jobs, self.ray)
-        from dvs_rg.sim.session import controlled_lanes, scenario_layout
+        from dvs_rg.sim.layouts import controlled_lanes, scenario_layout
 
         self.lanes = len(controlled_lanes(self.env_cfg.sim))
         self.layout = scenario_layout(self.env_cfg.sim)

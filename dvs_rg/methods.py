@@ -27,7 +27,7 @@ from dvs_rg.evaluate_cli import CHECKPOINTS
 from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.runner import episode_env
 from dvs_rg.sim.config import SimConfig
-from dvs_rg.sim.session import controlled_lanes
+from dvs_rg.sim.layouts import controlled_lanes
 
 #: Where the controller factories were first defined: the episode caches (the headroom
 #: study's, evaluate's journal) name a factory by it, so the committed caches stay valid.

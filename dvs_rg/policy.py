@@ -29,7 +29,7 @@ from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
 from dvs_rg.files import atomic_path
 from dvs_rg.scenario.network import network_hash
 from dvs_rg.sim.config import SimConfig
-from dvs_rg.sim.session import controlled_lanes, scenario_layout
+from dvs_rg.sim.layouts import controlled_lanes, scenario_layout
 
 FORMAT = "dvs-rg-policy"
 VERSION = 1

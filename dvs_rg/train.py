@@ -44,7 +44,7 @@ from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.resume_rules import check_resume, hparams, task_overrides
 from dvs_rg.run_folders import adopt_hydra_output, hydra_output_dir, remove_if_empty
 from dvs_rg.seeding import IterationSeeds
-from dvs_rg.sim.session import scenario_layout
+from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.timing import iteration_timing
 from dvs_rg.validation import validate, validation_runner, validation_score
 

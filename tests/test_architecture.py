@@ -10,9 +10,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "dvs_rg"
 MOST_LINES = 400
-#: Modules still over MOST_LINES, with their length when this test was written: each may
-#: only shrink (the limit holds for every other module).
-STILL_LONG = {"dvs_rg.sim.session": 428, "dvs_rg.replay": 415}
+#: Modules allowed over MOST_LINES, with the length each may not exceed (none now).
+STILL_LONG: dict[str, int] = {}
 
 
 def _modules() -> dict[str, Path]:

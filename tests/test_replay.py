@@ -98,9 +98,9 @@ def test_snapshot_writes_png_frames_and_a_gif_of_the_same_episode(no_control, tm
 
 
 def test_snapshot_without_xvfb_says_what_to_install(monkeypatch, tmp_path):
-    from dvs_rg import replay
+    from dvs_rg import gui, replay
 
-    monkeypatch.setattr(replay.shutil, "which", lambda name: None)
+    monkeypatch.setattr(gui.shutil, "which", lambda name: None)
     with pytest.raises(replay.ReplayError, match=r"Xvfb is not installed: apt-get install xvfb"):
         replay.replay(replay.resolve("no_vsl"), SEED, 3120, snapshot=tmp_path / "frames")
 

@@ -20,8 +20,9 @@ from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
 from dvs_rg.envs.parallel import SumoParallelEnv
 from dvs_rg.envs.transforms import LaneDensity, LaneNodeFeatures, SharedLimit
 from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.sim.metrics import METRIC_NAMES
-from dvs_rg.sim.session import Readings, SumoSession, scenario_layout
+from dvs_rg.sim.session import Readings, SumoSession
 
 
 class MergeEnv(EnvBase):

@@ -53,3 +53,14 @@ def import_traci():
         ) from exc
     traci.setLegacyGetLeader(False)
     return traci
+
+
+def compiled_getter(lib, domain: str, name: str):
+    """libsumo's compiled getter behind ``lib.<domain>.<name>``, skipping its Python wrapper.
+
+    The wrappers only forward their argument; calling the compiled function directly saves
+    about 0.4 µs a call, which is most of the per-vehicle cost. Falls back to the wrapper.
+    """
+    return getattr(getattr(lib, "_libsumo", None), f"{domain}_{name}", None) or getattr(
+        getattr(lib, domain), name
+    )

@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import subprocess
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,44 +20,16 @@ import numpy as np
 
 from dvs_rg.files import atomic_path, cache_dir, content_hash
 from dvs_rg.scenario.demand import build_demand
-from dvs_rg.scenario.layout import Layout, read_layout
+from dvs_rg.scenario.layout import Layout
 from dvs_rg.scenario.network import build_network
-from dvs_rg.sim.binaries import import_libsumo, import_traci, sumo_binary
+from dvs_rg.sim.binaries import compiled_getter, import_libsumo, import_traci, sumo_binary
 from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.incidents import PlacedIncident
+from dvs_rg.sim.layouts import controlled_lanes, scenario_layout
 from dvs_rg.sim.metrics import EpisodeMetrics, IntervalReward, merge_efficiency, safe_share
 from dvs_rg.sim.native import native_readings
 
 _ACTIVE: SumoSession | None = None
-
-
-_LAYOUTS: dict[str, Layout] = {}
-
-
-def scenario_layout(config: SimConfig) -> Layout:
-    """The lanes, areas and graph of ``config``'s network, read once per process (the
-    network is built, or taken from the cache; SUMO is not started)."""
-    spec = config.spec()
-    key = repr(spec)  # a spec holds dicts: not hashable
-    if key not in _LAYOUTS:
-        _LAYOUTS[key] = read_layout(spec, build_network(spec))
-    return _LAYOUTS[key]
-
-
-def controlled_lanes(config: SimConfig) -> tuple[str, ...]:
-    """The lanes that get one limit each under ``config``, in action order."""
-    layout = scenario_layout(config)
-    return tuple(layout.lanes_in(config.controlled(layout.controlled_area)))
-
-
-def _raw(lib, domain: str, name: str):
-    """libsumo's compiled getter behind ``lib.<domain>.<name>``, skipping its Python wrapper.
-
-    The wrappers only forward their argument; calling the compiled function directly saves
-    about 0.4 µs a call, which is most of the per-vehicle cost. Falls back to the wrapper.
-    """
-    return getattr(getattr(lib, "_libsumo", None), f"{domain}_{name}", None) or getattr(
-        getattr(lib, domain), name
-    )
 
 
 @dataclass(frozen=True)
@@ -97,6 +69,8 @@ class SumoSession:
         #: The per-second readings' pass: "auto", "native" or "python" (None: ``DVS_RG_READINGS``).
         self.readings = readings
         self.gui_args = list(gui_args)
+        #: Called with each interval's limits as SUMO gets them (replay prints and draws them).
+        self.on_post: Callable[[np.ndarray], None] | None = None
         self.spec = config.spec()
         self.net_file = build_network(self.spec)
         self.layout: Layout = scenario_layout(config)
@@ -146,26 +120,8 @@ class SumoSession:
             speed += spd
         self.time = int(lib.simulation.getTime())
         self._begin_episode()
-        self._incident = self._place_incident(c.incident(seed))
+        self._incident = PlacedIncident.place(lib, self.layout, c.incident(seed))
         return Readings(occupancy / c.control_interval, speed / c.control_interval)
-
-    def _place_incident(self, incident):
-        """``(lane id, start, end, crawl speed, the lane's own limit)`` of this episode's
-        incident, or None."""
-        if incident is None:
-            return None
-        edge = incident.edge or self.layout.throughput_edges[0]
-        lanes = self._lib.edge.getLaneNumber(edge)
-        lane = f"{edge}_{min(lanes - 1, int(incident.lane_share * lanes))}"
-        return lane, incident.start, incident.end, incident.speed, self._lib.lane.getMaxSpeed(lane)
-
-    def _incident_step(self, t: int) -> None:
-        """Start or clear the incident at second ``t`` (the time the next step begins)."""
-        lane, start, end, crawl, limit = self._incident
-        if t == start:
-            self._lib.lane.setMaxSpeed(lane, crawl)
-        elif t == end:
-            self._lib.lane.setMaxSpeed(lane, limit)
 
     def close(self) -> None:
         """Close SUMO if this session runs it."""
@@ -288,6 +244,8 @@ class SumoSession:
             raise RuntimeError(f"the episode ended at {c.window_end} s: call reset()")
         for lane, limit in zip(self._controlled, limits, strict=True):
             lib.lane.setMaxSpeed(lane, float(limit))
+        if self.on_post is not None:
+            self.on_post(limits)
         interval = IntervalReward()
         n = self.layout.num_lanes
         occupancy = np.zeros(n)
@@ -301,7 +259,7 @@ class SumoSession:
         incident = self._incident is not None
         for second in range(c.control_interval):
             if incident:
-                self._incident_step(self.time + second)
+                self._incident.step(lib, self.time + second)
             tick = clock()
             lib.simulationStep()
             sumo_s += clock() - tick
@@ -334,8 +292,8 @@ class SumoSession:
         )
 
     def _lane_readings(self) -> tuple[np.ndarray, np.ndarray]:
-        occupancy = _raw(self._lib, "lane", "getLastStepOccupancy")
-        mean_speed = _raw(self._lib, "lane", "getLastStepMeanSpeed")
+        occupancy = compiled_getter(self._lib, "lane", "getLastStepOccupancy")
+        mean_speed = compiled_getter(self._lib, "lane", "getLastStepMeanSpeed")
         ids = self.layout.lane_ids
         return np.array([occupancy(i) for i in ids]), np.array([mean_speed(i) for i in ids])
 
@@ -348,9 +306,9 @@ class SumoSession:
         beyond the lane comes from ``getLeader``, whose distance excludes its minGap.
         """
         lib = self._lib
-        lane_vehicles = _raw(lib, "lane", "getLastStepVehicleIDs")
-        position, speed = _raw(lib, "vehicle", "getLanePosition"), _raw(lib, "vehicle", "getSpeed")
-        get_leader = _raw(lib, "vehicle", "getLeader")
+        lane_vehicles = compiled_getter(lib, "lane", "getLastStepVehicleIDs")
+        position, speed = compiled_getter(lib, "vehicle", "getLanePosition"), compiled_getter(lib, "vehicle", "getSpeed")
+        get_leader = compiled_getter(lib, "vehicle", "getLeader")
         lengths, min_gaps = self._lengths, self._min_gaps
         threshold, lookahead = self.config.ttc_threshold, self.config.leader_lookahead
         vehicles = conflicts = 0
@@ -388,7 +346,7 @@ class SumoSession:
         return vehicles, conflicts
 
     def _halting_count(self) -> int:
-        halting_number = _raw(self._lib, "edge", "getLastStepHaltingNumber")
+        halting_number = compiled_getter(self._lib, "edge", "getLastStepHaltingNumber")
         return sum([halting_number(e) for e in self._all_edges])
 
     def _account_second(self, conflicts: int, halting: int) -> None:
