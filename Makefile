@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench scaling learning reproduce robustness scenario headroom congested clean
+.PHONY: install train test lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -112,6 +112,15 @@ congested: $(STAMP)
 	$(PY) -m benchmarks.congested --stage train --experiments rg_congested ppo_congested
 	$(PY) -m benchmarks.congested --stage evaluate --experiments rg_congested ppo_congested \
 		--policy policies/lanedrop_eidm/td3_seed0.pt policies/lanedrop_eidm/td3_seed1.pt policies/lanedrop_eidm/td3_seed2.pt
+
+# DVS-RG with the congested settings on the paper's merge: 3 training runs (~15 min each
+# here), then the 24 test seeds (benchmarks/results/paper_merge/)
+paper-merge: $(STAMP)
+	$(PY) -m benchmarks.paper_merge
+
+# Does the best plan depend on the traffic? (benchmarks/results/state_dependent/, ~40 min)
+state-dependent: $(STAMP)
+	$(PY) -m benchmarks.state_dependent lanedrop_eidm_incident
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

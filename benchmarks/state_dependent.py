@@ -199,7 +199,7 @@ def sumo_runner(name: str, jobs: int, cache_root: Path, overrides: list[str] = (
     from dvs_rg.episode_cache import Episodes
     from dvs_rg.methods import mtfc_policy
     from dvs_rg.presets import scenario_preset
-    from dvs_rg.sim.session import controlled_lanes
+    from dvs_rg.sim.layouts import controlled_lanes
 
     label, sim, _ = scenario_preset(name, overrides)
     env_cfg = EnvConfig(sim=sim)
