@@ -97,12 +97,23 @@ def time_space(speeds: dict[str, np.ndarray], lane_ids: list[str], interval: int
     return path
 
 
+#: The headroom figure's series in a fixed order, each with a fixed colour, so that a rerun
+#: draws the same figure: the open-loop plans, each feedback controller on its own, the bound.
+HEADROOM_SERIES = ("fixed", "piecewise", "rule", "mtfc_uniform", "mtfc_lanes", "per_seed")
+
+
+def headroom_series(row: dict) -> str:
+    """A headroom row's series: its kind, or for feedback its controller (``rule``, ``mtfc_lanes``)."""
+    return row.get("method", "feedback") if row["kind"] == "feedback" else row["kind"]
+
+
 def headroom_figure(rows: list[dict], path: Path) -> Path:
     """Headroom per scenario: each kind's best change against No-VSL (95 % CI) on the test
     seeds, in ``tts_system`` (left) and in NPC (right), over the rows of either search."""
     plt = _pyplot()
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
-    kinds = list(dict.fromkeys(r["kind"] for r in rows))
+    present = {headroom_series(r) for r in rows}
+    kinds = [s for s in HEADROOM_SERIES if s in present] + sorted(present - set(HEADROOM_SERIES))
     panels = (("tts_system_change_pct", "ci_low_pct", "ci_high_pct", "tts_system change (%)"),
               ("npc_change_pct", "npc_ci_low_pct", "npc_ci_high_pct", "NPC change (%)"))  # fmt: skip
     fig, axes = plt.subplots(1, 2, figsize=(10, 1.6 + 0.3 * len(scenarios) * max(1, len(kinds))), sharey=True)
@@ -113,7 +124,7 @@ def headroom_figure(rows: list[dict], path: Path) -> Path:
         for k, kind in enumerate(kinds):
             ys, xs, err = [], [], [[], []]
             for i, scenario in enumerate(scenarios):
-                group = [r for r in rows if r["scenario"] == scenario and r["kind"] == kind]
+                group = [r for r in rows if r["scenario"] == scenario and headroom_series(r) == kind]
                 if not group:
                     continue
                 best = min(group, key=lambda r: r[key])
@@ -125,9 +136,8 @@ def headroom_figure(rows: list[dict], path: Path) -> Path:
             if xs:
                 name = "per seed (best found, no CI)" if kind == "per_seed" else kind
                 marker = "x" if kind == "per_seed" else "o"
-                handles[name] = ax.errorbar(
-                    xs, ys, xerr=err, fmt=marker, color=colours(k), label=name, capsize=3
-                )
+                colour = colours(HEADROOM_SERIES.index(kind) if kind in HEADROOM_SERIES else len(HEADROOM_SERIES) + k)
+                handles[name] = ax.errorbar(xs, ys, xerr=err, fmt=marker, color=colour, label=name, capsize=3)
         ax.axvline(0.0, color="black", lw=0.8)
         ax.set_xlabel(label)
         ax.grid(alpha=0.3, axis="x")

@@ -50,7 +50,7 @@ from dvs_rg.episode_cache import Episodes, describe
 from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
 from dvs_rg.headroom_cli import KINDS, OBJECTIVES, TEST_SEEDS, VAL_SEEDS, Budget, parse
-from dvs_rg.headroom_summary import meets_bar, row_id, summary_markdown, write_summary
+from dvs_rg.headroom_summary import meets_bar, row_id, row_order, summary_markdown, write_summary
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import ci_half_width
 from dvs_rg.presets import scenario_preset
@@ -326,7 +326,7 @@ class Study:
             for r in new:  # wall time adds up over the invocations that ran the part
                 r["wall_s"] = round(r["wall_s"] + before.get(row_id(r), {}).get("wall_s", 0.0), 1)
             ids = {row_id(r) for r in new}
-            rows[:] = [r for r in rows if row_id(r) not in ids] + new
+            rows[:] = sorted([r for r in rows if row_id(r) not in ids] + new, key=row_order)  # a rerun: the same order
             atomic_write_text(rows_file, json.dumps(rows, indent=1))
 
         self.baseline()

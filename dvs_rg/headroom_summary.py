@@ -14,6 +14,15 @@ def row_id(row: dict) -> tuple:
     return row["kind"], row["objective"], row.get("method")
 
 
+def row_order(row: dict) -> tuple:
+    """A scenario's rows in a fixed order (kind, objective, controller), whatever ran first."""
+    from dvs_rg.headroom_cli import KINDS, OBJECTIVES
+
+    kind, objective, method = row_id(row)
+    return (KINDS.index(kind) if kind in KINDS else len(KINDS), OBJECTIVES.index(objective)
+            if objective in OBJECTIVES else len(OBJECTIVES), method or "")  # fmt: skip
+
+
 def write_summary(out: Path) -> list[dict]:
     """Gather ``OUT/*/rows.json`` into ``summary.json``, ``summary.md`` and ``headroom.png``."""
     rows = []

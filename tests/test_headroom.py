@@ -139,3 +139,19 @@ def test_the_committed_episode_caches_are_still_hit(tmp_path):
         assert episodes.computed == 0 and len(rows) == len(TEST_SEEDS)
         baseline = json.loads((committed / preset / "baseline.json").read_text())
         assert sum(r["tts_system"] for r in rows) / len(rows) == pytest.approx(baseline["tts_system"])
+
+
+def test_a_rerun_writes_the_rows_in_one_order_and_draws_each_feedback_controller_apart():
+    from dvs_rg.figures import HEADROOM_SERIES, headroom_series
+    from dvs_rg.headroom_summary import row_order
+
+    rows = [{"kind": "feedback", "objective": "efficiency", "method": m} for m in ("mtfc_lanes", "rule")]
+    rows += [{"kind": "per_seed", "objective": "efficiency"}, {"kind": "fixed", "objective": "safety"},
+             {"kind": "fixed", "objective": "efficiency"}, {"kind": "piecewise", "objective": "efficiency"}]  # fmt: skip
+    once, again = sorted(rows, key=row_order), sorted(reversed(rows), key=row_order)
+    assert once == again
+    assert [(r["kind"], r["objective"]) for r in once][:3] == [("fixed", "efficiency"), ("fixed", "safety"),
+                                                               ("piecewise", "efficiency")]  # fmt: skip
+    series = [headroom_series(r) for r in once]
+    assert series == ["fixed", "fixed", "piecewise", "mtfc_lanes", "rule", "per_seed"]
+    assert set(series) <= set(HEADROOM_SERIES)  # each a fixed colour
