@@ -17,7 +17,8 @@ import pytest
 from dvs_rg.algorithms.registry import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[1]
-README = (ROOT / "README.md").read_text()
+#: The README and the results it links (docs/RESULTS.md): their commands are checked alike.
+README = (ROOT / "README.md").read_text() + "\n" + (ROOT / "docs" / "RESULTS.md").read_text()
 
 
 def blocks(language: str) -> list[str]:
