@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -318,6 +318,20 @@ class TrainConfig:
             check(a.exploration != "step" and e.collector == "parallel", "algo.antithetic", a.antithetic,
                   "false, unless algo.exploration is episode or ar1 and env.collector=parallel "
                   f"(here {a.exploration}, {e.collector}): the pairs are rows of one ParallelEnv batch")  # fmt: skip
+
+
+def apply_smoke(cfg: TrainConfig) -> TrainConfig:
+    """Shrink every budget: a 4-minute window, at most 2 iterations, one evaluation seed."""
+    sim = replace(cfg.env.sim, window_end=cfg.env.sim.window_begin + 240)
+    env = replace(
+        cfg.env, sim=sim, eval_demand_seeds=cfg.env.eval_demand_seeds[:1], demand_pool=2
+    )
+    algo = replace(
+        cfg.algo, iterations=min(cfg.algo.iterations, 2), epochs=2, minibatch_size=8,
+        learning_starts=min(cfg.algo.learning_starts, 8), batch_size=min(cfg.algo.batch_size, 16),
+    )  # fmt: skip
+    logger = replace(cfg.logger, eval_every=2, checkpoint_every=1, progress=False)
+    return replace(cfg, env=env, algo=algo, logger=logger)
 
 
 def register_configs() -> None:

@@ -17,11 +17,17 @@ run's experiment, seed and smoke are what it is; its other settings may change o
 
 from __future__ import annotations
 
+import sys
+
+if __name__ == "__main__":  # a typo in a config group is refused before torch loads (dvs_rg.train_cli)
+    from dvs_rg.train_cli import check_groups
+
+    check_groups(sys.argv[1:])
+
 import dataclasses
 import json
 import logging
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -33,7 +39,7 @@ from tqdm import tqdm
 from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.collection import Collection, WorkerFailure, spec_env
-from dvs_rg.config import TrainConfig, register_configs, to_dataclass
+from dvs_rg.config import TrainConfig, apply_smoke, register_configs, to_dataclass
 from dvs_rg.distributed import ray_module
 from dvs_rg.envs.merge_env import lane_adjacency
 from dvs_rg.errors import ConfigError, check_out_dir
@@ -70,20 +76,6 @@ def _crash_once_drill() -> None:
         return
     _say(f"{CRASH_ONCE}: exiting after iteration 1's checkpoint (a fault drill)")
     os._exit(75)
-
-
-def apply_smoke(cfg: TrainConfig) -> TrainConfig:
-    """Shrink every budget: a 4-minute window, at most 2 iterations, one evaluation seed."""
-    sim = dataclasses.replace(cfg.env.sim, window_end=cfg.env.sim.window_begin + 240)
-    env = dataclasses.replace(
-        cfg.env, sim=sim, eval_demand_seeds=cfg.env.eval_demand_seeds[:1], demand_pool=2
-    )
-    algo = dataclasses.replace(
-        cfg.algo, iterations=min(cfg.algo.iterations, 2), epochs=2, minibatch_size=8,
-        learning_starts=min(cfg.algo.learning_starts, 8), batch_size=min(cfg.algo.batch_size, 16),
-    )  # fmt: skip
-    logger = dataclasses.replace(cfg.logger, eval_every=2, checkpoint_every=1, progress=False)
-    return dataclasses.replace(cfg, env=env, algo=algo, logger=logger)
 
 
 class Run:

@@ -145,3 +145,24 @@ def test_evaluate_refuses_a_typo_before_torch_and_sumo_load(tmp_path, args, mess
     assert proc.returncode == 2 and message in proc.stderr
     imported = {line.split("|")[-1].strip() for line in proc.stderr.splitlines() if "import time:" in line}
     assert "torch" not in imported and "libsumo" not in imported and "torchrl" not in imported
+
+
+@pytest.mark.parametrize(
+    "module, args, message",
+    [
+        ("dvs_rg.train", ["+experiment=rgg"], "+experiment=rgg is not allowed: experiment is one of"),
+        ("dvs_rg.train", ["scenario=lanedrp"], "scenario=lanedrp is not allowed: scenario is one of ['lanedrop'"),
+        ("dvs_rg.headroom", ["paper", "--jobs", "x"], "argument --jobs: invalid int value: 'x'"),
+    ],
+)
+def test_train_and_headroom_refuse_a_typo_before_torch_loads(tmp_path, module, args, message):
+    """An unknown config-group option (train) or a bad number (headroom) is one line at
+    once, before the heavy imports; train leaves no folder behind."""
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", module, *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr[-2000:]
+    imported = {line.split("|")[-1].strip() for line in proc.stderr.splitlines() if "import time:" in line}
+    assert "torch" not in imported and "torchrl" not in imported
+    assert not list(cwd.iterdir())
