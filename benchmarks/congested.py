@@ -41,8 +41,14 @@ TEST_SEEDS = STUDY_TEST
 CONSTANT_PLAN = (30.76, 12.88, 12.88, 12.88)
 
 
-def fitted_plan() -> list[float]:
-    """The constant plan DVS-RG is measured against (:data:`CONSTANT_PLAN`)."""
+def fitted_plan(summary: Path = ROOT / "benchmarks/results/headroom/summary.json") -> list[float]:
+    """The constant plan DVS-RG is measured against: the headroom study's fixed plan for this
+    preset when the whole-box search made it (its row records the ``search`` stages), else
+    :data:`CONSTANT_PLAN`."""
+    if summary.is_file():
+        for row in json.loads(summary.read_text()):
+            if (row["scenario"], row["kind"], row["objective"]) == (SCENARIO, "fixed", "efficiency") and "search" in row:
+                return [round(float(v), 4) for v in row["plan"][0]]
     return list(CONSTANT_PLAN)
 
 

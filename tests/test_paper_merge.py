@@ -26,3 +26,18 @@ def test_the_runs_pool_per_test_seed_and_each_is_paired_alone():
     assert per_run["rg_signal_seed0"]["tts_system_better"] == 4 and per_run["rg_signal_seed1"]["tts_system_better"] == 0
     text = markdown(summary, {"test_seeds": list(range(4)), "seeds": [0, 1], "command": "c", "commit": "abc"})
     assert "## Each training seed" in text and "rg_signal_seed1" in text
+
+
+def test_the_congested_table_takes_the_whole_box_searchs_plan_once_it_is_there(tmp_path):
+    import json
+
+    from benchmarks.congested import CONSTANT_PLAN, fitted_plan
+
+    summary = tmp_path / "summary.json"
+    old = {"scenario": "lanedrop_eidm", "kind": "fixed", "objective": "efficiency", "plan": [[30.76] * 4]}
+    summary.write_text(json.dumps([old]))
+    assert fitted_plan(summary) == list(CONSTANT_PLAN)  # the old search's row: no "search" stages
+    new = {**old, "plan": [[30.76, 13.0, 12.88, 14.2]], "search": {"corner": 16, "sobol": 16, "cmaes": 24}}
+    summary.write_text(json.dumps([old | {"scenario": "paper"}, new]))
+    assert fitted_plan(summary) == [30.76, 13.0, 12.88, 14.2]
+    assert fitted_plan(tmp_path / "absent.json") == list(CONSTANT_PLAN)
