@@ -23,6 +23,7 @@ train: $(STAMP)
 # waits on SUMO and imports as much as on a core, so two overlap well on two cores.
 TEST_WORKERS ?= 2
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 lint: $(STAMP)
