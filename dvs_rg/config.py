@@ -13,6 +13,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.experimental.callback import Callback
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.errors import ConfigError, check, check_out_dir
@@ -21,7 +22,7 @@ from dvs_rg.seeds import TRAIN_VALIDATION
 from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
-ALGORITHMS = ("ppo", "td3", "ddpg", "no_vsl", "rule", "mtfc")
+ALGORITHMS = ("ppo", "td3", "ddpg", *CONTROLLER_SPECS)
 REWARDS = ("paper", "hybrid", "system")
 #: How a run's workers collect (``env.collector``; :mod:`dvs_rg.collectors`).
 COLLECTORS = ("parallel", "processes", "ray")

@@ -30,7 +30,6 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from dvs_rg.algorithms.baselines import fixed_limits_policy
-from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.config import FaultConfig
 from dvs_rg.envs.setup import fault_transform
@@ -45,12 +44,12 @@ from dvs_rg.methods import (
     find_run_dirs,
     load_policy_method,
     load_run,
-    mtfc_policy,
     policy_file,
     rule_policy,
     saved_env,
     typed_section,
     unique_names,
+    variant_policy,
 )
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import paired_differences, paired_markdown
@@ -192,9 +191,7 @@ def main(argv: list[str] | None = None) -> None:
             fixed.append(check_plan(plan, base.sim))
         except ConfigError as exc:
             parser.error(str(exc))
-    controllers = [("mtfc", mtfc_policy())] if args.mtfc else []
-    if args.mtfc_lanes:
-        controllers.append(("mtfc_lanes", mtfc_policy(MtfcConfig(variant="lanes"))))
+    controllers = [(v, variant_policy(v)) for v, wanted in (("mtfc", args.mtfc), ("mtfc_lanes", args.mtfc_lanes)) if wanted]
 
     def table_for(folder: Path, profile: FaultConfig | None) -> list[dict]:
         try:

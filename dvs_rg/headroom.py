@@ -281,16 +281,14 @@ class Study:
 
     def factory_of(self, row: dict):
         """The controller a row of this study scored, rebuilt from the row (None: a bound)."""
-        from dvs_rg.algorithms.mtfc import MtfcConfig
-        from dvs_rg.methods import mtfc_policy, rule_policy
+        from dvs_rg.algorithms.controllers import VARIANTS
+        from dvs_rg.methods import variant_policy
 
         sim = self.env_cfg.sim
         if "plan" in row:
             return PiecewisePlan(tuple(tuple(seg) for seg in row["plan"]), sim.window_begin, sim.window_end)
-        if row.get("method") == "rule":
-            return rule_policy
-        if str(row.get("method", "")).startswith("mtfc_"):
-            return mtfc_policy(replace(MtfcConfig(variant=row["method"][5:]), **row["gains"]))
+        if row.get("method") in VARIANTS:
+            return variant_policy(row["method"], **row.get("gains", {}))
         return None
 
     def total_evaluations(self) -> int:

@@ -19,8 +19,10 @@ def row_order(row: dict) -> tuple:
     from dvs_rg.headroom_cli import KINDS, OBJECTIVES
 
     kind, objective, method = row_id(row)
+    methods = ("rule", "mtfc_uniform", "mtfc_lanes")  # the order the feedback part runs them
     return (KINDS.index(kind) if kind in KINDS else len(KINDS), OBJECTIVES.index(objective)
-            if objective in OBJECTIVES else len(OBJECTIVES), method or "")  # fmt: skip
+            if objective in OBJECTIVES else len(OBJECTIVES),
+            methods.index(method) if method in methods else len(methods), method or "")  # fmt: skip
 
 
 def write_summary(out: Path) -> list[dict]:

@@ -16,6 +16,7 @@ import torch
 from omegaconf import OmegaConf
 from torchrl.envs import EnvBase
 
+from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
 from dvs_rg.algorithms.rule import RuleConfig
@@ -118,6 +119,37 @@ class mtfc_policy:  # noqa: N801 (used like rule_policy)
 
     def __call__(self, env: EnvBase):
         return _controller("mtfc", RuleConfig(), env, self.config)
+
+
+class controller_policy:  # noqa: N801 (used like rule_policy)
+    """Controller ``name`` of :data:`~dvs_rg.algorithms.controllers.CONTROLLERS` with
+    ``config`` (None: its defaults) on ``env``'s layout and limits; picklable."""
+
+    def __init__(self, name: str, config=None) -> None:
+        self.name = name
+        self.config = config
+
+    def __call__(self, env: EnvBase):
+        return make_controller(self.name, env, env.base_env.layout, config=self.config)
+
+
+def variant_policy(variant: str, **settings):
+    """The factory of a named controller variant (``rule``, ``mtfc_lanes``, ...; None for
+    no control), its settings changed by ``settings`` (tuned gains)."""
+    if variant not in VARIANTS:
+        raise ConfigError(f"controller {variant!r} is not allowed: one of {sorted(VARIANTS)}")
+    name, make = VARIANTS[variant]
+    config = make()
+    if config is not None and settings:
+        config = replace(config, **settings)
+    if name == "no_vsl":
+        return None
+    # DVS-Rule and MTFC keep their factories: the committed episode caches are keyed by them
+    if name == "rule" and not settings:
+        return rule_policy
+    if name == "mtfc":
+        return mtfc_policy(config)
+    return controller_policy(name, config)
 
 
 def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "best") -> EnvConfig:

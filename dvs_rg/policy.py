@@ -23,6 +23,7 @@ from typing import Any
 
 import torch
 
+from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.algorithms.registry import CONTROLLERS
 from dvs_rg.checkpoint import CONFIG, CheckpointError, require_keys, safe_load
 from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
@@ -63,8 +64,9 @@ def policy_config(raw: dict) -> dict[str, Any]:
     name = raw["algo"]["name"]
     config = {key: raw[key] for key in ("env", "model", "experiment", "seed")}
     config["algo"] = {"name": name}
-    if name in CONTROLLERS:
-        config.update({key: raw[key] for key in ("rule", "mtfc") if key in raw})
+    if name in CONTROLLERS:  # its settings' section (rule, mtfc), where it has one
+        key = CONTROLLER_SPECS[name].config_key
+        config.update({key: raw[key]} if key in raw else {})
     return config
 
 

@@ -36,23 +36,18 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tqdm import tqdm
 
 from dvs_rg.algorithms.baselines import no_control_policy
-from dvs_rg.algorithms.mtfc import MtfcConfig
+from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError, SumoNotFoundError, check_out_dir
 from dvs_rg.gui import SCREEN, GuiView, ReplayError, gui_settings, virtual_display, write_gif
-from dvs_rg.methods import load_policy_method, load_run, mtfc_policy, rule_policy
+from dvs_rg.methods import load_policy_method, load_run, variant_policy
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
 from dvs_rg.runner import episode_env
 
-#: The controllers that do not learn, by name (their policy factories; None: no control).
-BASELINES = {
-    "no_vsl": lambda: None,
-    "rule": lambda: rule_policy,
-    "mtfc": lambda: mtfc_policy(),
-    "mtfc_lanes": lambda: mtfc_policy(MtfcConfig(variant="lanes")),
-}
+#: The controllers that do not learn, by name (the registry's variants).
+BASELINES = tuple(VARIANTS)
 #: The running metrics of each interval's line.
 RUNNING = ("tts_system", "tst", "npc")
 
@@ -60,7 +55,7 @@ RUNNING = ("tts_system", "tst", "npc")
 def resolve(target: str) -> tuple[str, str, object, EnvConfig]:
     """``(name, experiment, policy, env_cfg)`` of POLICY_OR_RUN (see the module's doc)."""
     if target in BASELINES:
-        return target, target, BASELINES[target](), EnvConfig()
+        return target, target, variant_policy(target), EnvConfig()
     path = Path(target)
     if path.is_dir():
         if (path / POLICY).is_file():

@@ -153,5 +153,5 @@ def test_a_rerun_writes_the_rows_in_one_order_and_draws_each_feedback_controller
     assert [(r["kind"], r["objective"]) for r in once][:3] == [("fixed", "efficiency"), ("fixed", "safety"),
                                                                ("piecewise", "efficiency")]  # fmt: skip
     series = [headroom_series(r) for r in once]
-    assert series == ["fixed", "fixed", "piecewise", "mtfc_lanes", "rule", "per_seed"]
+    assert series == ["fixed", "fixed", "piecewise", "rule", "mtfc_lanes", "per_seed"]
     assert set(series) <= set(HEADROOM_SERIES)  # each a fixed colour

@@ -108,3 +108,42 @@ def test_no_module_keeps_a_metric_list_of_its_own():
             if len(items & names) >= 8:
                 offenders.append(str(path.relative_to(ROOT)))
     assert not offenders, f"metric lists outside dvs_rg/metric_registry.py: {offenders}"
+
+
+def test_a_controller_is_one_registry_entry(monkeypatch):
+    """A new controller that does not learn, registered once, is built on a real scenario's
+    layout and runs an episode through the one runner (a planted constant: every lane at
+    20 m/s, which the episode must post)."""
+    from dataclasses import dataclass as dc
+
+    import torch
+
+    from dvs_rg.algorithms import controllers
+    from dvs_rg.config import EnvConfig
+    from dvs_rg.methods import variant_policy
+    from dvs_rg.runner import run_episodes
+
+    @dc
+    class HoldConfig:
+        limit: float = 25.0
+
+    class Hold:
+        def __init__(self, layout, v_min, v_max, config):
+            self.action = torch.full((len(layout.controlled_lanes),), config.limit)
+
+        def __call__(self, td):
+            td["action"] = self.action.expand(*td.batch_size, self.action.shape[-1]).clone()
+            return td
+
+    spec = controllers.ControllerSpec("hold", "Hold", "hold", HoldConfig, Hold, {"hold": HoldConfig})
+    monkeypatch.setitem(controllers.CONTROLLERS, "hold", spec)
+    monkeypatch.setitem(controllers.VARIANTS, "hold", ("hold", HoldConfig))
+    sim = SimConfig(window_end=3060)
+    speeds: list = []
+    factory = variant_policy("hold", limit=20.0)
+    assert factory.config == HoldConfig(20.0)
+    row = run_episodes(factory, EnvConfig(sim=sim), [20001], speeds)[0]
+    free = run_episodes(None, EnvConfig(sim=sim), [20001])[0]
+    assert row["tts_system"] != free["tts_system"]  # the held limits changed the traffic
+    with pytest.raises(Exception, match="controller 'holdd' is not allowed"):
+        variant_policy("holdd")

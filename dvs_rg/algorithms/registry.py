@@ -13,17 +13,19 @@ import torch
 from torch import nn
 from torchrl.envs import EnvBase
 
+from dvs_rg.algorithms import controllers
 from dvs_rg.algorithms.baselines import no_control_policy
-from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController
+from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.offpolicy import OffPolicy, build_actor_qvalue
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
-from dvs_rg.algorithms.rule import RuleConfig, RuleController
+from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.config import AlgoConfig, ModelConfig
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
 
 OFF_POLICY = ("td3", "ddpg")
-CONTROLLERS = ("no_vsl", "rule", "mtfc")
+#: The controllers that do not learn (:mod:`dvs_rg.algorithms.controllers`).
+CONTROLLERS = tuple(controllers.CONTROLLERS)
 
 
 class Controller(nn.Module):
@@ -50,20 +52,25 @@ class Controller(nn.Module):
 
 
 def make_controller(
-    name: str, env: EnvBase, layout: Layout, rule: RuleConfig | None = None, mtfc: MtfcConfig | None = None
-):
-    """No-VSL, DVS-Rule or MTFC on ``env``'s action range (``layout``: the scenario's lanes)."""
-    check(name in CONTROLLERS, "algo.name", name, f"one of {CONTROLLERS}")
-    if name == "no_vsl":
+    name: str, env: EnvBase, layout: Layout, rule: RuleConfig | None = None, mtfc: MtfcConfig | None = None,
+    config=None,
+):  # fmt: skip
+    """A controller of :data:`controllers.CONTROLLERS` on ``env``'s action range (``layout``:
+    the scenario's lanes), with its settings (``config``, or ``rule``/``mtfc`` for those two;
+    None: its defaults)."""
+    check(name in controllers.CONTROLLERS, "algo.name", name, f"one of {tuple(controllers.CONTROLLERS)}")
+    controller = controllers.CONTROLLERS[name]
+    if controller.build is None:
         return no_control_policy(env)
     spec = env.full_action_spec_unbatched["action"]
-    method = "DVS-Rule" if name == "rule" else "MTFC"
     check(spec.shape[-1] == len(layout.controlled_lanes), "env.sim.controlled_areas", spec.shape[-1],
-          f"{method} sets the {len(layout.controlled_lanes)} lanes of {layout.controlled_area}")  # fmt: skip
+          f"{controller.label} sets the {len(layout.controlled_lanes)} lanes of {layout.controlled_area}")  # fmt: skip
     low, high = float(spec.space.low.min()), float(spec.space.high.max())
-    if name == "mtfc":
-        return MtfcController(layout, low, high, mtfc)
-    return RuleController(layout, low, high, rule)
+    if config is None:
+        config = {"rule": rule, "mtfc": mtfc}.get(controller.config_key)
+    if config is None and controller.config_cls is not None:
+        config = controller.config_cls()
+    return controller.build(layout, low, high, config)
 
 
 def build_learner(
