@@ -62,3 +62,31 @@ def test_scenario_doc_names_every_preset_and_the_episode_defaults():
         assert str(value) in text, value
     for field in ("demand_scale", "onramp_scale", "offramp_share", "heavy_share", "driver"):
         assert f"`{field}`" in text, field
+
+
+#: Checks of programming errors inside the package (shapes, internal arguments), not of a
+#: user's input: docs/checks.md lists the rest.
+INTERNAL_CHECKS = {
+    "corner_groups", "free_speed", "old_log_prob", "beta_low, beta_high", "entropy_coeff", "critic_coeff",
+    "samples_mc_entropy", "action_spec", "action_spec.shape", "adjacency.shape", "in_features", "out_features",
+    "mlp widths", "encoder.flatten", "episode span", "algo.advantage=paired batch", "env.reward weights",
+    "v_low, v_mid", "fixed limits",
+}  # fmt: skip
+
+
+def test_checks_md_lists_every_check_of_a_users_input():
+    import ast
+
+    doc = (DOCS / "checks.md").read_text()
+    missing = []
+    for path in sorted((ROOT / "dvs_rg").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not (isinstance(node, ast.Call) and getattr(node.func, "id", None) == "check" and len(node.args) >= 2):
+                continue
+            key = node.args[1]
+            if not (isinstance(key, ast.Constant) and isinstance(key.value, str)) or key.value in INTERNAL_CHECKS:
+                continue
+            name = key.value.lstrip("-")
+            if name not in doc and name.split(".")[-1].replace("-", "_") not in doc:
+                missing.append(f"{path.relative_to(ROOT)}: {key.value}")
+    assert not missing, f"checks not in docs/checks.md: {missing}"
