@@ -129,7 +129,8 @@ def evaluate(
     box_plots(rows, out)
     sim = base.sim
     layout = scenario_layout(sim)
-    time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas)
+    time_space(first_speeds, list(layout.lane_ids), sim.control_interval, sim.window_begin, out, layout.areas,
+               seed=seeds[0])  # fmt: skip
     if not keep_episodes:
         journal.remove()  # every result is written: a rerun evaluates afresh
     return entries

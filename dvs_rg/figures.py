@@ -57,8 +57,9 @@ def box_plots(rows: list[dict], out: Path) -> Path:
 
 
 def time_space(speeds: dict[str, np.ndarray], lane_ids: list[str], interval: int, begin: int,
-               out: Path, areas: dict[str, list[int]], v_max: float = 33.33) -> Path:  # fmt: skip
-    """Lane speed over time along MI → DSA → AA → MA, one panel per method in a grid.
+               out: Path, areas: dict[str, list[int]], v_max: float = 33.33, seed: int | None = None) -> Path:  # fmt: skip
+    """Lane speed over time along MI → DSA → AA → MA, one panel per method in a grid, on
+    demand seed ``seed`` (named in the title).
 
     ``speeds[method]`` is ``[decisions, lanes]`` (interval means, m/s) in state-lane order;
     rows run upstream (bottom) to downstream (top), each edge's lanes right to left. The
@@ -83,14 +84,17 @@ def time_space(speeds: dict[str, np.ndarray], lane_ids: list[str], interval: int
             edge += n
             ax.axhline(edge, color="black", lw=0.6)
         ax.set_yticks(centres, labels, fontsize=8)
-        ax.set_yticks(range(len(order)), minor=True)
-        ax.tick_params(axis="y", which="minor", length=2)
+        # every lane named by its SUMO id on the right-hand axis
+        right = ax.secondary_yaxis("right")
+        right.set_yticks(range(len(order)), [lane_ids[i] for i in order], fontsize=5)
         ax.set_title(method, fontsize=10)
         ax.set_xlabel("time (s)", fontsize=9)
         ax.tick_params(axis="x", labelsize=8)
+    if seed is not None:
+        fig.suptitle(f"demand seed {seed}", fontsize=10)
     fig.tight_layout(rect=(0, 0, 0.92, 1))
     if image is not None:
-        bar = fig.add_axes((0.935, 0.15, 0.015, 0.7))
+        bar = fig.add_axes((0.945, 0.15, 0.012, 0.7))
         fig.colorbar(image, cax=bar, label="mean lane speed (m/s)")
     path = _save(fig, out / "timespace.png")
     plt.close(fig)

@@ -15,9 +15,26 @@ METHODS = ["no_vsl", "rule", "mtfc", "rg", "ppo", "td3", "td3lvsl"]
 def test_time_space_is_a_grid_of_panels_at_readable_width(tmp_path):
     rng = np.random.default_rng(0)
     speeds = {m: rng.uniform(5, 33, (80, 22)) for m in METHODS}
-    path = time_space(speeds, [f"lane{i}" for i in range(22)], 30, 3000, tmp_path, AREAS)
+    path = time_space(speeds, [f"lane{i}" for i in range(22)], 30, 3000, tmp_path, AREAS, seed=20001)
     height, width = imread(path).shape[:2]
     assert width <= 1400 and height < 1.2 * width  # 7 panels in 3 columns, not 7 in a row
+
+
+def test_time_space_names_its_seed_and_every_lane(tmp_path, monkeypatch):
+    import matplotlib.figure
+
+    texts: list[str] = []
+    save = matplotlib.figure.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        texts.extend(t.get_text() for t in fig.findobj(lambda o: hasattr(o, "get_text")))
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
+    speeds = {"no_vsl": np.full((80, 22), 20.0)}
+    time_space(speeds, [f"e{i // 4}_{i % 4}" for i in range(22)], 30, 3000, tmp_path, AREAS, seed=20007)
+    assert "demand seed 20007" in texts
+    assert {f"e{i // 4}_{i % 4}" for i in range(22) if i != 15} <= set(texts)  # RI is not drawn
 
 
 def test_box_plots_and_headroom_figures_fit_the_readme(tmp_path):
