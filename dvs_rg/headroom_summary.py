@@ -37,6 +37,8 @@ def write_summary(out: Path) -> list[dict]:
     if baselines:
         text += "\nNo-VSL on the test seeds (mean ± std):\n\n" + baseline_markdown(baselines)
     atomic_write_text(out / "summary.md", text)
+    # the tables of docs/RESULTS.md's headroom section, as they are to be pasted there
+    atomic_write_text(out / "headline.md", headline_table(rows, baselines) + "\n" + baseline_markdown(baselines))
     if rows:
         from dvs_rg.figures import headroom_figure
 
@@ -86,3 +88,34 @@ def meets_bar(row: dict) -> str | None:
     if row["npc_ci_high_pct"] < 0 and row["npc_change_pct"] <= -10 and row["ci_low_pct"] <= 0:
         return "safety"
     return None
+
+
+#: The results page's headroom table: its columns and the rows (kind, method) each shows.
+HEADLINE_COLUMNS = (("open-loop plan", ("fixed", "piecewise"), None), ("DVS-Rule", ("feedback",), "rule"),
+                    ("MTFC uniform", ("feedback",), "mtfc_uniform"), ("MTFC lanes", ("feedback",), "mtfc_lanes"),
+                    ("per-seed best (2 seeds)", ("per_seed",), None))  # fmt: skip
+
+
+def headline_table(rows: list[dict], baselines: list[dict]) -> str:
+    """Best of each kind per preset (the efficiency search): ``tts_system`` change [95 % CI]
+    and NPC change, beside No-VSL's ``tts_system``: the table of docs/RESULTS.md, whose
+    numbers a test checks against ``summary.json``."""
+
+    def cell(group: list[dict]) -> str:
+        if not group:
+            return "-"
+        r = min(group, key=lambda r: r["tts_system_change_pct"])
+        return (f"{r['tts_system_change_pct']:+.1f} % {_ci(r['ci_low_pct'], r['ci_high_pct'])}; "
+                f"NPC {r['npc_change_pct']:+.1f} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])}")  # fmt: skip
+
+    base = {b["scenario"]: b for b in baselines}
+    head = "| preset | No-VSL tts_system (veh·h) | " + " | ".join(c for c, _, _ in HEADLINE_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * (len(HEADLINE_COLUMNS) + 2)]
+    for scenario in sorted({r["scenario"] for r in rows}):
+        mine = [r for r in rows if r["scenario"] == scenario and r["objective"] == "efficiency"]
+        b = base.get(scenario)
+        cells = [cell([r for r in mine if r["kind"] in kinds and (method is None or r.get("method") == method)])
+                 for _, kinds, method in HEADLINE_COLUMNS]  # fmt: skip
+        no_vsl = f"{b['tts_system']:.1f} ± {b['tts_system_std']:.1f}" if b else "-"
+        lines.append(f"| `{scenario}` | {no_vsl} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

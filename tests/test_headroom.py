@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -155,3 +156,20 @@ def test_a_rerun_writes_the_rows_in_one_order_and_draws_each_feedback_controller
     series = [headroom_series(r) for r in once]
     assert series == ["fixed", "fixed", "piecewise", "rule", "mtfc_lanes", "per_seed"]
     assert set(series) <= set(HEADROOM_SERIES)  # each a fixed colour
+
+
+def test_the_results_pages_headroom_tables_equal_the_committed_summary():
+    """docs/RESULTS.md's headroom tables are the ones the committed summary.json and
+    baselines.json give (headroom_summary.headline_table, baseline_markdown): no number
+    there is typed by hand or left from an older study."""
+    import json
+
+    from dvs_rg.headroom_summary import baseline_markdown, headline_table
+
+    root = Path(__file__).resolve().parents[1]
+    folder = root / "benchmarks/results/headroom"
+    rows = json.loads((folder / "summary.json").read_text())
+    baselines = json.loads((folder / "baselines.json").read_text())
+    page = (root / "docs/RESULTS.md").read_text()
+    assert headline_table(rows, baselines) in page
+    assert baseline_markdown(baselines) in page
