@@ -39,6 +39,7 @@ from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.journal import JOURNAL, EpisodeJournal
 from dvs_rg.methods import (
+    Method,
     baseline_env,
     check_plan,
     find_run_dirs,
@@ -84,12 +85,12 @@ def evaluate(
     loaded = [load_run(d, checkpoint) for d in run_dirs] + [load_policy_method(p) for p in policies]
     runs = unique_names(loaded, sources)
     base = baseline_env(runs)
-    trained = {r[1] for r in runs}
-    methods = [(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
+    trained = {r.experiment for r in runs}
+    methods = [Method(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
     for limits in fixed:
         name = "fixed[" + ",".join(f"{v:g}" for v in limits) + "]"
-        methods.append((name, name, fixed_limits_policy(limits), base))
-    methods += [(name, name, factory, base) for name, factory in controllers if name not in trained]
+        methods.append(Method(name, name, fixed_limits_policy(limits), base))
+    methods += [Method(name, name, factory, base) for name, factory in controllers if name not in trained]
     methods += runs
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}

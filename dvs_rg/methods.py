@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import asdict, replace
 from functools import partial
 from pathlib import Path
+from typing import NamedTuple
 
-import torch
 from omegaconf import OmegaConf
 from torchrl.envs import EnvBase
 
@@ -29,6 +29,18 @@ from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.runner import episode_env
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.layouts import controlled_lanes
+
+
+class Method(NamedTuple):
+    """An evaluated method: its name (a run's is ``<experiment>_seed<k>``), its experiment,
+    its policy (a module run deterministically, a factory called with the environment, or
+    None for no control) and the environment config it runs in."""
+
+    name: str
+    experiment: str
+    policy: object
+    env_cfg: EnvConfig
+
 
 #: Where the controller factories were first defined: the episode caches (the headroom
 #: study's, evaluate's journal) name a factory by it, so the committed caches stay valid.
@@ -49,7 +61,7 @@ def policy_file(run_dir: Path, checkpoint: str = "best") -> Path:
     return best if checkpoint == "best" and best.exists() else Path(run_dir) / "checkpoint.pt"
 
 
-def load_run(run_dir: Path, checkpoint: str = "best") -> tuple[str, str, torch.nn.Module, EnvConfig]:
+def load_run(run_dir: Path, checkpoint: str = "best") -> Method:
     """A trained run's name, experiment, deterministic policy and environment config;
     ``checkpoint`` picks its policy (:func:`policy_file`)."""
     state = load_checkpoint(policy_file(run_dir, checkpoint))
@@ -65,14 +77,14 @@ def check_policy(path: Path) -> dict:
     return state
 
 
-def load_policy_method(path: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+def load_policy_method(path: Path) -> Method:
     """A policy file's name, experiment, deterministic policy and environment config, as
     :func:`load_run` gives them for a run; checked against this scenario (:func:`check_policy`)."""
     state = check_policy(path)
     return _method(state["config"], state["actor"], path)
 
 
-def _method(raw: dict, actor_state: dict, source: Path) -> tuple[str, str, torch.nn.Module, EnvConfig]:
+def _method(raw: dict, actor_state: dict, source: Path) -> Method:
     """The method of a saved config and actor: ``(name, experiment, policy, env_cfg)``."""
     env_cfg: EnvConfig = typed_section(EnvConfig, raw["env"])
     model: ModelConfig = typed_section(ModelConfig, raw["model"])
@@ -81,7 +93,7 @@ def _method(raw: dict, actor_state: dict, source: Path) -> tuple[str, str, torch
         rule = typed_section(RuleConfig, raw.get("rule", {}))
         mtfc = typed_section(MtfcConfig, raw.get("mtfc", {}))
         policy = None if name == "no_vsl" else partial(_controller, name, rule, mtfc=mtfc)
-        return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], policy, env_cfg
+        return Method(f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], policy, env_cfg)
     env = episode_env(spec_window(env_cfg), [0])
     try:
         actor = build_eval_actor(model, name, env, lane_adjacency(env_cfg.sim))
@@ -91,7 +103,7 @@ def _method(raw: dict, actor_state: dict, source: Path) -> tuple[str, str, torch
         actor.load_state_dict(actor_state)
     except RuntimeError as exc:
         raise CheckpointError(f"{source}: the saved actor does not fit its config ({exc})") from None
-    return f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], actor, env_cfg
+    return Method(f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], actor, env_cfg)
 
 
 def spec_window(env_cfg: EnvConfig) -> EnvConfig:
@@ -159,27 +171,27 @@ def saved_env(run_dirs: list[Path], policies: list[Path], checkpoint: str = "bes
     envs = []
     for run_dir in run_dirs:
         raw = load_checkpoint(policy_file(run_dir, checkpoint))["config"]
-        envs.append((f"{raw['experiment']}_seed{raw['seed']}", None, None, typed_section(EnvConfig, raw["env"])))
+        envs.append(Method(f"{raw['experiment']}_seed{raw['seed']}", "", None, typed_section(EnvConfig, raw["env"])))
     for path in policies:
         try:
             raw = check_policy(path)["config"]
         except CheckpointError as exc:
             raise CheckpointError(f"--policy {path}: {exc}") from None
-        envs.append((str(path), None, None, typed_section(EnvConfig, raw["env"])))
+        envs.append(Method(str(path), "", None, typed_section(EnvConfig, raw["env"])))
     return baseline_env(envs)
 
 
-def unique_names(runs: list, run_dirs: list[Path]) -> list:
+def unique_names(runs: list[Method], run_dirs: list[Path]) -> list[Method]:
     """Runs that share a name (``rg_seed0`` of two sweeps) are named by their folders."""
-    names = [r[0] for r in runs]
-    return [(str(d) if names.count(r[0]) > 1 else r[0], *r[1:]) for r, d in zip(runs, run_dirs, strict=True)]
+    names = [r.name for r in runs]
+    return [r._replace(name=str(d)) if names.count(r.name) > 1 else r for r, d in zip(runs, run_dirs, strict=True)]
 
 
 def baseline_env(runs: list) -> EnvConfig:
     """The controllers that do not learn run on the runs' simulation, DSA lanes controlled."""
     if not runs:
         return EnvConfig()
-    sims = [replace(r[3].sim, controlled_areas=None) for r in runs]
+    sims = [replace(r.env_cfg.sim, controlled_areas=None) for r in runs]
     if any(sim != sims[0] for sim in sims):
         first = asdict(sims[0])
         differs = []
@@ -187,9 +199,9 @@ def baseline_env(runs: list) -> EnvConfig:
             fields_ = {k: v for k, v in asdict(sim).items() if first[k] != v}
             if fields_:
                 shown = ", ".join(f"{k}={v!r} (not {first[k]!r})" for k, v in fields_.items())
-                differs.append(f"{r[0]} has {shown}")
+                differs.append(f"{r.name} has {shown}")
         raise CheckpointError(
-            f"the runs simulate different scenarios and cannot share one table: against {runs[0][0]}, "
+            f"the runs simulate different scenarios and cannot share one table: against {runs[0].name}, "
             + "; ".join(differs)
         )
     return EnvConfig(sim=sims[0])

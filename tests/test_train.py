@@ -211,8 +211,9 @@ def test_an_unknown_checkpoint_choice_is_refused(tmp_path):
 
 
 def test_runs_of_one_name_from_two_sweeps_keep_apart_in_the_table():
-    from dvs_rg.methods import unique_names
+    from dvs_rg.methods import Method, unique_names
 
-    runs = [("rg_seed0", "rg", None, None), ("rg_seed0", "rg", None, None), ("ppo_seed0", "ppo", None, None)]
+    runs = [Method("rg_seed0", "rg", None, None), Method("rg_seed0", "rg", None, None),
+            Method("ppo_seed0", "ppo", None, None)]  # fmt: skip
     dirs = [Path("sweepA/rg_seed0"), Path("sweepB/rg_seed0"), Path("sweepA/ppo_seed0")]
     assert [r[0] for r in unique_names(runs, dirs)] == ["sweepA/rg_seed0", "sweepB/rg_seed0", "ppo_seed0"]
