@@ -183,8 +183,10 @@ def markdown(name: str, record: dict) -> str:
     lines += ["| condition | seeds | " + " | ".join(e["method"] for e in record["paired"]) + " |",
               "|---|---|" + "---|" * len(record["paired"])]  # fmt: skip
     for c, entries in record["by_condition"].items():
-        cells = {e["method"]: f"{e['tts_system_diff_%']:+.1f} % [{e['tts_system_lo']:+.1f}, {e['tts_system_hi']:+.1f}]"
-                 for e in entries}  # fmt: skip
+        base = [r["tts_system"] for r in record["rows"] if r["method"] == "no_vsl" and r["condition"] == c]
+        scale = 100.0 / abs(float(np.mean(base)))  # the CI in percent of No-VSL's mean, as the change
+        cells = {e["method"]: f"{e['tts_system_diff_%']:+.1f} % [{scale * e['tts_system_lo']:+.1f}, "
+                              f"{scale * e['tts_system_hi']:+.1f}]" for e in entries}  # fmt: skip
         n = entries[0]["seeds"] if entries else 0
         lines.append(f"| {c} | {n} | " + " | ".join(cells.get(e["method"], "") for e in record["paired"]) + " |")
     return "\n".join(lines) + "\n"

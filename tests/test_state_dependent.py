@@ -4,6 +4,7 @@ that the oracle beats the one constant plan by a margin the study must measure."
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -47,7 +48,13 @@ def test_the_oracle_finds_each_conditions_plan_and_measures_its_gap():
     by_method = {e["method"]: e for e in record["paired"]}
     assert by_method["oracle"]["tts_system_diff"] < by_method["constant"]["tts_system_diff"] < 0
     assert set(record["by_condition"]) == {"calm", "incident"}
-    assert "Oracle − constant" in markdown("planted", record)
+    text = markdown("planted", record)
+    assert "Oracle − constant" in text
+    # each condition's change sits inside its own CI, both in percent of No-VSL's mean there
+    for line in text.split("By condition")[1].splitlines()[4:]:
+        for cell in line.strip("|").split("|")[2:]:
+            change, lo, hi = (float(v) for v in re.findall(r"[-+]\d+\.\d+", cell))
+            assert lo <= change <= hi, line
 
 
 def test_conditions_come_from_the_seed_alone():
