@@ -84,10 +84,12 @@ robustness: $(STAMP)
 # The headroom study: what a controller that does not learn can gain on each scenario preset
 # (python -m dvs_rg.headroom; benchmarks/results/headroom/). Episodes and Optuna studies are
 # kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~2.5 h on
-# 2 cores). These are the commands, in the order, that made the committed results, with the
-# old open-loop search (16 CMA-ES trials from no control). The open-loop searches are now
-# dvs_rg.search.box_search (every corner, a Sobol design, then --fixed/--piecewise CMA-ES
-# trials), so re-running them evaluates the new plans (issue 21: the rerun is pending).
+# 2 cores). These are the commands, in the order, that made the committed results. The
+# open-loop searches are dvs_rg.search.box_search (every corner, a Sobol design, then
+# --fixed/--piecewise CMA-ES trials); only lanedrop_eidm's fixed row was made by it (the
+# line after its screen: 16 corners, 16 Sobol, 24 CMA-ES, 38 min here). The other open-loop
+# rows are from the old search (16 CMA-ES trials from no control), so re-running a command
+# evaluates the new plans there (issue 21: the rerun of the other presets is pending).
 HEADROOM := benchmarks/results/headroom
 HEADROOM_RUN := --out $(HEADROOM) --jobs 2 --val-seeds 10001 10002 10003 10004 10005 10006
 HEADROOM_SCREEN := $(HEADROOM_RUN) --objectives efficiency --kinds fixed feedback per_seed \
@@ -98,6 +100,7 @@ headroom: $(STAMP)
 		--piecewise 12 --feedback 16
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives safety --kinds fixed feedback --fixed 16 --feedback 8
 	$(PY) -m dvs_rg.headroom lanedrop_eidm $(HEADROOM_SCREEN)
+	$(PY) -m dvs_rg.headroom lanedrop_eidm $(HEADROOM_RUN) --objectives efficiency --kinds fixed
 	$(PY) -m dvs_rg.headroom paper $(HEADROOM_SCREEN) --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
