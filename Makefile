@@ -86,8 +86,8 @@ robustness: $(STAMP)
 # kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~2.5 h on
 # 2 cores). These are the commands, in the order, that made the committed results. The
 # open-loop searches are dvs_rg.search.box_search (every corner, a Sobol design, then
-# --fixed/--piecewise CMA-ES trials); only lanedrop_eidm's fixed row was made by it (the
-# line after its screen: 16 corners, 16 Sobol, 24 CMA-ES, 38 min here). The other open-loop
+# --fixed/--piecewise CMA-ES trials); only the fixed rows of lanedrop_eidm and paper were made by
+# it (the lines after their screens: 2^lanes corners, 16 Sobol, 24 CMA-ES; 38 and 17 min here). The other open-loop
 # rows are from the old search (16 CMA-ES trials from no control), so re-running a command
 # evaluates the new plans there (issue 21: the rerun of the other presets is pending).
 HEADROOM := benchmarks/results/headroom
@@ -102,6 +102,7 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom lanedrop_eidm $(HEADROOM_SCREEN)
 	$(PY) -m dvs_rg.headroom lanedrop_eidm $(HEADROOM_RUN) --objectives efficiency --kinds fixed
 	$(PY) -m dvs_rg.headroom paper $(HEADROOM_SCREEN) --kinds fixed
+	$(PY) -m dvs_rg.headroom paper $(HEADROOM_RUN) --objectives efficiency --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
 	$(PY) -m dvs_rg.headroom lanedrop_eidm_incident lanedrop_eidm_levels --out $(HEADROOM) --jobs 2 --baseline-only
