@@ -45,7 +45,7 @@ def summarise(rows: list[dict]) -> dict:
     """The paired tables: the runs pooled per test seed, and each run alone."""
     for r in rows:
         r["seed"] = int(r["seed"])
-    pooled = paired_differences([{**r, "method": r["method"]} for r in rows], COLUMNS)
+    pooled = paired_differences(rows, COLUMNS)
     learned = [r for r in rows if r["run"].startswith(EXPERIMENT)]
     per_run = paired_differences(
         [*(r for r in rows if r["method"] == "no_vsl"), *({**r, "method": r["run"]} for r in learned)], COLUMNS

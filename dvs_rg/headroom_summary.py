@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from dvs_rg.files import atomic_write_text
+from dvs_rg.headroom_cli import KINDS, OBJECTIVES
 from dvs_rg.metric_registry import METRICS
 
 
@@ -16,8 +17,6 @@ def row_id(row: dict) -> tuple:
 
 def row_order(row: dict) -> tuple:
     """A scenario's rows in a fixed order (kind, objective, controller), whatever ran first."""
-    from dvs_rg.headroom_cli import KINDS, OBJECTIVES
-
     kind, objective, method = row_id(row)
     methods = ("rule", "mtfc_uniform", "mtfc_lanes")  # the order the feedback part runs them
     return (KINDS.index(kind) if kind in KINDS else len(KINDS), OBJECTIVES.index(objective)

@@ -66,7 +66,8 @@ def policy_config(raw: dict) -> dict[str, Any]:
     config["algo"] = {"name": name}
     if name in CONTROLLERS:  # its settings' section (rule, mtfc), where it has one
         key = CONTROLLER_SPECS[name].config_key
-        config.update({key: raw[key]} if key in raw else {})
+        if key in raw:
+            config[key] = raw[key]
     return config
 
 
