@@ -13,6 +13,12 @@ SPACE is a YAML file (``conf/tune/*.yaml``) of ``KEY: {type: float|int|categoric
 ("Tuning"); in short, hydra-optuna-sweeper 1.3 pins optuna < 3, and that optuna's SQLite
 storage fails on SQLAlchemy 2, so its studies cannot be resumed.
 
+The first trial is the composed config's own values (the defaults under the overrides),
+so the study says whether it beats them. ``--episodes N`` gives every trial the same budget:
+``algo.iterations`` is N over the episodes an iteration collects (``episodes_per_iteration``
+x ``env.num_workers``), and ``logger.eval_every`` spaces ``--validations`` validations
+over the run, so no trial is scored on more (noisy) validations than another.
+
 Writes ``--out/study.db``, ``--out/trials.csv`` and ``--out/best.json`` (the chosen values).
 """
 
@@ -77,28 +83,67 @@ def trial_folder(out: Path, values: dict) -> Path:
     return out / "trials" / digest
 
 
-def train_and_score(overrides: list[str], values: dict, folder: Path) -> float:
-    """Train with ``overrides`` and ``values`` into ``folder``; the best validation score,
-    higher is better (``logger.select``)."""
+def _compose(items: list[str]):
     from hydra import compose, initialize_config_dir
 
-    from dvs_rg.config import register_configs, to_dataclass
+    from dvs_rg.config import register_configs
+
+    register_configs()
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        return compose("config", overrides=items)
+
+
+def budget_overrides(cfg, episodes: int | None, validations: int) -> list[str]:
+    """``algo.iterations`` and ``logger.eval_every`` that give ``episodes`` training episodes
+    and ``validations`` validations, whatever the trial's episodes per iteration."""
+    if episodes is None:
+        return []
+    per_iteration = cfg.algo.episodes_per_iteration * cfg.env.num_workers
+    iterations = episodes // per_iteration
+    if iterations < validations:
+        raise ConfigError(
+            f"--episodes={episodes} gives {iterations} iterations of {per_iteration} episodes, fewer "
+            f"than --validations={validations}: give at least {validations * per_iteration}"
+        )
+    return [f"algo.iterations={iterations}", f"logger.eval_every={iterations // validations}"]
+
+
+def default_values(overrides: list[str], space: dict[str, dict]) -> dict | None:
+    """The composed config's value of every key of ``space``, or None where one lies outside."""
+    cfg = _compose([*overrides, "out_dir=/tmp/unused"])
+    values = {}
+    for key, spec in space.items():
+        value = OmegaConf.select(cfg, key)
+        inside = value in spec["choices"] if spec["type"] == "categorical" else spec["low"] <= value <= spec["high"]
+        if not inside:
+            return None
+        values[key] = value
+    return values
+
+
+def train_and_score(overrides: list[str], values: dict, folder: Path, episodes: int | None = None,
+                    validations: int = 3) -> float:  # fmt: skip
+    """Train with ``overrides`` and ``values`` into ``folder``; the best validation score,
+    higher is better (``logger.select``)."""
+    from dvs_rg.config import to_dataclass
     from dvs_rg.train import run
     from dvs_rg.validation import validation_score
 
-    register_configs()
     items = [*overrides, *(f"{k}={v}" for k, v in values.items()), f"out_dir={folder}", "resume=auto",
              "logger.progress=false"]  # fmt: skip
-    with initialize_config_dir(str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=items)
+    cfg = _compose(items)
+    if episodes is not None:
+        cfg = _compose([*items, *budget_overrides(cfg, episodes, validations)])
     typed = to_dataclass(cfg)
     run(cfg)
     history = json.loads((folder / "history.json").read_text())
     return max(validation_score(r["eval"], typed.logger.select) for r in history if "eval" in r)
 
 
-def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: int) -> dict:
-    """Run the study to ``trials`` finished trials; write its table and best values."""
+def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: int,
+          episodes: int | None = None, validations: int = 3) -> dict:  # fmt: skip
+    """Run the study to ``trials`` finished trials, the first on the defaults; write its table
+    and best values."""
     import optuna
 
     space = load_space(space_file)
@@ -108,6 +153,8 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
     study = optuna.create_study(study_name="tune", storage=storage, load_if_exists=True, direction="maximize")
     # the sampler's seed moves on with the trials so far: a resumed study draws new values
     study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))
+    if not study.trials and (defaults := default_values(overrides, space)) is not None:
+        study.enqueue_trial(defaults, user_attrs={"defaults": True})
     for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
         # the process that ran it was stopped: mark it failed, retry its values (its run resumes)
         study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
@@ -118,11 +165,15 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
         values = suggest(trial, space)
         folder = trial_folder(out, values)
         print(f"[dvs_rg.tune] trial {done + 1}/{trials}: {values} -> {folder}", flush=True)
-        study.tell(trial, train_and_score(overrides, values, folder))
+        study.tell(trial, train_and_score(overrides, values, folder, episodes, validations))
     finished = [t for t in study.trials if t.state == complete]
     best = max(finished, key=lambda t: t.value)
-    result = {"space": str(space_file), "overrides": overrides, "trials": len(finished),
-              "best_value": best.value, "best": best.params}  # fmt: skip
+    defaults = [t for t in finished if t.user_attrs.get("defaults")]
+    result = {"space": str(space_file), "overrides": overrides, "episodes": episodes,
+              "validations": validations, "trials": len(finished), "best_value": best.value,
+              "best": best.params, "best_is_defaults": bool(best.user_attrs.get("defaults")),
+              "defaults_value": defaults[0].value if defaults else None,
+              "defaults": defaults[0].params if defaults else None}  # fmt: skip
     atomic_write_text(out / "best.json", json.dumps(result, indent=1))
     atomic_write_text(out / "trials.csv", _table(finished, list(space)))
     return result
@@ -131,9 +182,9 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
 def _table(trials: list, keys: list[str]) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer)
-    writer.writerow(["trial", "value", *keys])
+    writer.writerow(["trial", "value", "defaults", *keys])
     for t in trials:
-        writer.writerow([t.number, t.value, *(t.params.get(k) for k in keys)])
+        writer.writerow([t.number, t.value, bool(t.user_attrs.get("defaults")), *(t.params.get(k) for k in keys)])
     return buffer.getvalue()
 
 
@@ -147,13 +198,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, required=True, help="study folder (study.db, trials/, best.json)")
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0, help="the sampler's seed")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="training episodes per trial (sets algo.iterations); default: the config's")
+    parser.add_argument("--validations", type=int, default=3,
+                        help="validations per trial with --episodes (sets logger.eval_every)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.trials < 1:
         parser.error(f"--trials={args.trials} is not allowed: a number >= 1")
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes={args.episodes} is not allowed: a number >= 1")
+    if args.validations < 1:
+        parser.error(f"--validations={args.validations} is not allowed: a number >= 1")
     if any(o.startswith(("out_dir=", "resume=", "hydra.")) for o in args.overrides):
         parser.error("out_dir=, resume= and hydra.* are set per trial by the study: leave them out")
     try:
-        result = study(args.space, args.overrides, args.out, args.trials, args.seed)
+        result = study(args.space, args.overrides, args.out, args.trials, args.seed, args.episodes,
+                       args.validations)  # fmt: skip
     except (ConfigError, CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from dvs_rg.errors import ConfigError
-from dvs_rg.tune import load_space, study, trial_folder
+from dvs_rg.tune import CONF, _compose, budget_overrides, default_values, load_space, study, trial_folder
 
 
 def test_a_smoke_study_trains_each_trial_and_resumes_without_repeating(tmp_path):
@@ -17,6 +17,8 @@ def test_a_smoke_study_trains_each_trial_and_resumes_without_repeating(tmp_path)
     overrides = ["+experiment=rg", "smoke=true", "env.sim.window_end=3060"]
     first = study(space, overrides, tmp_path / "study", trials=1, seed=0)
     assert first["trials"] == 1 and set(first["best"]) == {"algo.lr"}
+    # the first trial is the config's own value, so the study can say whether it beats it
+    assert first["best_is_defaults"] and first["defaults"] == default_values(overrides, load_space(space))
     folder = trial_folder(tmp_path / "study", first["best"])
     history = json.loads((folder / "history.json").read_text())
     assert first["best_value"] == max(r["eval"]["return"] for r in history if "eval" in r)
@@ -42,9 +44,20 @@ def test_a_bad_search_space_is_named(tmp_path, text, match):
         load_space(tmp_path / "missing.yaml")
 
 
-def test_the_shipped_space_loads():
-    from dvs_rg.tune import CONF
+def test_an_episode_budget_is_the_same_for_every_trial():
+    """--episodes fixes the training episodes and the number of validations, whatever a trial's
+    episodes per iteration; a budget below one iteration per validation is named."""
+    for per_worker, iterations in ((1, 90), (2, 45), (3, 30), (4, 22)):
+        cfg = _compose(["+experiment=rg_congested", "out_dir=/tmp/x", f"algo.episodes_per_iteration={per_worker}"])
+        got = budget_overrides(cfg, 180, 3)
+        assert got == [f"algo.iterations={iterations}", f"logger.eval_every={iterations // 3}"]
+    with pytest.raises(ConfigError, match="--episodes=10 gives 1 iterations"):
+        budget_overrides(cfg, 10, 3)
+    # a default outside the space is not enqueued (it would not be a trial of this space)
+    assert default_values(["+experiment=rg_congested"], {"algo.lr": {"type": "float", "low": 0.1, "high": 1.0}}) is None
 
+
+def test_the_shipped_space_loads():
     assert "algo.lr" in load_space(CONF / "tune" / "ppo.yaml")
 
 
