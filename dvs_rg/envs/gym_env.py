@@ -66,7 +66,6 @@ class MergeGymEnv(gym.Env):
             shape=(len(self.session.controlled_lanes),),
             dtype=np.float32,
         )
-        self._clipped = 0
 
     def _features(self, readings: Readings) -> np.ndarray:
         nodes = lane_node_features(
@@ -82,7 +81,6 @@ class MergeGymEnv(gym.Env):
         demand_seed = (options or {}).get("demand_seed")
         if demand_seed is None:
             demand_seed = self.schedule.next_seed()
-        self._clipped = 0
         readings = self.session.reset(demand_seed)
         self._tts_system = self.session.metrics.tts_system_s / 3600.0
         return self._features(readings), {"demand_seed": demand_seed, "time": self.session.time}
@@ -90,7 +88,7 @@ class MergeGymEnv(gym.Env):
     def step(self, action):
         c = self.config
         limits, clipped = clip_limits(action, c.v_min, c.v_max, len(self.session.controlled_lanes))
-        self._clipped += clipped
+        self.session.metrics.clipped_actions += clipped
         result = self.session.advance(limits)
         info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time}
         reward = float(result.reward)
@@ -101,7 +99,6 @@ class MergeGymEnv(gym.Env):
             self._tts_system = tts_system
         if result.done:
             info.update(self.session.metrics.as_dict())
-            info["clipped_actions"] = float(self._clipped)
         # the window's end is a time limit: truncated, not terminated
         return self._features(result.readings), reward, False, result.done, info
 

@@ -54,7 +54,6 @@ class MergeEnv(EnvBase):
         self.layout = self.session.layout
         self.schedule = DemandSchedule(demand_seeds, demand_pool, seed)
         self.demand_seed: int | None = None
-        self._clipped = 0
         self._make_specs()
 
     def _make_specs(self) -> None:
@@ -89,7 +88,6 @@ class MergeEnv(EnvBase):
 
     def _observation(self, readings: Readings, v_ma: float, npc_share: float) -> TensorDict:
         metrics = self.session.metrics.as_dict()
-        metrics["clipped_actions"] = float(self._clipped)
         f32, dev = torch.float32, self.device
         return TensorDict(
             {
@@ -112,7 +110,6 @@ class MergeEnv(EnvBase):
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         self.demand_seed = self.schedule.next_seed()
         readings = self.session.reset(self.demand_seed)
-        self._clipped = 0
         out = self._observation(readings, 0.0, 1.0)
         out.update(self._done(False))
         return out
@@ -125,7 +122,7 @@ class MergeEnv(EnvBase):
             c.v_max,
             len(self.session.controlled_lanes),
         )
-        self._clipped += clipped
+        self.session.metrics.clipped_actions += clipped
         result = self.session.advance(limits)
         out = self._observation(result.readings, result.v_ma, result.npc_share)
         out.set("reward", torch.tensor([result.reward], dtype=torch.float32, device=self.device))

@@ -7,7 +7,7 @@ hand-made numbers.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 
 def merge_efficiency(ma_speeds: Sequence[float], v_c_min: float, v_max: float, gated: bool = True) -> float:
@@ -71,9 +71,8 @@ class EpisodeMetrics:
     delay_count: int = 0
     backlog: int = 0
     teleports: int = 0
-    clipped_actions: int = 0
+    clipped_actions: int = 0  # counted by the envs, which clip the actions to [v_min, v_max]
     seconds: int = 0
-    extra: dict[str, float] = field(default_factory=dict)
 
     def add_second(self, halting: int, conflicts: int, departed: int, entered: int) -> None:
         """One simulated second: stopped vehicles, TTC conflicts, insertions, BT entries."""
