@@ -24,6 +24,9 @@ XVFB_MISSING = "Xvfb is not installed: apt-get install xvfb"
 SCREEN = (1280, 720)
 #: sumo-gui's first view, the one TraCI's ``gui`` domain addresses.
 VIEW = "View #0"
+#: The frame's width in lengths of the controlled section: the section, with its approach and
+#: what lies just downstream of it.
+VIEW_SPAN = 1.6
 
 
 def gui_settings(sim, road_speed: float) -> str:
@@ -63,18 +66,18 @@ class GuiView:
         self.every = every
         self.written: list[Path] = []
         sim, layout = session.config, session.layout
-        shapes = [traci.lane.getShape(lane) for lane in layout.lane_ids]
+        lanes = session.controlled_lanes
+        shapes = [traci.lane.getShape(lane) for lane in lanes]
         xs = [x for shape in shapes for x, _ in shape]
         ys = [y for shape in shapes for _, y in shape]
         x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
-        # at zoom 100 the whole network fits the view: zoom in onto the state lanes
+        # at zoom 100 the whole network fits the view; a kilometre of road in 1280 px is a strip
+        # of about 15 px, so zoom in onto the controlled lanes (the view spans VIEW_SPAN of them)
         (bx0, _), (bx1, _) = traci.gui.getBoundary(VIEW)
-        wanted = 1.06 * (x1 - x0)
+        wanted = VIEW_SPAN * (x1 - x0)
         zoom = 100.0 * max((bx1 - bx0) / wanted, 1.0)
         per_px = (bx1 - bx0) / SCREEN[0] * 100.0 / zoom  # metres per pixel, about
-        lanes = session.controlled_lanes
-        lx = [x for lane in lanes for x, _ in traci.lane.getShape(lane)]
-        x = 0.5 * (min(lx) + max(lx))
+        x = 0.5 * (x0 + x1)
         step = 20 * per_px
         top = y1 + 30 * per_px
         transparent = (0, 0, 0, 0)

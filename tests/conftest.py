@@ -10,6 +10,21 @@ import pytest
 # Set before any dvs_rg import so that ParallelEnv workers (spawned) inherit it.
 os.environ.setdefault("DVS_RG_CACHE", str(Path(__file__).resolve().parents[1] / ".cache" / "dvs-rg-test"))
 
+
+class StartsSumo(BaseException):
+    """A test outside the ``sumo`` marker reached SUMO (``make test-fast``); a BaseException,
+    so no ``except Exception`` in the code under test hides it."""
+
+
+def _no_sumo(*args, **kwargs):
+    raise StartsSumo("this test starts SUMO: list its module in tests/conftest.py SUMO_MODULES")
+
+
+if os.environ.get("DVS_RG_NO_SUMO"):  # make test-fast: SUMO is off limits, before anything binds it
+    import dvs_rg.sim.binaries as _binaries
+
+    _binaries.sumo_binary = _binaries.import_libsumo = _binaries.import_traci = _no_sumo
+
 from dvs_rg.scenario.network import build_network  # noqa: E402
 from dvs_rg.scenario.spec import MERGE  # noqa: E402
 from dvs_rg.sim.config import SimConfig  # noqa: E402
