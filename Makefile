@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
+.PHONY: install train test test-fast lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
 $(STAMP): setup.cfg pyproject.toml
@@ -25,6 +25,12 @@ TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
+
+# The tests that start no SUMO (224 of 465; under 5 min here with two studies beside): SUMO's entry points
+# raise there, so a test that needs SUMO and is not marked `sumo` fails rather than passes slowly.
+test-fast: $(STAMP)
+	$(VENV)/bin/ruff check .
+	DVS_RG_NO_SUMO=1 $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not sumo"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -33,6 +33,45 @@ from dvs_rg.sim.config import SimConfig  # noqa: E402
 SHORT = SimConfig(window_begin=3000, window_end=3120)
 
 
+#: The test modules that start SUMO (marked ``sumo``). ``make test-fast`` runs the others with
+#: SUMO's entry points replaced by :func:`_no_sumo`, so a module missing here fails there.
+SUMO_MODULES = frozenset({
+    "test_collectors",
+    "test_env",
+    "test_errors",
+    "test_exploration",
+    "test_faults",
+    "test_headroom",
+    "test_journal",
+    "test_layout",
+    "test_learning_signal",
+    "test_methods",
+    "test_mtfc",
+    "test_native",
+    "test_offpolicy",
+    "test_one_home",
+    "test_policy",
+    "test_ray",
+    "test_recovery",
+    "test_replay",
+    "test_rule",
+    "test_sb3_reference",
+    "test_scenario",
+    "test_scenario_family",
+    "test_session",
+    "test_state_dependent",
+    "test_train",
+    "test_tune",
+    "test_varying_traffic",
+})
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.module.__name__.rpartition(".")[2] in SUMO_MODULES:
+            item.add_marker(pytest.mark.sumo)
+
+
 @pytest.fixture(scope="session")
 def net_file() -> Path:
     return build_network(MERGE)
