@@ -25,6 +25,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.common import load_record, run_command
+from dvs_rg import provenance
 from dvs_rg.files import atomic_write_text
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.seeds import STUDY_TEST
@@ -294,6 +295,7 @@ def main(argv: list[str] | None = None) -> None:
         }
     )
     atomic_write_text(record_file, json.dumps(record, indent=1, default=str))
+    provenance.write(args.out, seeds=args.test_seeds, training_seeds=args.seeds)
     print(f"written: {args.out}")
 
 

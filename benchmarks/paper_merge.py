@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 from benchmarks.congested import finished, run_times, train
+from dvs_rg import provenance
 from dvs_rg.files import atomic_write_text
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import paired_differences
@@ -106,6 +107,7 @@ def main(argv: list[str] | None = None) -> None:
     atomic_write_text(args.out / "summary.json", json.dumps(record, indent=1))
     text = markdown(summary, record)
     atomic_write_text(args.out / "summary.md", text)
+    provenance.write(args.out, command=record["command"].split(), seeds=args.test_seeds)
     print(text)
 
 

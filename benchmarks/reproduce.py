@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.common import load_record, run_command
+from dvs_rg import provenance
 from dvs_rg.evaluate import TEST_SEEDS
 from dvs_rg.files import atomic_write_text
 
@@ -115,6 +116,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     record["wall_s"]["total"] = sum(v for k, v in record["wall_s"].items() if k != "total")
     atomic_write_text(record_file, json.dumps(record, indent=1, default=str))
+    evaluation = args.out / "evaluation.json"  # the test seeds of its evaluate stage
+    seeds = json.loads(evaluation.read_text())["seeds"] if evaluation.is_file() else ()
+    provenance.write(args.out, seeds=seeds, training_seeds=args.seeds)
     print(f"written: {args.out} (total {record['wall_s']['total'] / 60:.1f} min)")
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dvs_rg import provenance
 from dvs_rg.files import atomic_write_text
 from dvs_rg.seeds import STUDY_TEST
 
@@ -161,6 +162,7 @@ def main(argv: list[str] | None = None) -> None:
               "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
               "window_end": args.window_end, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
     atomic_write_text(args.out / "sb3.json", json.dumps(record, indent=1))
+    provenance.write(args.out, command=record["command"].split(), seeds=args.test_seeds, training_seeds=args.seeds)
     print(text)
 
 

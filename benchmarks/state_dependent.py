@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dvs_rg import provenance
 from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
 from dvs_rg.metric_registry import COLUMNS
@@ -255,6 +256,9 @@ def main(argv: list[str] | None = None) -> None:
     atomic_write_text(folder / "summary.json", json.dumps(record, indent=1))
     text = markdown(args.preset, record)
     atomic_write_text(folder / "summary.md", text)
+    validation = record["validation_seeds"]  # by condition
+    provenance.write(folder, command=record["command"].split(),
+                     seeds=[*(s for seeds in validation.values() for s in seeds), *record["test_seeds"]])  # fmt: skip
     print(text)
 
 

@@ -29,6 +29,7 @@ if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_
 import numpy as np
 from omegaconf import OmegaConf
 
+from dvs_rg import provenance
 from dvs_rg.algorithms.baselines import fixed_limits_policy
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.config import FaultConfig
@@ -127,6 +128,7 @@ def evaluate(
         "faults": asdict(faults or FaultConfig()),
     }
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
+    provenance.write(out, seeds=seeds)
     box_plots(rows, out)
     sim = base.sim
     layout = scenario_layout(sim)

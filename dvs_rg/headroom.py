@@ -371,7 +371,7 @@ def main(argv: list[str] | None = None) -> None:
                 study.episodes.close()
             else:
                 study.run()
-    rows = write_summary(args.out)
+    rows = write_summary(args.out, [*args.val_seeds, *args.test_seeds])
     print(summary_markdown(rows))
     for row in rows:
         bar = meets_bar(row)

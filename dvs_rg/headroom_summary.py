@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
+from dvs_rg import provenance
 from dvs_rg.files import atomic_write_text
 from dvs_rg.headroom_cli import KINDS, OBJECTIVES
 from dvs_rg.metric_registry import METRICS
@@ -24,8 +26,9 @@ def row_order(row: dict) -> tuple:
             methods.index(method) if method in methods else len(methods), method or "")  # fmt: skip
 
 
-def write_summary(out: Path) -> list[dict]:
-    """Gather ``OUT/*/rows.json`` into ``summary.json``, ``summary.md`` and ``headroom.png``."""
+def write_summary(out: Path, seeds: Sequence[int] = ()) -> list[dict]:
+    """Gather ``OUT/*/rows.json`` into ``summary.json``, ``summary.md`` and ``headroom.png``
+    (``provenance.json``: this command on ``seeds``, its validation and test seeds)."""
     rows = []
     for path in sorted(out.glob("*/rows.json")):
         rows += json.loads(path.read_text())
@@ -38,6 +41,7 @@ def write_summary(out: Path) -> list[dict]:
     atomic_write_text(out / "summary.md", text)
     # the tables of docs/RESULTS.md's headroom section, as they are to be pasted there
     atomic_write_text(out / "headline.md", headline_table(rows, baselines) + "\n" + baseline_markdown(baselines))
+    provenance.write(out, seeds=seeds)
     if rows:
         from dvs_rg.figures import headroom_figure
 

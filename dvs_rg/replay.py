@@ -35,6 +35,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tqdm import tqdm
 
+from dvs_rg import provenance
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.checkpoint import BEST, CheckpointError
@@ -173,6 +174,7 @@ def replay(
         if snapshot is not None:
             result["frames"] = [p for p in view.written if p.is_file() and p.stat().st_size]
             result["gif"] = write_gif(result["frames"], snapshot / "replay.gif")
+            provenance.write(snapshot, seeds=[seed])
         tqdm.write(
             "episode: "
             + "  ".join(f"{k} {v:.4f}" if k == "return" else f"{k} {v:.2f}" for k, v in final.items())

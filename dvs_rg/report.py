@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from dvs_rg import provenance
 from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.files import atomic_path, atomic_write_text
 from dvs_rg.metric_registry import REPORT
@@ -172,6 +173,7 @@ def main(argv: list[str] | None = None) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(args.out / "summary.md", summary_markdown(summary))
+    provenance.write(args.out, runs=[str(folder) for folder in args.folders])
     print(summary_markdown(summary))
     print(f"written: {plot_curves(runs, summary, args.out, args.metric)}")
 
