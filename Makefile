@@ -6,11 +6,14 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: install train test test-fast lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
-# The CPU build of torch is installed first: a bare `torch` requirement would pull CUDA.
+# torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
+# from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
+# CPU index: `make install TORCH_INDEX=https://download.pytorch.org/whl/cpu`.
+TORCH_INDEX ?=
 $(STAMP): setup.cfg pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 

@@ -142,3 +142,17 @@ def test_readme_commands_write_to_gitignored_folders_or_the_results_they_regener
     assert {"eval/", "report/", "robustness/", "frames/", "bench/"} <= set(written)
     for path in written:
         assert path.startswith("benchmarks/results/") or ignored(path), f"{path} is not gitignored"
+
+
+def test_the_makefile_takes_torch_from_the_index_the_user_names():
+    """``TORCH_INDEX`` goes to the pip line that installs torch (and only with it set), so an
+    ordinary machine can get the CPU build; ``make -n -B`` prints the recipe, runs nothing."""
+    def torch_line(*args: str) -> str:
+        out = subprocess.run(["make", "-n", "-B", ".venv/.installed", *args], cwd=ROOT, capture_output=True,
+                             text=True, check=True).stdout  # fmt: skip
+        return next(line for line in out.splitlines() if "torch==" in line)
+
+    index = "https://download.pytorch.org/whl/cpu"
+    assert torch_line(f"TORCH_INDEX={index}").split()[-2:] == ["--index-url", index]
+    assert "--index-url" not in torch_line()
+    assert f"TORCH_INDEX={index}" in (ROOT / "README.md").read_text()
