@@ -4,12 +4,14 @@ path; sumo-gui under Xvfb writes PNG frames and a GIF; bad input is one error li
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dvs_rg.config import AlgoConfig, EnvConfig, TrainConfig
@@ -90,9 +92,15 @@ def test_snapshot_writes_png_frames_and_a_gif_of_the_same_episode(no_control, tm
         assert frame.stat().st_size > 2_000
         with Image.open(frame) as image:
             assert image.format == "PNG" and image.width > 600 and image.height > 300
+            # the road (lanes coloured by their limit) is readable: rows mostly of saturated
+            # colour make up its height, about 50 px zoomed on the controlled section (18 before)
+            rgb = np.asarray(image.convert("RGB")).astype(int)
+            road = ((rgb.max(axis=2) - rgb.min(axis=2)) > 100).mean(axis=1) > 0.5
+            assert road.sum() >= 40, f"{frame.name}: the road is {road.sum()} px high"
     with Image.open(out / "replay.gif") as gif:
         assert gif.n_frames == len(frames)
     assert f"wrote 3 frames to {out}" in capsys.readouterr().out
+    assert json.loads((out / "provenance.json").read_text())["seeds"] == [SEED]
     # sumo-gui driven through TraCI simulates the very episode libsumo does
     assert result["metrics"] == pytest.approx({k: no_control[k] for k in result["metrics"]}, rel=1e-6)
 
