@@ -10,7 +10,8 @@ import pytest
 from dvs_rg import cache
 from dvs_rg.files import atomic_write_text, current_umask
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+#: The cache is documented in the guide the README links (docs/GUIDE.md "What an episode is").
+GUIDE = Path(__file__).resolve().parents[1] / "docs" / "GUIDE.md"
 
 
 @pytest.fixture
@@ -62,8 +63,8 @@ def test_show_does_not_create_a_missing_cache(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "none").exists()
 
 
-def test_the_readme_documents_the_cache_and_its_command():
-    text = README.read_text()
+def test_the_guide_documents_the_cache_and_its_command():
+    text = GUIDE.read_text()
     for needle in (
         "$DVS_RG_CACHE",
         "~/.cache/dvs-rg",

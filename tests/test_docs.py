@@ -44,6 +44,26 @@ def test_every_relative_link_of_the_readme_and_the_docs_resolves():
             assert (doc.parent / target).exists(), f"{doc.name} links {target}"
 
 
+def anchors(doc: Path) -> set[str]:
+    """The anchors GitHub gives the headings of ``doc`` (lower case, punctuation dropped)."""
+    headings = re.findall(r"^#+ (.+)$", re.sub(r"^```.*?^```", "", doc.read_text(), flags=re.S | re.M), flags=re.M)
+    return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in headings}
+
+
+def test_every_link_to_a_section_names_a_heading_that_is_there():
+    for doc in [ROOT / "README.md", *DOCS.glob("*.md")]:
+        for target, anchor in re.findall(r"\]\(([^)#\s]*)#([^)\s]+)\)", doc.read_text()):
+            page = (doc.parent / target) if target else doc
+            if page.suffix == ".md":
+                assert anchor in anchors(page), f"{doc.name} links {target}#{anchor}: no such heading"
+
+
+def test_the_readme_is_a_short_guide():
+    """At most about 300 lines (issue 23): the detail is in docs/GUIDE.md, the results in
+    docs/RESULTS.md."""
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 300
+
+
 def test_metrics_doc_defines_every_metric_with_its_unit():
     text = (DOCS / "METRICS.md").read_text()
     rows = dict(re.findall(r"^\| `(\w+)` \| ([^|]+) \|", text, flags=re.M))

@@ -17,8 +17,9 @@ import pytest
 from dvs_rg.algorithms.registry import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The README and the results it links (docs/RESULTS.md): their commands are checked alike.
-README = (ROOT / "README.md").read_text() + "\n" + (ROOT / "docs" / "RESULTS.md").read_text()
+#: The README and the pages it links for the rest (docs/GUIDE.md, docs/RESULTS.md): their
+#: commands are checked alike.
+README = "\n".join((ROOT / p).read_text() for p in ("README.md", "docs/GUIDE.md", "docs/RESULTS.md"))
 
 
 def blocks(language: str) -> list[str]:

@@ -1,6 +1,6 @@
 # @package _global_
 # DVS-RG on the congested preset (lanedrop_eidm: make congested) with issue 20's PPO
-# settings (experiment/shared/ppo_signal.yaml; README "The congested preset").
+# settings (experiment/shared/ppo_signal.yaml; docs/RESULTS.md "Where control matters").
 defaults:
   - /experiment/shared/ppo_signal
   - override /scenario: lanedrop_eidm

@@ -1,5 +1,5 @@
 # @package _global_
-# Issue 20's PPO settings, shared by rg_congested, ppo_congested and rg_signal (README "PPO
+# Issue 20's PPO settings, shared by rg_congested, ppo_congested and rg_signal (docs/GUIDE.md "PPO
 # settings that a batch can credit"): the system objective (system_objective.yaml), one
 # mirrored pre-tanh noise draw per episode, advantages paired with the partner worker, a
 # state-independent log-std, a critic that reads the time, and three pairs an iteration.
