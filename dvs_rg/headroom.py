@@ -49,7 +49,7 @@ from dvs_rg.config import EnvConfig
 from dvs_rg.episode_cache import Episodes, describe
 from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
-from dvs_rg.headroom_cli import KINDS, OBJECTIVES, TEST_SEEDS, VAL_SEEDS, Budget, parse
+from dvs_rg.headroom_cli import KINDS, OBJECTIVES, TEST_SEEDS, VAL_SEEDS, Budget, corner_groups, parse
 from dvs_rg.headroom_summary import meets_bar, row_id, row_order, summary_markdown, write_summary
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import ci_half_width
@@ -109,7 +109,8 @@ class Study:
         self.episodes = Episodes(self.folder / "episodes.jsonl", self.jobs, self.ray)
         from dvs_rg.sim.layouts import controlled_lanes, scenario_layout
 
-        self.lanes = len(controlled_lanes(self.env_cfg.sim))
+        self.lane_ids = controlled_lanes(self.env_cfg.sim)
+        self.lanes = len(self.lane_ids)
         self.layout = scenario_layout(self.env_cfg.sim)
         self.storage = f"sqlite:///{(self.folder / 'optuna.db').resolve()}"
         self._bar = None
@@ -211,7 +212,8 @@ class Study:
 
         b = self.budget
         sobol, cma = (b.fixed_sobol, b.fixed) if kind == "fixed" else (b.piecewise_sobol, b.piecewise)
-        lanes = [[s * self.lanes + j for s in range(segments)] for j in range(self.lanes)]  # a lane's segments
+        # a group's lanes share a corner over all their segments
+        lanes = [[s * self.lanes + j for s in range(segments) for j in group] for group in corner_groups(self.lane_ids)]
         result = box_search(score, [sim.v_min] * n, [sim.v_max] * n, sobol=sobol, cmaes=cma, corner_groups=lanes,
                             seed=0, use_corners=bool(b.corners))  # fmt: skip
         plan = self._plan([float(v) for v in result.best], segments)
@@ -294,8 +296,8 @@ class Study:
     def total_evaluations(self) -> int:
         b = self.budget
         per_objective = (
-            ("fixed" in self.kinds) * b.open_loop("fixed", self.lanes)
-            + ("piecewise" in self.kinds) * b.open_loop("piecewise", self.lanes)
+            ("fixed" in self.kinds) * b.open_loop("fixed", self.lane_ids)
+            + ("piecewise" in self.kinds) * b.open_loop("piecewise", self.lane_ids)
             + ("feedback" in self.kinds) * 2 * b.feedback
             + ("per_seed" in self.kinds) * b.per_seed_seeds * b.per_seed_evals
         )  # fmt: skip

@@ -49,10 +49,25 @@ class Budget:
         check(self.corners in (0, 1), "--corners", self.corners, "1 (every corner of the box first) or 0")
         check(self.segments <= 16, "--segments", self.segments, "a number in [1, 16]")
 
-    def open_loop(self, kind: str, lanes: int) -> int:
-        """The evaluations of one open-loop search over ``lanes`` controlled lanes."""
+    def open_loop(self, kind: str, lanes: tuple[str, ...]) -> int:
+        """The evaluations of one open-loop search over the controlled ``lanes``."""
         sobol, cma = (self.fixed_sobol, self.fixed) if kind == "fixed" else (self.piecewise_sobol, self.piecewise)
-        return self.corners * 2**lanes + sobol + cma
+        return self.corners * 2 ** len(corner_groups(lanes)) + sobol + cma
+
+
+#: At most this many lanes get a corner each; beyond it lanes share their position's corner.
+MOST_CORNER_LANES = 8
+
+
+def corner_groups(lanes: tuple[str, ...]) -> list[list[int]]:
+    """The controlled lanes that share a corner of the box: each its own, or, where 2^lanes
+    is too many corners (``merge_eidm_wide``'s 15 lanes: 32768), the lanes of one position
+    across the road (lane k of MI, DSA and AA: ``*_k``), 2^positions corners. The plans that
+    gain hold a lane position slow or free all along (issue 21), which such corners cover."""
+    if len(lanes) <= MOST_CORNER_LANES:
+        return [[i] for i in range(len(lanes))]
+    positions = sorted({lane.rpartition("_")[2] for lane in lanes}, key=lambda p: (len(p), p))
+    return [[i for i, lane in enumerate(lanes) if lane.rpartition("_")[2] == p] for p in positions]
 
 
 def parse(argv: list[str] | None, doc: str | None) -> tuple[argparse.ArgumentParser, argparse.Namespace]:

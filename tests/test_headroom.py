@@ -13,7 +13,7 @@ from dvs_rg.algorithms.baselines import PiecewisePlan
 from dvs_rg.config import EnvConfig
 from dvs_rg.errors import ConfigError
 from dvs_rg.headroom import Study, objective_value, paired_change
-from dvs_rg.headroom_cli import Budget
+from dvs_rg.headroom_cli import Budget, corner_groups
 from dvs_rg.headroom_summary import meets_bar, write_summary
 from dvs_rg.presets import scenario_preset
 
@@ -65,7 +65,12 @@ def test_presets_and_overrides_are_validated():
         Budget(segments=0)
     with pytest.raises(ConfigError, match="--corners"):
         Budget(corners=2)
-    assert Budget().open_loop("fixed", 4) == 16 + 16 + 24  # every corner of the lane drop first
+    drop = ("m5_0", "m5_1", "m5_2", "m5_3")
+    assert Budget().open_loop("fixed", drop) == 16 + 16 + 24  # every corner of the lane drop first
+    wide = tuple(f"m{e}_{k}" for e in (4, 5, 6) for k in range(5))  # merge_eidm_wide: MI, DSA, AA
+    assert corner_groups(wide) == [[0, 5, 10], [1, 6, 11], [2, 7, 12], [3, 8, 13], [4, 9, 14]]
+    assert Budget().open_loop("fixed", wide) == 32 + 16 + 24  # not 2^15 corners
+    assert corner_groups(drop) == [[0], [1], [2], [3]]
 
 
 def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, short_config):
