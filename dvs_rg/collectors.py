@@ -106,6 +106,10 @@ class WorkerCollectors:
             )  # fmt: skip
         else:
             raise ValueError(f"env.collector={kind!r}: WorkerCollectors runs 'processes' or 'ray'")
+        if kind == "ray":
+            # the actors were built from this policy: sending its weights before the first batch
+            # changes nothing, and tells RayCollector the sync is set up (else a UserWarning)
+            self.collector.update_policy_weights_(self.policy)
         self._batches = iter(self.collector)
 
     def collect(self, iteration: int):

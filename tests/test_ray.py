@@ -112,3 +112,5 @@ def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
     on_processes = _train(tmp_path, "processes", "env.collector=processes")
     assert learning(on_ray) == learning(on_processes)
     assert "eval" in learning(on_ray)[-1]
+    # the workers get the weights before the first batch: no RayCollector UserWarning
+    assert "before weight synchronization was initialized" not in (on_ray / "stderr.txt").read_text()

@@ -15,6 +15,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import Compose, EnvBase, TransformedEnv
 
+from dvs_rg.envs.console import plain_torchrl_logs
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
 from dvs_rg.envs.parallel import SumoParallelEnv
@@ -23,6 +24,8 @@ from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.sim.metrics import METRIC_NAMES
 from dvs_rg.sim.session import Readings, SumoSession
+
+plain_torchrl_logs()  # torchrl is loaded: its log lines carry no colour codes into files
 
 
 class MergeEnv(EnvBase):
