@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
+.PHONY: install train test test-fast results lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -135,6 +135,15 @@ paper-merge: $(STAMP)
 # Does the best plan depend on the traffic? (benchmarks/results/state_dependent/, ~40 min)
 state-dependent: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_incident
+
+# Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
+# finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and
+# a rerun on current results changes no file. Here (2 cores, everything serial): reproduce
+# ~3 h (15 training runs), learning ~70 min, robustness ~20 min, congested ~2.5 h, headroom
+# ~4 h, paper-merge ~1 h, state-dependent ~40 min. What fans out on Ray: the training sweeps
+# (-m hydra/launcher=ray_jobs: one job per run) and every evaluation and headroom episode
+# (--ray), so on a cluster the wall time is about the longest single run.
+results: reproduce learning robustness congested headroom paper-merge state-dependent
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge
