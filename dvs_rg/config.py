@@ -16,6 +16,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
+from dvs_rg.envs.rewards import REWARDS
 from dvs_rg.errors import ConfigError, check, check_out_dir
 from dvs_rg.metric_registry import SELECT
 from dvs_rg.seeds import TRAIN_VALIDATION
@@ -23,7 +24,6 @@ from dvs_rg.sim.config import SimConfig
 
 #: Learners, then the controllers that do not learn.
 ALGORITHMS = ("ppo", "td3", "ddpg", *CONTROLLER_SPECS)
-REWARDS = ("paper", "hybrid", "system")
 #: How a run's workers collect (``env.collector``; :mod:`dvs_rg.collectors`).
 COLLECTORS = ("parallel", "processes", "ray")
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.

@@ -176,28 +176,33 @@ def test_a_hung_worker_is_reported_after_the_pipe_timeout():
         env.close(raise_if_closed=False)
 
 
-def test_gymnasium_system_reward_on_a_preset_matches_the_torchrl_run():
-    """``preset`` and ``reward="system"``: the reward SB3 would train on is the TorchRL
-    env's SystemTimeReward on the same scenario, demand and limits, and sums to −TTS_system."""
+@pytest.mark.parametrize("form", ["system", "hybrid"])
+def test_gymnasium_rewards_on_a_preset_match_the_torchrl_run(form):
+    """``preset`` and ``reward=``: the reward SB3 would train on is the TorchRL env's
+    (SystemTimeReward, HybridReward: both from dvs_rg.envs.rewards) on the same scenario,
+    demand and limits; the system reward sums to −TTS_system."""
     from dvs_rg.config import EnvConfig, RewardConfig
     from dvs_rg.envs.setup import configure
     from dvs_rg.presets import scenario_preset
 
     sim = scenario_preset("lanedrop_eidm", ["window_end=3120"])[1]
-    env = gym.make(dvs_rg.ENV_ID, demand_seeds=[5], preset="lanedrop_eidm", reward="system", window_end=3120)
+    env = gym.make(dvs_rg.ENV_ID, demand_seeds=[5], preset="lanedrop_eidm", reward=form, window_end=3120)
     limits = np.array([30.0, 14.0, 14.0, 20.0], dtype=np.float32)
     try:
         assert env.unwrapped.config == sim and env.action_space.shape == (4,)
         env.reset()
-        rewards, done = [], False
+        rewards, paper, done = [], [], False
         while not done:
             _, reward, _, done, info = env.step(limits)
             rewards.append(reward)
+            paper.append(info["paper_reward"])
     finally:
         env.close()
     ref = 200.0
-    assert sum(rewards) == pytest.approx(-info["tts_system"] * 3600 / (sim.control_interval * ref), rel=1e-5)
-    tr = configure(make_env(sim, demand_seeds=[5]), EnvConfig(sim=sim, reward=RewardConfig(form="system")),
+    if form == "system":
+        assert sum(rewards) == pytest.approx(-info["tts_system"] * 3600 / (sim.control_interval * ref), rel=1e-5)
+    assert rewards != paper  # the training reward replaced the paper's, which info keeps
+    tr = configure(make_env(sim, demand_seeds=[5]), EnvConfig(sim=sim, reward=RewardConfig(form=form)),
                    training=True)  # fmt: skip
     try:
         td = tr.reset()

@@ -6,9 +6,10 @@ Observation: ``Box(44,)`` (occupancy, speed / road limit per state lane); action
 ``tst``, ``awt``, ``bt``, ``npc`` and ``delay`` (and backlog, teleports, clipped actions).
 
 ``preset="lanedrop_eidm"`` (a file of ``conf/scenario/``) picks a scenario as the Hydra runs
-do; ``reward="system"`` is the training reward of the congested experiments
-(``env.reward.form=system``: −vehicles in the system per interval / ``system_ref``), so an
-outside library (Stable-Baselines3) trains on what DVS-RG trains on.
+do; ``reward`` is one of ``env.reward.form``'s (:mod:`dvs_rg.envs.rewards`, the TorchRL env's
+too): ``"system"`` is the training reward of the congested experiments (−vehicles in the
+system per interval / ``system_ref``), so an outside library (Stable-Baselines3) trains on
+what DVS-RG trains on; ``"hybrid"`` is TD3LVSL's (``w_efficiency``, ``w_risk``).
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ import numpy as np
 import torch
 
 from dvs_rg import ENV_ID, register  # noqa: F401 (their home is the package)
+from dvs_rg.envs import rewards
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
+from dvs_rg.envs.rewards import REWARDS
 from dvs_rg.errors import check
 from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
@@ -42,10 +45,13 @@ class MergeGymEnv(gym.Env):
         preset: str | None = None,
         reward: str = "paper",
         system_ref: float = 200.0,
+        w_efficiency: float = 0.5,
+        w_risk: float = 0.5,
         **overrides: Any,
     ) -> None:
-        check(reward in ("paper", "system"), "reward", reward, "'paper' or 'system'")
-        check(system_ref > 0, "system_ref", system_ref, "a number of vehicles > 0")
+        check(reward in REWARDS, "reward", reward, f"one of {REWARDS}")
+        rewards.check_hybrid_weights(w_efficiency, w_risk)
+        self._weights = (float(w_efficiency), float(w_risk))
         check(config is None or preset is None, "preset", preset, "None when a config is given")
         if preset is not None:
             from dvs_rg.presets import scenario_preset  # the presets of conf/scenario/
@@ -53,7 +59,7 @@ class MergeGymEnv(gym.Env):
             config = scenario_preset(preset, [f"{k}={v}" for k, v in overrides.items()])[1]
         self.config = config or sim_config(**overrides)
         self.reward_form = reward
-        self._system_scale = 3600.0 / (self.config.control_interval * system_ref)
+        self._system_scale = rewards.system_scale(self.config.control_interval, system_ref)
         self._tts_system = 0.0
         self.session = SumoSession(self.config)
         self.layout = self.session.layout
@@ -92,11 +98,14 @@ class MergeGymEnv(gym.Env):
         result = self.session.advance(limits)
         info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time}
         reward = float(result.reward)
+        if self.reward_form != "paper":
+            info["paper_reward"] = reward
         if self.reward_form == "system":  # SystemTimeReward's: the step's growth of tts_system
             tts_system = self.session.metrics.tts_system_s / 3600.0
-            reward = -self._system_scale * (tts_system - self._tts_system)
-            info["paper_reward"] = float(result.reward)
+            reward = rewards.system(self._tts_system, tts_system, self._system_scale)
             self._tts_system = tts_system
+        elif self.reward_form == "hybrid":  # HybridReward's
+            reward = rewards.hybrid(result.v_ma, result.npc_share, *self._weights)
         if result.done:
             info.update(self.session.metrics.as_dict())
         # the window's end is a time limit: truncated, not terminated

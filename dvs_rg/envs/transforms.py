@@ -7,6 +7,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
+from dvs_rg.envs import rewards
 from dvs_rg.envs.features import lane_node_features
 from dvs_rg.errors import check
 
@@ -140,15 +141,14 @@ class HybridReward(Transform):
     """
 
     def __init__(self, w_efficiency: float, w_risk: float) -> None:
-        check(w_efficiency >= 0 and w_risk >= 0 and w_efficiency + w_risk > 0, "env.reward weights",
-              (w_efficiency, w_risk), "two numbers >= 0, not both 0")  # fmt: skip
+        rewards.check_hybrid_weights(w_efficiency, w_risk)
         super().__init__(in_keys=["v_ma", "npc_share"], out_keys=["reward"])
         self.w_efficiency, self.w_risk = float(w_efficiency), float(w_risk)
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         if "reward" in next_tensordict.keys():  # noqa: SIM118 (a TensorDict has no `in`)
             v_ma, safe = next_tensordict.get("v_ma"), next_tensordict.get("npc_share")
-            next_tensordict.set("reward", self.w_efficiency * v_ma - self.w_risk * (1.0 - safe))
+            next_tensordict.set("reward", rewards.hybrid(v_ma, safe, self.w_efficiency, self.w_risk))
         return next_tensordict
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
@@ -164,14 +164,12 @@ class SystemTimeReward(Transform):
     """
 
     def __init__(self, control_interval: float, ref: float) -> None:
-        check(ref > 0, "env.reward.system_ref", ref, "a number of vehicles > 0")
+        self.scale = rewards.system_scale(control_interval, ref)
         super().__init__(in_keys=[("metrics", "tts_system")], out_keys=["reward"])
-        self.scale = 3600.0 / (float(control_interval) * float(ref))
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         key = ("metrics", "tts_system")
-        grown = next_tensordict.get(key) - tensordict.get(key)
-        next_tensordict.set("reward", -self.scale * grown)
+        next_tensordict.set("reward", rewards.system(tensordict.get(key), next_tensordict.get(key), self.scale))
         return next_tensordict
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
