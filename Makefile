@@ -74,8 +74,9 @@ learning: $(STAMP)
 	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --jobs 2 --seeds $(LEARNING_SEEDS) \
 		--fixed 20,20,20,23,30.76
 
-# Every learned method (rg, ppo, td3, ddpg, td3lvsl) for seeds 0-2, then all seven methods
-# on the 8 test seeds: benchmarks/results/reproduction/ (table, figures, configs, wall time).
+# Every learned method (rg, ppo, td3, ddpg, td3lvsl, and rg_signal: DVS-RG with issue 20's
+# settings) for seeds 0-2 (~3 h here), then every method on the 24 test seeds, paired against
+# No-VSL: benchmarks/results/reproduction/ (comparison.md: the paper's Table II beside ours).
 # Re-running skips finished runs and continues stopped ones (resume=auto).
 reproduce: $(STAMP)
 	$(PY) -m benchmarks.reproduce
@@ -92,13 +93,13 @@ robustness: $(STAMP)
 
 # The headroom study: what a controller that does not learn can gain on each scenario preset
 # (python -m dvs_rg.headroom; benchmarks/results/headroom/). Episodes and Optuna studies are
-# kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~2.5 h on
+# kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~4 h on
 # 2 cores). These are the commands, in the order, that made the committed results. The
 # open-loop searches are dvs_rg.search.box_search (every corner, a Sobol design, then
-# --fixed/--piecewise CMA-ES trials); only the fixed rows of lanedrop_eidm and paper were made by
-# it (the lines after their screens: 2^lanes corners, 16 Sobol, 24 CMA-ES; 38 and 17 min here). The other open-loop
-# rows are from the old search (16 CMA-ES trials from no control), so re-running a command
-# evaluates the new plans there (issue 21: the rerun of the other presets is pending).
+# --fixed/--piecewise CMA-ES trials); every preset's fixed row is made by it (the lines with
+# `--kinds fixed` after the screens: 2^lanes corners, or 32 for merge_eidm_wide's 15 lanes
+# grouped by position, 16 Sobol, 24 CMA-ES). The piecewise rows of lanedrop are still the old
+# search's (16 CMA-ES trials from no control).
 HEADROOM := benchmarks/results/headroom
 HEADROOM_RUN := --out $(HEADROOM) --jobs 2 --val-seeds 10001 10002 10003 10004 10005 10006
 HEADROOM_SCREEN := $(HEADROOM_RUN) --objectives efficiency --kinds fixed feedback per_seed \
@@ -114,6 +115,7 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom paper $(HEADROOM_RUN) --objectives efficiency --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
+	$(PY) -m dvs_rg.headroom merge_eidm merge_busy merge_eidm_wide lanedrop $(HEADROOM_RUN) --objectives efficiency --kinds fixed
 	$(PY) -m dvs_rg.headroom lanedrop_eidm_incident lanedrop_eidm_levels --out $(HEADROOM) --jobs 2 --baseline-only
 
 # DVS-RG and DVS-PPO on the congested preset (lanedrop_eidm), 3 training seeds of 300

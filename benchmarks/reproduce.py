@@ -4,12 +4,17 @@
    0, 1, 2 with its defaults, as one Hydra sweep into ``--runs`` with ``resume=auto``: a run
    that finished is skipped and one that stopped goes on, so the command can be re-run after
    a crash.
-2. ``evaluate``: the learning curves (``dvs_rg.report``), then all seven methods (with
-   No-VSL and DVS-Rule) on the 8 test demand seeds (``dvs_rg.evaluate``).
+2. ``evaluate``: the learning curves (``dvs_rg.report``), then every method (with No-VSL
+   and DVS-Rule) on the 24 test demand seeds, paired against No-VSL (``dvs_rg.evaluate``).
+
+The learned methods are the paper's (DVS-RG, DVS-PPO, DVS-TD3, DVS-DDPG, TD3LVSL) with
+their defaults, and DVS-RG with issue 20's settings (``rg_signal``).
 
 Writes ``--out`` (default ``benchmarks/results/reproduction/``): ``table.md``/``.csv``,
 ``episodes.csv``, ``boxplots.png``, ``timespace.png``, ``curves.png``, ``summary.md``,
-``comparison.md`` (the changes against No-VSL beside the paper's Table II), and
+``comparison.md`` (the paper's Table II beside ours: No-VSL in both units, then each
+change against No-VSL with its paired CI, ``tst_paper`` for the paper's TST and
+``tts_system`` and trips beside them), and
 ``reproduction.json`` with the commands, seeds, each run's exact config and the wall time
 of each stage.
 """
@@ -24,11 +29,11 @@ from pathlib import Path
 
 from benchmarks.common import load_record, run_command
 from dvs_rg import provenance
-from dvs_rg.evaluate import TEST_SEEDS
 from dvs_rg.files import atomic_write_text
+from dvs_rg.seeds import STUDY_TEST
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPERIMENTS = ("rg", "ppo", "td3", "ddpg", "td3lvsl")
+EXPERIMENTS = ("rg", "ppo", "td3", "ddpg", "td3lvsl", "rg_signal")
 SEEDS = (0, 1, 2)
 
 
@@ -44,27 +49,45 @@ PAPER = {
     "ppo": ("DVS-PPO", (399.50, 5.44, 6151.01, 3959.66), (-22.88, -38.56, 0.29, -13.43)),
     "rg": ("DVS-RG", (308.67, 2.80, 6175.76, 3845.33), (-40.41, -68.44, 0.69, -15.93)),
 }
-METRICS = ("tst", "awt", "bt", "npc")
+#: The paper's four metrics and the reading of each here: its TST is ``tst_paper`` (stopped
+#: vehicles summed over the decision instants), its TTC count is our NPC.
+METRICS = (("tst", "tst_paper"), ("awt", "awt"), ("bt", "bt"), ("npc", "npc"))
+#: Methods here that the paper's table lacks: DVS-RG with issue 20's settings.
+EXTRA = {"rg_signal": "DVS-RG (issue-20 settings)"}
 
 
-def comparison(table_csv: Path) -> str:
-    """The reproduced changes against No-VSL beside the paper's, one row per method."""
+def comparison(folder: Path) -> str:
+    """The paper's Table II beside ours (``folder/table.csv`` and ``paired.csv``): No-VSL in
+    both units, then each method's change against No-VSL, the paper's / ours with the paired
+    95 % CI over the test seeds, and ``tts_system`` and trips, which the paper lacks."""
     import csv
 
-    rows = {r["method"]: r for r in csv.DictReader(table_csv.open())}
-    head = "| method | " + " | ".join(f"{m.upper()} paper / here" for m in METRICS) + " | return here |"
-    lines = [head, "|" + "---|" * (len(METRICS) + 2)]
-    for key, (label, _, paper) in PAPER.items():
-        row = rows.get(key)
+    means = {r["method"]: r for r in csv.DictReader((folder / "table.csv").open())}
+    paired = {r["method"]: r for r in csv.DictReader((folder / "paired.csv").open())}
+    base = means["no_vsl"]
+    ours = [*METRICS, (None, "tts_system"), (None, "trips")]
+    head = "| method | " + " | ".join(f"{(p or m).upper()} paper / here" if p else f"{m} here" for p, m in ours)
+    lines = [head + " |", "|" + "---|" * (len(ours) + 1)]
+    no_vsl = [f"{PAPER['no_vsl'][1][i]:g} / {float(base[m]):.1f}" for i, (_, m) in enumerate(METRICS)]
+    lines.append(f"| No-VSL ({base['episodes']} seeds) | " + " | ".join(
+        [*no_vsl, f"{float(base['tts_system']):.1f} veh·h", f"{float(base['trips']):.0f}"]) + " |")  # fmt: skip
+    rows = [(k, label, change) for k, (label, _, change) in PAPER.items() if k != "no_vsl"]
+    for key, (label, _, change) in [(k, (v, None, None)) for k, v in EXTRA.items()]:
+        rows.append((key, label, change))
+    for key, label, theirs in rows:
+        row = paired.get(key)
         cells = []
-        for i, m in enumerate(METRICS):
-            theirs = "0 (base)" if paper is None else f"{paper[i]:+.2f} %"
-            change = row.get(f"{m}_change_%") if row else None
-            ours = "-" if row is None else ("0 (base)" if key == "no_vsl" else f"{float(change):+.2f} %")
-            cells.append(f"{theirs} / {ours}")
-        ret = "-" if row is None else f"{float(row['return']):.2f} ± {float(row['return_std']):.2f}"
-        lines.append(f"| {label} | " + " | ".join(cells) + f" | {ret} |")
+        for i, (p, m) in enumerate(ours):
+            mine = "-" if row is None else _change(row, m, float(base[m]))
+            cells.append(mine if p is None else f"{'-' if theirs is None else f'{theirs[i]:+.1f} %'} / {mine}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _change(row: dict, metric: str, base: float) -> str:
+    """A paired change in percent of No-VSL's mean, with its 95 % CI."""
+    pct = [100.0 * float(row[f"{metric}_{k}"]) / base for k in ("diff", "lo", "hi")]
+    return f"{pct[0]:+.1f} % [{pct[1]:+.1f}, {pct[2]:+.1f}]"
 
 
 def _commit() -> str:
@@ -79,6 +102,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/reproduction")
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=EXPERIMENTS)
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    parser.add_argument("--test-seeds", type=int, nargs="+", default=list(STUDY_TEST),
+                        help="held-out demand seeds of the evaluation (default: the 24 of every study)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel evaluation processes")
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for every training run")
     args = parser.parse_args(argv)
@@ -95,11 +120,11 @@ def main(argv: list[str] | None = None) -> None:
     if args.stage in ("all", "evaluate"):
         report = [py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out)]
         evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out),
-                    "--jobs", str(args.jobs)]  # fmt: skip
+                    "--jobs", str(args.jobs), "--seeds", *map(str, args.test_seeds)]  # fmt: skip
         record["wall_s"]["report"] = run_command(report)
         record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
-        text = comparison(args.out / "table.csv")
+        text = comparison(args.out)
         atomic_write_text(args.out / "comparison.md", text)
         print(text)
     record.update(
@@ -107,7 +132,7 @@ def main(argv: list[str] | None = None) -> None:
             "commit": _commit(),
             "experiments": args.experiments,
             "training_seeds": args.seeds,
-            "test_demand_seeds": list(TEST_SEEDS),
+            "test_demand_seeds": args.test_seeds,
             "runs": {
                 p.parent.name: json.loads(p.read_text())
                 for p in sorted(Path(args.runs).glob("*/config.json"))

@@ -41,17 +41,27 @@ def test_report_without_runs_says_so(tmp_path):
 
 
 def test_the_reproduction_sets_our_changes_beside_the_papers(tmp_path):
+    """comparison.md: No-VSL in the paper's units and ours, then each method's paired change
+    with its CI beside the paper's, tst_paper for the paper's TST, tts_system and trips."""
     from benchmarks.reproduce import comparison
+    from dvs_rg.metric_registry import COLUMNS
+    from dvs_rg.paired import paired_differences
+    from dvs_rg.tables import csv_text, table
 
-    table = tmp_path / "table.csv"
-    table.write_text(
-        "method,episodes,tst,tst_std,awt,awt_std,bt,bt_std,npc,npc_std,return,return_std,"
-        "tst_change_%,awt_change_%,bt_change_%,npc_change_%,return_change_%\n"
-        "no_vsl,8,100,1,3,1,6000,1,50,1,52,1,,,,,\n"
-        "rg,8,90,1,2.4,1,6060,1,45,1,53,1,-10,-20,1,-10,1.9\n"
-    )
-    lines = comparison(table).splitlines()
-    rg = next(line for line in lines if line.startswith("| DVS-RG"))
-    assert "-40.41 % / -10.00 %" in rg and "-68.44 % / -20.00 %" in rg and "53.00 ± 1.00" in rg
+    rows = []
+    for seed in range(24):
+        base = {"tst": 100.0 + seed, "tst_paper": 500.0 + seed, "awt": 3.0, "bt": 6000.0, "npc": 50.0 + seed % 3,
+                "tts_system": 150.0 + seed, "trips": 4500.0, "delay": 60.0, "backlog": 100.0, "return": 52.0}
+        rows.append({"method": "no_vsl", "run": "no_vsl", "seed": seed, **base})
+        rg = {**base, "tst_paper": 0.9 * base["tst_paper"] + seed % 2, "tts_system": 0.95 * base["tts_system"]}
+        rows.append({"method": "rg", "run": "rg_seed0", "seed": seed, **rg})
+    (tmp_path / "table.csv").write_text(csv_text(table(rows)))
+    (tmp_path / "paired.csv").write_text(csv_text(paired_differences(rows, COLUMNS)))
+    lines = comparison(tmp_path).splitlines()
+    assert lines[0].startswith("| method | TST paper / here | AWT paper / here | BT paper / here | NPC paper / here")
+    no_vsl = next(line for line in lines if line.startswith("| No-VSL (24 seeds)"))
+    assert "518 / 511.5" in no_vsl and "161.5 veh·h" in no_vsl  # the paper's TST beside tst_paper
+    rg = next(line for line in lines if line.startswith("| DVS-RG |"))
+    assert "-40.4 % / -9.9 % [-10.0, -9.8]" in rg and "-5.0 % [-5.1, -4.9]" in rg  # tst_paper; tts_system
     td3 = next(line for line in lines if line.startswith("| DVS-TD3"))
-    assert "-35.76 % / -" in td3  # a method not evaluated is shown as missing
+    assert "-35.8 % / -" in td3  # a method not evaluated is shown as missing
