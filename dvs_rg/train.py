@@ -27,7 +27,6 @@ if __name__ == "__main__":  # a typo in a config group is refused before torch l
 import dataclasses
 import json
 import logging
-import os
 import time
 from pathlib import Path
 
@@ -58,24 +57,6 @@ register_configs()
 
 #: ``[dvs_rg] ...`` lines: on the console and in the run's train.log (conf/config.yaml).
 log = logging.getLogger("dvs_rg")
-
-
-#: A fault drill: with this variable set to a file's path, the first run that checkpoints
-#: iteration 1 while the file is absent creates it and exits at once, as a run on a lost
-#: node would (``tests/test_ray.py`` checks that the Ray launcher's retry resumes it).
-CRASH_ONCE = "DVS_RG_CRASH_ONCE"
-
-
-def _crash_once_drill() -> None:
-    marker = os.environ.get(CRASH_ONCE)
-    if not marker:
-        return
-    try:
-        Path(marker).open("x").close()  # exclusive: one run of a sweep crashes, once
-    except FileExistsError:
-        return
-    _say(f"{CRASH_ONCE}: exiting after iteration 1's checkpoint (a fault drill)")
-    os._exit(75)
 
 
 class Run:
@@ -227,8 +208,6 @@ class Run:
             bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")
             if self.iteration % cfg.logger.checkpoint_every == 0 or self.iteration == cfg.algo.iterations:
                 self.checkpoint()
-                if self.iteration == 1 < cfg.algo.iterations:
-                    _crash_once_drill()
         self.writer.hparams(hparams(self.raw), {"hparam/final_eval_return": self._final("return")})
         return self.history[-1]
 

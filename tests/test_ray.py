@@ -65,7 +65,7 @@ def test_without_ray_the_error_names_the_extra(monkeypatch, tmp_path):
 def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_path):
     """``-m hydra/launcher=ray_jobs``: two smoke jobs on a local Ray instance, each a
     complete run folder. One job's process dies after its first checkpoint (the
-    ``DVS_RG_CRASH_ONCE`` drill, as on a lost node): Ray retries it and ``resume=auto``
+    ``tests.drills.CrashOnce`` callback, as on a lost node): Ray retries it and ``resume=auto``
     goes on from that checkpoint (a finished run's ``resume=auto`` does nothing:
     ``test_resume_safety``)."""
     pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="the [ray] extra is not installed")
@@ -73,16 +73,15 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_pa
     import os
     import subprocess
 
-    from dvs_rg.train import CRASH_ONCE
     from tests.test_train import ROOT
 
     marker = tmp_path / "crashed"
     sweep = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "hydra/launcher=ray_jobs", "+experiment=no_vsl",
            "seed=0,1", "smoke=true", "algo.iterations=2", "resume=auto", f"hydra.sweep.dir={sweep}", "env.num_workers=1",
-           "logger.eval_jobs=1", "env.sim.window_end=3120"]  # fmt: skip
-    env = {**os.environ, CRASH_ONCE: str(marker)}
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
+           "logger.eval_jobs=1", "env.sim.window_end=3120",
+           "+hydra.callbacks.crash_once._target_=tests.drills.CrashOnce", f"+hydra.callbacks.crash_once.marker={marker}"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=os.environ.copy())
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Ray Launcher is launching 2 jobs" in proc.stdout + proc.stderr
     assert marker.exists()
