@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast results lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
+.PHONY: install train test test-fast results robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -81,10 +81,17 @@ learning: $(STAMP)
 reproduce: $(STAMP)
 	$(PY) -m benchmarks.reproduce
 
-# DVS-RG, DVS-PPO (the make-reproduce runs), DVS-Rule and no control under sensor faults:
-# none, 10 % and 30 % dropout, frozen detectors; benchmarks/results/robustness/. Stops with
-# a message, writing nothing, unless all six runs are there (a fresh clone has none).
+# robustness-congested: the shipped DVS-RG policies of the congested preset, DVS-Rule and no
+# control, without faults and at 30 % dropout on the 24 test seeds (~40 min here;
+# benchmarks/results/robustness_congested/). robustness: DVS-RG, DVS-PPO (the make-reproduce
+# runs), DVS-Rule and no control on the paper's merge under sensor faults: none, 10 % and 30 %
+# dropout, frozen detectors (benchmarks/results/robustness/); it stops with a message,
+# writing nothing, unless all six runs are there (a fresh clone has none).
 ROBUSTNESS_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,runs/reproduction/$(e)_seed$(s)))
+robustness-congested: $(STAMP)
+	$(PY) -m dvs_rg.evaluate --policy policies/lanedrop_eidm/rg_seed0.pt policies/lanedrop_eidm/rg_seed1.pt \
+		policies/lanedrop_eidm/rg_seed2.pt --seeds $(LEARNING_SEEDS) --faults none dropout30 --jobs 2 \
+		--out benchmarks/results/robustness_congested
 robustness: $(STAMP)
 	@$(call need_runs,$(ROBUSTNESS_RUNS),make reproduce)
 	$(PY) -m dvs_rg.evaluate $(ROBUSTNESS_RUNS) \
@@ -141,11 +148,11 @@ state-dependent: $(STAMP)
 # Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
 # finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and
 # a rerun on current results changes no file. Here (2 cores, everything serial): reproduce
-# ~3 h (15 training runs), learning ~70 min, robustness ~20 min, congested ~2.5 h, headroom
+# ~3 h (18 training runs), learning ~70 min, robustness ~20 min (+40 min congested), congested ~2.5 h, headroom
 # ~4 h, paper-merge ~1 h, state-dependent ~40 min. What fans out on Ray: the training sweeps
 # (-m hydra/launcher=ray_jobs: one job per run) and every evaluation and headroom episode
 # (--ray), so on a cluster the wall time is about the longest single run.
-results: reproduce learning robustness congested headroom paper-merge state-dependent
+results: reproduce learning robustness robustness-congested congested headroom paper-merge state-dependent
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -54,10 +54,10 @@ from dvs_rg.methods import (
     variant_policy,
 )
 from dvs_rg.metric_registry import COLUMNS
-from dvs_rg.paired import paired_differences, paired_markdown
+from dvs_rg.paired import paired_differences, paired_markdown, read_episodes
 from dvs_rg.runner import run_all
 from dvs_rg.sim.layouts import scenario_layout
-from dvs_rg.tables import csv_text, markdown, robustness, table
+from dvs_rg.tables import csv_text, gain_kept, markdown, robustness, table
 
 
 def evaluate(
@@ -213,14 +213,25 @@ def main(argv: list[str] | None = None) -> None:
     if not profiles:
         print(markdown(table_for(args.out, None)))
         return
-    tables = {}
     for name, profile in profiles.items():
-        tables[name] = table_for(args.out / Path(name).stem, profile)
-        print(f"## {name}\n\n{markdown(tables[name])}")
-    text, rows = robustness(tables)
-    atomic_write_text(args.out / "robustness.md", text)
-    atomic_write_text(args.out / "robustness.csv", csv_text(rows))
-    print(text)
+        print(f"## {name}\n\n{markdown(table_for(args.out / Path(name).stem, profile))}")
+    print(write_robustness(args.out, [Path(name).stem for name in profiles]))
+
+
+def write_robustness(out: Path, profiles: list[str]) -> str:
+    """``out/robustness.md``/``.csv`` from each profile's ``episodes.csv``: every method's
+    means per profile, then its paired change against No-VSL and the share of its fault-free
+    gain it keeps (``tts_system``); the markdown."""
+    rows = {name: read_episodes(out / name / "episodes.csv") for name in profiles}
+    text, means = robustness({name: table(r) for name, r in rows.items()})
+    text += "\n" + gain_kept({name: paired_differences(r, COLUMNS) for name, r in rows.items()})
+    if any(r["run"] != r["method"] for r in rows[profiles[0]]):  # a method of several runs: each one too
+        per_run = {name: paired_differences([{**x, "method": x["run"]} for x in r], COLUMNS) for name, r in rows.items()}
+        text += "\nEach run:\n\n" + gain_kept(per_run)
+    atomic_write_text(out / "robustness.md", text)
+    atomic_write_text(out / "robustness.csv", csv_text(means))
+    provenance.write(out, seeds=sorted({r["seed"] for r in rows[profiles[0]]}), profiles=profiles)
+    return text
 
 
 if __name__ == "__main__":

@@ -52,7 +52,9 @@ def csv_text(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def robustness(tables: dict[str, list[dict]], keys=("return", "awt", "tst")) -> tuple[str, list[dict]]:
+def robustness(
+    tables: dict[str, list[dict]], keys=("tts_system", "trips", "awt", "tst", "return")
+) -> tuple[str, list[dict]]:
     """One row per method, one column per profile and metric: the robustness study."""
     methods = list(dict.fromkeys(e["method"] for entries in tables.values() for e in entries))
     rows = []
@@ -74,3 +76,20 @@ def robustness(tables: dict[str, list[dict]], keys=("return", "awt", "tst")) -> 
                 cells.append("-" if v is None else f"{v:.2f} ± {row[f'{p}:{k}_std']:.2f}")
         lines.append(f"| {row['method']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n", rows
+
+
+def gain_kept(paired: dict[str, list[dict]], metric: str = "tts_system", reference: str = "none") -> str:
+    """Each method's paired change against No-VSL (95 % CI) under each fault profile, and the
+    share of its gain under ``reference`` (no faults) that it keeps there."""
+    lines = [f"| method | profile | {metric} − No-VSL [95 % CI] | gain kept |", "|---|---|---|---|"]
+    base = {e["method"]: e[f"{metric}_diff"] for e in paired.get(reference, [])}
+    for method in dict.fromkeys(e["method"] for entries in paired.values() for e in entries):
+        for profile, entries in paired.items():
+            e = next((x for x in entries if x["method"] == method), None)
+            if e is None:
+                continue
+            diff = e[f"{metric}_diff"]
+            kept = f"{100.0 * diff / base[method]:.0f} %" if base.get(method) else "-"
+            lines.append(f"| {method} | {profile} | {diff:+.2f} [{e[f'{metric}_lo']:+.2f}, {e[f'{metric}_hi']:+.2f}] "
+                         f"| {kept} |")  # fmt: skip
+    return "\n".join(lines) + "\n"

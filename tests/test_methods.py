@@ -71,8 +71,13 @@ def test_evaluation_under_fault_profiles_writes_a_table_per_profile_and_the_robu
     main([str(sweep / "td3_seed0"), "--out", str(out), "--seeds", "20001", "--faults", "none", "dropout30"])
     for profile in ("none", "dropout30"):
         assert (out / profile / "table.md").exists()
-    head = (out / "robustness.md").read_text().splitlines()[0]
-    assert "none: return" in head and "dropout30: awt" in head
+    text = (out / "robustness.md").read_text()
+    head = text.splitlines()[0]
+    assert "none: tts_system" in head and "none: return" in head and "dropout30: awt" in head
+    # each method's paired change under each profile, and the share of its fault-free gain kept
+    assert "| method | profile | tts_system − No-VSL [95 % CI] | gain kept |" in text
+    assert "| td3 | none |" in text and "| td3 | dropout30 |" in text
+    assert (out / "provenance.json").exists()
 
 
 def test_an_unknown_fault_profile_names_the_known_ones(capsys):
