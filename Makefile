@@ -54,6 +54,7 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.parallel --force
 	$(PY) -m benchmarks.train_iteration --force
 	$(PY) -m benchmarks.worker_faults --force
+	$(PY) -m benchmarks.error_latency --force
 
 # The scaling record (benchmarks/results/scaling.json) needs Ray: the [ray] extra is installed first.
 scaling: $(STAMP)
@@ -105,8 +106,9 @@ robustness: $(STAMP)
 # open-loop searches are dvs_rg.search.box_search (every corner, a Sobol design, then
 # --fixed/--piecewise CMA-ES trials); every preset's fixed row is made by it (the lines with
 # `--kinds fixed` after the screens: 2^lanes corners, or 32 for merge_eidm_wide's 15 lanes
-# grouped by position, 16 Sobol, 24 CMA-ES). The piecewise rows of lanedrop are still the old
-# search's (16 CMA-ES trials from no control).
+# grouped by position, 16 Sobol, 24 CMA-ES; lanedrop's piecewise plan: 16 corners, 32 Sobol,
+# 32 CMA-ES). A screen's shorter search asks the same first points, so the last line of a
+# row's kind and objective makes its row and the screens before it read their episodes back.
 HEADROOM := benchmarks/results/headroom
 HEADROOM_RUN := --out $(HEADROOM) --jobs 2 --val-seeds 10001 10002 10003 10004 10005 10006
 HEADROOM_SCREEN := $(HEADROOM_RUN) --objectives efficiency --kinds fixed feedback per_seed \
@@ -123,6 +125,8 @@ headroom: $(STAMP)
 	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_SCREEN) --kinds per_seed
 	$(PY) -m dvs_rg.headroom merge_eidm $(HEADROOM_SCREEN)
 	$(PY) -m dvs_rg.headroom merge_eidm merge_busy merge_eidm_wide lanedrop $(HEADROOM_RUN) --objectives efficiency --kinds fixed
+	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives safety --kinds fixed
+	$(PY) -m dvs_rg.headroom lanedrop $(HEADROOM_RUN) --objectives efficiency --kinds piecewise
 	$(PY) -m dvs_rg.headroom lanedrop_eidm_incident lanedrop_eidm_levels --out $(HEADROOM) --jobs 2 --baseline-only
 
 # DVS-RG and DVS-PPO on the congested preset (lanedrop_eidm), 3 training seeds of 300

@@ -21,7 +21,6 @@ state) and ``replay.gif`` of the frames.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import os
@@ -29,6 +28,11 @@ import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
+
+if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_rg.replay_cli)
+    from dvs_rg.replay_cli import parse as _parse_early
+
+    _parse_early(sys.argv[1:], __doc__)
 
 import numpy as np
 import torch
@@ -40,11 +44,12 @@ from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig
-from dvs_rg.errors import ConfigError, SumoNotFoundError, check_out_dir
+from dvs_rg.errors import ConfigError, SumoNotFoundError
 from dvs_rg.gui import SCREEN, GuiView, ReplayError, gui_settings, virtual_display, write_gif
 from dvs_rg.methods import load_policy_method, load_run, variant_policy
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
+from dvs_rg.replay_cli import parse
 from dvs_rg.runner import episode_env
 
 #: The controllers that do not learn, by name (the registry's variants).
@@ -186,37 +191,7 @@ def replay(
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        prog="python -m dvs_rg.replay",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("target", metavar="POLICY_OR_RUN",
-                        help=f"a policy.pt, a run folder, best.pt, checkpoint.pt or {', '.join(BASELINES)}")  # fmt: skip
-    parser.add_argument("--seed", type=int, required=True, help="the demand seed of the episode")
-    parser.add_argument("--window-end", type=int, default=None, metavar="T",
-                        help="end the episode at T s (default: the config's window end)")  # fmt: skip
-    parser.add_argument("--gui", action="store_true", help="watch the episode in sumo-gui")
-    parser.add_argument("--snapshot", type=Path, default=None, metavar="DIR",
-                        help="run sumo-gui headless under Xvfb; PNG frames and replay.gif into DIR")  # fmt: skip
-    parser.add_argument(
-        "--every", type=int, default=1, metavar="K", help="a frame every K intervals (default 1)"
-    )
-    parser.add_argument("--delay", type=int, default=0, metavar="MS",
-                        help="sumo-gui's delay per simulated second in ms (default 0)")  # fmt: skip
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
-    args = parser.parse_args(argv)
-    if not 0 <= args.seed < 2**31:
-        parser.error(f"--seed={args.seed} is not allowed: a demand seed in [0, 2**31)")
-    if args.every < 1:
-        parser.error(f"--every={args.every} is not allowed: a number of intervals >= 1")
-    if args.delay < 0:
-        parser.error(f"--delay={args.delay} is not allowed: milliseconds >= 0")
-    if args.snapshot is not None:
-        try:
-            check_out_dir(args.snapshot, "--snapshot")
-        except ConfigError as exc:
-            parser.error(str(exc))
+    parser, args = parse(argv, __doc__)
     try:
         method = resolve(args.target)
     except (ReplayError, CheckpointError, ConfigError) as exc:

@@ -153,11 +153,15 @@ def test_evaluate_refuses_a_typo_before_torch_and_sumo_load(tmp_path, args, mess
         ("dvs_rg.train", ["+experiment=rgg"], "+experiment=rgg is not allowed: experiment is one of"),
         ("dvs_rg.train", ["scenario=lanedrp"], "scenario=lanedrp is not allowed: scenario is one of ['lanedrop'"),
         ("dvs_rg.headroom", ["paper", "--jobs", "x"], "argument --jobs: invalid int value: 'x'"),
+        ("dvs_rg.headroom", ["lanedrp"], "scenario 'lanedrp' is not allowed: known presets are ['lanedrop'"),
+        ("dvs_rg.replay", ["no_vsl", "--seed", "abc"], "argument --seed: invalid int value: 'abc'"),
+        ("dvs_rg.replay", ["no_vsl", "--seed", "5", "--every", "0"], "--every=0 is not allowed"),
     ],
 )
-def test_train_and_headroom_refuse_a_typo_before_torch_loads(tmp_path, module, args, message):
-    """An unknown config-group option (train) or a bad number (headroom) is one line at
-    once, before the heavy imports; train leaves no folder behind."""
+def test_train_headroom_and_replay_refuse_a_typo_before_torch_loads(tmp_path, module, args, message):
+    """An unknown config-group option (train), preset (headroom) or a bad number is one line
+    at once, before the heavy imports (``benchmarks/error_latency.py`` times them); train
+    leaves no folder behind."""
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     proc = subprocess.run([sys.executable, "-X", "importtime", "-m", module, *args], cwd=cwd,

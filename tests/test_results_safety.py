@@ -21,7 +21,7 @@ import pytest
 from benchmarks.common import RESULTS, is_committed, parse_args, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHMARKS = ("env_overhead", "reset", "parallel", "train_iteration", "worker_faults", "ppo_trust_region")
+BENCHMARKS = ("env_overhead", "reset", "parallel", "train_iteration", "worker_faults", "error_latency", "ppo_trust_region")
 RUNS = [f"{e}_seed{s}" for e in ("rg", "ppo") for s in (0, 1, 2)]
 
 needs_make = pytest.mark.skipif(shutil.which("make") is None, reason="needs GNU make")
@@ -85,7 +85,7 @@ def test_make_learning_stops_before_report_and_evaluate_without_its_runs(sandbox
 def test_make_bench_regenerates_the_records_explicitly(sandbox):
     proc, calls = make(sandbox, "bench")
     assert proc.returncode == 0, proc.stderr
-    assert [c.split()[1] for c in calls] == [f"benchmarks.{b}" for b in BENCHMARKS[:5]]
+    assert [c.split()[1] for c in calls] == [f"benchmarks.{b}" for b in BENCHMARKS[:6]]
     assert all(c.split()[2:] == ["--force"] for c in calls)
 
 
