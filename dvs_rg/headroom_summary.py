@@ -41,7 +41,7 @@ def write_summary(out: Path, seeds: Sequence[int] = ()) -> list[dict]:
     atomic_write_text(out / "summary.md", text)
     # the tables of docs/RESULTS.md's headroom section, as they are to be pasted there
     atomic_write_text(out / "headline.md", headline_table(rows, baselines) + "\n" + baseline_markdown(baselines))
-    provenance.write(out, seeds=seeds)
+    provenance.write(out, seeds=seeds, study="make headroom: its dvs_rg.headroom commands in order (command: the last)")
     if rows:
         from dvs_rg.figures import headroom_figure
 

@@ -38,9 +38,16 @@ def commit() -> str | None:
     return head.stdout.strip() + ("+dirty" if status.stdout.strip() else "")
 
 
+def this_command() -> list[str]:
+    """This process's command as typed: ``python -m dvs_rg.evaluate ...`` (not the module's path)."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    head = ["python", "-m", spec.name] if spec is not None and spec.name else ["python", sys.argv[0]]
+    return [*head, *sys.argv[1:]]
+
+
 def record(command: list[str] | None = None, seeds: Iterable[int] = (), **extra) -> dict:
     """The provenance of a result made now by ``command`` (default: this process's) on ``seeds``."""
-    argv = command if command is not None else [Path(sys.executable).name, *sys.argv]
+    argv = command if command is not None else this_command()
     return {
         "results_version": RESULTS_VERSION,
         "commit": commit(),

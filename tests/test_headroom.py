@@ -178,3 +178,26 @@ def test_the_results_pages_headroom_tables_equal_the_committed_summary():
     page = (root / "docs/RESULTS.md").read_text()
     assert headline_table(rows, baselines) in page
     assert baseline_markdown(baselines) in page
+
+
+def test_the_readmes_headroom_figures_are_the_committed_summarys():
+    """The README's headlines quote the best fixed plans of lanedrop_eidm and the paper's
+    merge: their limits, tts_system change and CI, and the paper's NPC cut, as summary.json
+    has them (with the README's minus sign)."""
+    import json
+
+    root = Path(__file__).resolve().parents[1]
+    rows = json.loads((root / "benchmarks/results/headroom/summary.json").read_text())
+    readme = (root / "README.md").read_text()
+
+    def pct(v: float) -> str:
+        return f"{v:+.1f} %".replace("-", "−")
+
+    for scenario in ("lanedrop_eidm", "paper"):
+        (row,) = [r for r in rows if (r["scenario"], r["kind"], r["objective"]) == (scenario, "fixed", "efficiency")]
+        change = f"{pct(row['tts_system_change_pct'])} [{pct(row['ci_low_pct'])}, {pct(row['ci_high_pct'])}]"
+        assert change.lstrip("+") in readme, (scenario, change)
+        if scenario == "lanedrop_eidm":
+            assert ", ".join(f"{v:.2f}" for v in row["plan"][0]) + " m/s" in readme
+        else:
+            assert f"by {-row['npc_change_pct']:.1f} %" in readme
