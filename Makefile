@@ -29,7 +29,7 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
-# The tests that start no SUMO (224 of 465; under 5 min here with two studies beside): SUMO's entry points
+# The tests that start no SUMO (272 of 516 now; under 5 min here with two studies beside): SUMO's entry points
 # raise there, so a test that needs SUMO and is not marked `sumo` fails rather than passes slowly.
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -23,7 +23,8 @@ def _train(tmp_path: Path, name: str, *overrides: str, smoke: bool = True) -> Pa
            f"hydra.run.dir={out}", *overrides]  # fmt: skip
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=os.environ.copy())
     assert proc.returncode == 0, proc.stderr[-3000:]
-    (out / "stderr.txt").write_text(proc.stderr)  # what the run printed there (warnings)
+    if out.is_dir():  # a resume writes into the run it resumes, not here
+        (out / "stderr.txt").write_text(proc.stderr)  # what the run printed there (warnings)
     return out
 
 
