@@ -7,8 +7,8 @@ import argparse
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from dvs_rg.errors import check
-from dvs_rg.presets import SCENARIO_DIR
+from dvs_rg.errors import ConfigError, check
+from dvs_rg.presets import preset_path
 from dvs_rg.seeds import HEADROOM_VALIDATION, STUDY_TEST
 
 KINDS = ("fixed", "piecewise", "feedback", "per_seed")
@@ -94,8 +94,9 @@ def parse(argv: list[str] | None, doc: str | None) -> tuple[argparse.ArgumentPar
                         help="only No-VSL on the test seeds of each preset (OUT/PRESET/baseline.json)")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
     for name in args.scenario:  # a typo is refused now, before the study's imports
-        if not (Path(name).is_file() if name.endswith((".yaml", ".yml")) else name in known):
-            parser.error(f"scenario {name!r} is not allowed: known presets are {known} (or a .yaml path)")
+        try:
+            preset_path(name)
+        except ConfigError as exc:
+            parser.error(str(exc))
     return parser, args

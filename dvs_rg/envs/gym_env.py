@@ -25,7 +25,6 @@ from dvs_rg import ENV_ID, register  # noqa: F401 (their home is the package)
 from dvs_rg.envs import rewards
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
-from dvs_rg.envs.rewards import REWARDS
 from dvs_rg.errors import check
 from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
@@ -49,7 +48,7 @@ class MergeGymEnv(gym.Env):
         w_risk: float = 0.5,
         **overrides: Any,
     ) -> None:
-        check(reward in REWARDS, "reward", reward, f"one of {REWARDS}")
+        check(reward in rewards.REWARDS, "reward", reward, f"one of {rewards.REWARDS}")
         rewards.check_hybrid_weights(w_efficiency, w_risk)
         self._weights = (float(w_efficiency), float(w_risk))
         check(config is None or preset is None, "preset", preset, "None when a config is given")

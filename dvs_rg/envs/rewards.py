@@ -1,7 +1,7 @@
 """The training rewards other than the paper's, one home for both environments: the TorchRL
 transforms (:class:`~dvs_rg.envs.transforms.HybridReward`, ``SystemTimeReward``) and the
-Gymnasium env compute them here, on tensors or floats alike. ``env.reward.form`` names them
-(``REWARDS`` in ``dvs_rg.config``); evaluation always scores the paper's reward."""
+Gymnasium env compute them here, on tensors or floats alike. ``env.reward.form`` is one of
+``REWARDS``; evaluation always scores the paper's reward."""
 
 from __future__ import annotations
 
