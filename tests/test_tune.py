@@ -85,3 +85,25 @@ def test_every_shipped_space_composes_with_its_extremes(space_file):
             group, name = key.split(".")
             got = getattr(getattr(typed, group), name)
             assert got == value if isinstance(value, str) else got == pytest.approx(value)
+
+
+def test_the_study_finds_a_planted_optimum_far_from_the_defaults(tmp_path, monkeypatch):
+    """The tuner is an instrument: with each trial's training replaced by a synthetic score
+    whose optimum is planted at lr = 3e-2, two decades from the first trial (the defaults,
+    lr 3e-4 under +experiment=rg), the study finds it within a factor of 2 and says the
+    defaults were beaten."""
+    import math
+
+    import dvs_rg.tune as tune
+
+    planted = 3e-2
+
+    def score(overrides, values, folder, episodes=None, validations=3):
+        return -((math.log10(values["algo.lr"]) - math.log10(planted)) ** 2)
+
+    monkeypatch.setattr(tune, "train_and_score", score)
+    space = tmp_path / "space.yaml"
+    space.write_text("algo.lr: {type: float, low: 1.0e-5, high: 1.0e-1, log: true}\n")
+    result = study(space, ["+experiment=rg"], tmp_path / "study", trials=24, seed=0)
+    assert result["defaults"] == {"algo.lr": pytest.approx(3e-4)} and not result["best_is_defaults"]
+    assert abs(math.log10(result["best"]["algo.lr"] / planted)) < math.log10(2)
