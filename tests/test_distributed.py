@@ -19,12 +19,14 @@ def test_a_runner_keeps_its_processes_across_calls_until_closed():
     finally:
         runner.close()
     assert os.getpid() not in first
-    assert second <= first  # the same processes: no new spawn (each imports torch)
+    # The same processes: at most `jobs` of them over both calls, never a new spawn per call
+    # (each imports torch). The first call may have used only one, if the other started late.
+    assert len(first | second) <= runner.jobs
     try:
         again = set(runner.map(_pid, range(6)))
     finally:
         runner.close()
-    assert not again & first  # closed: a later call starts new ones
+    assert not again & (first | second)  # closed: a later call starts new ones
 
 
 def test_results_keep_the_order_of_the_tasks():
