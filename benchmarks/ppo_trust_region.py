@@ -24,7 +24,7 @@ from tensordict import TensorDict
 
 from benchmarks.common import parse_args, write_result
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
-from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.config import ModelConfig, PPOConfig
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.sim.config import SimConfig
 
@@ -44,7 +44,7 @@ def batch_of(actor, n: int, lanes: int, generator: torch.Generator) -> TensorDic
     return td
 
 
-def setup(config: AlgoConfig, seed: int = 0) -> tuple[PPO, TensorDict, torch.Generator]:
+def setup(config: PPOConfig, seed: int = 0) -> tuple[PPO, TensorDict, torch.Generator]:
     """A fresh default DVS-RG PPO and its synthetic batch."""
     torch.manual_seed(seed)
     sim = SimConfig()
@@ -59,7 +59,7 @@ def setup(config: AlgoConfig, seed: int = 0) -> tuple[PPO, TensorDict, torch.Gen
 
 def measure_update(lr: float, kl_stop: float | None = 1.5, seed: int = 0) -> dict:
     """``PPO.epochs`` as training runs it: its gradient steps and where it ends."""
-    ppo, batch, generator = setup(AlgoConfig(lr=lr, kl_stop=kl_stop), seed)
+    ppo, batch, generator = setup(PPOConfig(lr=lr, kl_stop=kl_stop), seed)
     stats = ppo.epochs(batch, generator)
     with torch.no_grad():
         full = ppo.loss(batch)
@@ -68,7 +68,7 @@ def measure_update(lr: float, kl_stop: float | None = 1.5, seed: int = 0) -> dic
 
 
 def measure(epochs: int, minibatch: int, seed: int = 0) -> dict:
-    config = AlgoConfig(epochs=epochs, minibatch_size=minibatch, kl_stop=None)
+    config = PPOConfig(epochs=epochs, minibatch_size=minibatch, kl_stop=None)
     ppo, batch, generator = setup(config, seed)
     trace = []
 

@@ -159,22 +159,55 @@ class ModelConfig:
 
 @dataclass
 class AlgoConfig:
-    """The learner: PPO with the clipped surrogate and the adaptive KL penalty (paper
-    Algorithm 1), or off-policy TD3 / DDPG (torchrl's losses, a replay buffer)."""
+    """What every learner and controller has (``algo``); each algorithm's own settings are
+    in its schema below (:data:`ALGO_SCHEMAS`), which its ``conf/algo/*.yaml`` names, so a
+    key that another algorithm owns (``algo.kl_target`` for TD3) fails at compose time."""
 
     #: "ppo", "td3", "ddpg", or a controller that does not learn: "no_vsl", "rule", "mtfc".
     name: str = "ppo"
     #: Training iterations; each collects ``episodes_per_iteration`` episodes per worker.
     iterations: int = 50
     episodes_per_iteration: int = 1
-    epochs: int = 30
-    minibatch_size: int = 20
+
+    def __post_init__(self) -> None:
+        names = SCHEMA_NAMES.get(type(self), ALGORITHMS)
+        check(self.name in names, "algo.name", self.name,
+              f"one of {names} with this algo group (another algorithm: algo=<its name>, "
+              f"e.g. algo=td3, or +experiment=<experiment>)")  # fmt: skip
+        for key in ("iterations", "episodes_per_iteration"):
+            check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
+
+
+@dataclass
+class LearnerConfig(AlgoConfig):
+    """What PPO, TD3 and DDPG share: the optimiser, the discount and the reward's scaling."""
+
     lr: float = 3e-4
     critic_lr: float = 1e-3
-    #: Anneal both learning rates linearly to 0 over the iterations (as CleanRL does).
+    #: Anneal both learning rates linearly to 0 over the run.
     anneal_lr: bool = True
     max_grad_norm: float = 0.5
     gamma: float = 0.99
+    #: Advantages and value targets use (r - reward_loc) / reward_scale: centring the
+    #: rewards (about 0.65 a step) keeps value targets near 0 (std ~3 with γ = 0.99), which
+    #: the critic fits in a few epochs; a small scale inflates them and stalls it.
+    reward_loc: float = 0.65
+    reward_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for key in ("lr", "critic_lr", "max_grad_norm", "reward_scale"):
+            check(getattr(self, key) > 0, f"algo.{key}", getattr(self, key), "a number > 0")
+        check(0 < self.gamma <= 1, "algo.gamma", self.gamma, "a number in (0, 1]")
+
+
+@dataclass
+class PPOConfig(LearnerConfig):
+    """PPO with the clipped surrogate and the adaptive KL penalty (paper Algorithm 1)."""
+
+    name: str = "ppo"
+    epochs: int = 30
+    minibatch_size: int = 20
     gae_lambda: float = 0.95
     clip_epsilon: float | None = 0.2
     use_kl: bool = True
@@ -204,12 +237,28 @@ class AlgoConfig:
     #: difference with the partner worker of the same demand seed (workers 2k, 2k+1),
     #: divided by a running std of these differences (not by this batch's).
     advantage: str = "gae"
-    #: Advantages and value targets use (r - reward_loc) / reward_scale: centring the
-    #: rewards (about 0.65 a step) keeps value targets near 0 (std ~3 with γ = 0.99), which
-    #: the critic fits in a few epochs; a small scale inflates them and stalls it.
-    reward_loc: float = 0.65
-    reward_scale: float = 1.0
-    # -- TD3 / DDPG only ------------------------------------------------------------------
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for key in ("epochs", "minibatch_size"):
+            check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
+        check(0 < self.gae_lambda <= 1, "algo.gae_lambda", self.gae_lambda, "a number in (0, 1]")
+        check(self.clip_epsilon is None or self.clip_epsilon > 0, "algo.clip_epsilon", self.clip_epsilon,
+              "null (no clipping) or a number > 0")  # fmt: skip
+        check(self.advantage_norm in ADVANTAGE_NORMS, "algo.advantage_norm", self.advantage_norm,
+              f"one of {ADVANTAGE_NORMS}")  # fmt: skip
+        check(self.exploration in EXPLORATIONS, "algo.exploration", self.exploration, f"one of {EXPLORATIONS}")
+        check(0 <= self.exploration_rho < 1, "algo.exploration_rho", self.exploration_rho, "a correlation in [0, 1)")
+        check(self.advantage in ADVANTAGES, "algo.advantage", self.advantage, f"one of {ADVANTAGES}")
+        check(self.kl_stop is None or self.kl_stop > 0, "algo.kl_stop", self.kl_stop,
+              "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
+
+
+@dataclass
+class OffPolicyConfig(LearnerConfig):
+    """TD3 or DDPG: torchrl's losses with target networks and a replay buffer."""
+
+    name: str = "td3"
     buffer_size: int = 100_000
     batch_size: int = 128
     #: Gradient steps per collected transition.
@@ -232,23 +281,45 @@ class AlgoConfig:
     exploration_anneal_frames: int = 8000
 
     def __post_init__(self) -> None:
-        check(self.name in ALGORITHMS, "algo.name", self.name, f"one of {ALGORITHMS}")
-        for key in ("iterations", "episodes_per_iteration", "epochs", "minibatch_size", "batch_size",
-                    "buffer_size", "policy_delay", "exploration_anneal_frames"):  # fmt: skip
+        super().__post_init__()
+        for key in ("batch_size", "buffer_size", "policy_delay", "exploration_anneal_frames"):
             check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
-        for key in ("lr", "critic_lr", "max_grad_norm", "reward_scale", "updates_per_step"):
-            check(getattr(self, key) > 0, f"algo.{key}", getattr(self, key), "a number > 0")
-        for key in ("gamma", "gae_lambda", "tau"):
-            check(0 < getattr(self, key) <= 1, f"algo.{key}", getattr(self, key), "a number in (0, 1]")
-        check(self.clip_epsilon is None or self.clip_epsilon > 0, "algo.clip_epsilon", self.clip_epsilon,
-              "null (no clipping) or a number > 0")  # fmt: skip
-        check(self.advantage_norm in ADVANTAGE_NORMS, "algo.advantage_norm", self.advantage_norm,
-              f"one of {ADVANTAGE_NORMS}")  # fmt: skip
-        check(self.exploration in EXPLORATIONS, "algo.exploration", self.exploration, f"one of {EXPLORATIONS}")
-        check(0 <= self.exploration_rho < 1, "algo.exploration_rho", self.exploration_rho, "a correlation in [0, 1)")
-        check(self.advantage in ADVANTAGES, "algo.advantage", self.advantage, f"one of {ADVANTAGES}")
-        check(self.kl_stop is None or self.kl_stop > 0, "algo.kl_stop", self.kl_stop,
-              "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
+        check(self.updates_per_step > 0, "algo.updates_per_step", self.updates_per_step, "a number > 0")
+        check(0 < self.tau <= 1, "algo.tau", self.tau, "a number in (0, 1]")
+
+
+@dataclass
+class ControllerConfig(AlgoConfig):
+    """A controller that does not learn: one iteration through the same collector, then the
+    validation episodes (its own settings are the top-level ``rule`` and ``mtfc``)."""
+
+    name: str = "no_vsl"
+    iterations: int = 1
+
+
+#: Each algorithm's schema (``conf/algo/<group option>.yaml`` names ``<schema>_schema``).
+ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
+    "ppo": PPOConfig, "td3": OffPolicyConfig, "ddpg": OffPolicyConfig,
+    **{name: ControllerConfig for name in CONTROLLER_SPECS},
+}  # fmt: skip
+#: The names each schema serves.
+SCHEMA_NAMES: dict[type, tuple[str, ...]] = {
+    schema: tuple(n for n, s in ALGO_SCHEMAS.items() if s is schema) for schema in dict.fromkeys(ALGO_SCHEMAS.values())
+}
+
+
+#: The ConfigStore name of each schema in the ``algo`` group.
+SCHEMA_KEYS = {
+    PPOConfig: "ppo_schema",
+    OffPolicyConfig: "offpolicy_schema",
+    ControllerConfig: "controller_schema",
+}
+
+
+def algo_config(name: str, **values: Any) -> AlgoConfig:
+    """The schema of algorithm ``name`` with ``values`` (its defaults for the rest)."""
+    check(name in ALGO_SCHEMAS, "algo.name", name, f"one of {ALGORITHMS}")
+    return ALGO_SCHEMAS[name](name=name, **values)
 
 
 @dataclass
@@ -284,6 +355,8 @@ class TrainConfig:
 
     env: EnvConfig = field(default_factory=EnvConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
+    #: Typed by the base schema so that Hydra can merge any algorithm's schema into it; a
+    #: base one built in Python becomes its algorithm's schema (:meth:`__post_init__`).
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     #: DVS-Rule's thresholds and limits (``algo.name=rule``).
@@ -307,6 +380,9 @@ class TrainConfig:
             isinstance(self.seed, int) and not isinstance(self.seed, bool) and 0 <= self.seed < 2**31,
             "seed", self.seed, "a whole number in [0, 2**31)",
         )  # fmt: skip
+        if type(self.algo) is AlgoConfig:  # the base schema (Python's default): its algorithm's own
+            base = {f.name: getattr(self.algo, f.name) for f in fields(AlgoConfig)}
+            self.algo = algo_config(**base)
         a, e = self.algo, self.env
         if a.name == "ppo" and (a.antithetic or a.advantage == "paired"):
             what = "algo.antithetic=true" if a.antithetic else "algo.advantage=paired"
@@ -324,13 +400,14 @@ class TrainConfig:
 def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     """Shrink every budget: a 4-minute window, at most 2 iterations, one evaluation seed."""
     sim = replace(cfg.env.sim, window_end=cfg.env.sim.window_begin + 240)
-    env = replace(
-        cfg.env, sim=sim, eval_demand_seeds=cfg.env.eval_demand_seeds[:1], demand_pool=2
-    )
-    algo = replace(
-        cfg.algo, iterations=min(cfg.algo.iterations, 2), epochs=2, minibatch_size=8,
-        learning_starts=min(cfg.algo.learning_starts, 8), batch_size=min(cfg.algo.batch_size, 16),
-    )  # fmt: skip
+    env = replace(cfg.env, sim=sim, eval_demand_seeds=cfg.env.eval_demand_seeds[:1], demand_pool=2)
+    algo = replace(cfg.algo, iterations=min(cfg.algo.iterations, 2))
+    if isinstance(algo, PPOConfig):
+        algo = replace(algo, epochs=2, minibatch_size=8)
+    if isinstance(algo, OffPolicyConfig):
+        algo = replace(
+            algo, learning_starts=min(algo.learning_starts, 8), batch_size=min(algo.batch_size, 16)
+        )
     logger = replace(cfg.logger, eval_every=2, checkpoint_every=1, progress=False)
     return replace(cfg, env=env, algo=algo, logger=logger)
 
@@ -339,6 +416,8 @@ def register_configs() -> None:
     """Store the schemas with Hydra (``conf/config.yaml`` names ``train_schema``)."""
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
+    for schema in SCHEMA_NAMES:
+        cs.store(group="algo", name=SCHEMA_KEYS[schema], node=schema)
 
 
 def to_dataclass(cfg: DictConfig) -> TrainConfig:

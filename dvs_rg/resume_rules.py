@@ -49,7 +49,9 @@ def check_resume(where: str, saved: dict, cfg: TrainConfig) -> list[str]:
     that the run's config lacks (it predates the key) counts as its default. Returns the
     changed settings (``key=new (the run: old)``) that ``resume_with_changes`` let through."""
     here = flat_config(dataclasses.asdict(cfg))
-    defaults = flat_config(dataclasses.asdict(TrainConfig(out_dir="")))
+    defaults = flat_config(
+        dataclasses.asdict(TrainConfig(out_dir="", algo=type(cfg.algo)(name=cfg.algo.name)))
+    )
     then = {**defaults, **flat_config(saved)}
     other = [k for k in IDENTITY if then.get(k) != here[k]]
     if other:

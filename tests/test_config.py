@@ -10,7 +10,16 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from dvs_rg.config import register_configs, to_dataclass
+from dvs_rg.config import (
+    AlgoConfig,
+    ControllerConfig,
+    OffPolicyConfig,
+    PPOConfig,
+    TrainConfig,
+    algo_config,
+    register_configs,
+    to_dataclass,
+)
 from dvs_rg.errors import ConfigError
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
@@ -86,7 +95,8 @@ def test_fault_profiles_compose_into_the_env():
     [
         ("algo.name=sac", "algo.name='sac'"),
         ("algo.gamma=1.5", "algo.gamma=1.5"),
-        ("algo.batch_size=0", "algo.batch_size=0"),
+        ("algo.minibatch_size=0", "algo.minibatch_size=0"),
+        ("algo.name=td3", "algo.name='td3' is not allowed: one of ('ppo',) with this algo group"),
         ("model.state=grid", "model.state='grid'"),
         ("model.activation=gelu", "model.activation='gelu'"),
         ("env.action_step=50", "env.action_step=50"),
@@ -107,6 +117,24 @@ def test_a_typo_fails_at_compose_time_with_the_keys_name():
         _compose(["+experiment=rg", "algo.lrr=0.1"])
 
 
+def test_a_key_of_another_algorithm_fails_at_compose_time():
+    # each algorithm has its own schema: TD3 has no KL target, PPO no replay buffer
+    with pytest.raises(ConfigCompositionException, match="kl_target"):
+        _compose(["+experiment=td3", "algo.kl_target=0.1"])
+    with pytest.raises(ConfigCompositionException, match="buffer_size"):
+        _compose(["+experiment=rg", "algo.buffer_size=10"])
+    assert type(to_dataclass(_compose(["+experiment=td3"])).algo) is OffPolicyConfig
+    assert type(to_dataclass(_compose(["+experiment=rule"])).algo) is ControllerConfig
+
+
+def test_a_config_built_in_python_gets_its_algorithms_schema():
+    assert type(TrainConfig(out_dir="x").algo) is PPOConfig
+    cfg = TrainConfig(algo=AlgoConfig(name="ddpg", iterations=3), out_dir="x")
+    assert type(cfg.algo) is OffPolicyConfig and cfg.algo.iterations == 3 and cfg.algo.tau == 0.005
+    with pytest.raises(ConfigError, match="algo.name='sac'"):
+        algo_config("sac")
+
+
 def test_a_wrong_type_fails_at_compose_time():
     with pytest.raises((ConfigCompositionException, ValidationError), match="algo.epochs|epochs"):
         _compose(["+experiment=rg", "algo.epochs=many"])
@@ -121,3 +149,12 @@ def test_a_bad_simulation_value_names_the_key():
 def test_an_unknown_experiment_is_refused():
     with pytest.raises(ConfigCompositionException, match="experiment"):
         _compose(["+experiment=dqn"])
+
+
+def test_the_learner_registry_and_the_schemas_agree():
+    from dvs_rg.algorithms.registry import CONTROLLERS, LEARNERS
+    from dvs_rg.config import ALGO_SCHEMAS, ALGORITHMS
+
+    assert (*LEARNERS, *CONTROLLERS) == ALGORITHMS == tuple(ALGO_SCHEMAS)
+    assert all(ALGO_SCHEMAS[name] is spec.schema for name, spec in LEARNERS.items())
+    assert all(ALGO_SCHEMAS[name] is ControllerConfig for name in CONTROLLERS)

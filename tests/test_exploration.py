@@ -11,7 +11,7 @@ from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.ppo import _init_mean
-from dvs_rg.config import AlgoConfig, EnvConfig, ModelConfig, TrainConfig
+from dvs_rg.config import EnvConfig, ModelConfig, PPOConfig, TrainConfig
 from dvs_rg.errors import ConfigError
 from dvs_rg.models.exploration import CorrelatedExploration
 from dvs_rg.models.heads import WithEpisodeTime, mlp
@@ -121,7 +121,7 @@ def test_the_time_critic_reads_the_fraction_of_the_window():
 )
 def test_inconsistent_settings_are_refused(algo, env, match):
     with pytest.raises(ConfigError, match=match):
-        TrainConfig(algo=AlgoConfig(**algo), env=EnvConfig(**(env or {})), model=ModelConfig(), out_dir="x")
+        TrainConfig(algo=PPOConfig(**algo), env=EnvConfig(**(env or {})), model=ModelConfig(), out_dir="x")
 
 
 def test_a_congested_batch_holds_mirrored_episode_noise_and_paired_advantages(tmp_path):

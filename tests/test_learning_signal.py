@@ -12,7 +12,7 @@ from tensordict import TensorDict
 
 from benchmarks.ppo_trust_region import measure_update
 from dvs_rg.algorithms.ppo import normalize_per_seed
-from dvs_rg.config import AlgoConfig, LoggerConfig, RewardConfig, register_configs, to_dataclass
+from dvs_rg.config import LoggerConfig, PPOConfig, RewardConfig, register_configs, to_dataclass
 from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.envs.transforms import SystemTimeReward
 from dvs_rg.errors import ConfigError
@@ -62,9 +62,9 @@ def test_the_system_reward_is_minus_the_vehicles_in_the_system_over_ref():
 
 def test_bad_learning_signal_options_are_named():
     with pytest.raises(ConfigError, match="algo.advantage_norm.*worker"):
-        AlgoConfig(advantage_norm="worker")
+        PPOConfig(advantage_norm="worker")
     with pytest.raises(ConfigError, match="algo.kl_stop=0"):
-        AlgoConfig(kl_stop=0)
+        PPOConfig(kl_stop=0)
     with pytest.raises(ConfigError, match="logger.select.*tts_system"):
         LoggerConfig(select="npc")
 

@@ -6,7 +6,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.registry import build_learner
-from dvs_rg.config import AlgoConfig, EnvConfig, ModelConfig
+from dvs_rg.config import EnvConfig, ModelConfig, OffPolicyConfig
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_faults
 from dvs_rg.envs.setup import configure
@@ -14,7 +14,7 @@ from tests.conftest import SHORT
 
 
 def _learner(env, name: str, state: str, **model):
-    algo = AlgoConfig(name=name, learning_starts=4, batch_size=4, updates_per_step=1.0)
+    algo = OffPolicyConfig(name=name, learning_starts=4, batch_size=4, updates_per_step=1.0)
     cfg = ModelConfig(state=state, hidden=[16], activation="relu", **model)
     return build_learner(cfg, algo, env, lane_adjacency(SHORT))
 

@@ -40,12 +40,18 @@ def restated(cls, data: dict, prefix: str = ""):
 def test_a_group_file_names_only_what_differs_from_its_dataclass(path):
     group = path.parent.name
     data = yaml.safe_load(path.read_text()) or {}
-    twice = [k for k in restated(SCHEMAS[group], data) if k not in IDENTITY.get(group, set())]
-    assert not twice, f"{path.relative_to(ROOT)} restates the defaults of {SCHEMAS[group].__name__}: {twice}"
+    schema = SCHEMAS[group]
+    if group == "algo":  # each algorithm's own schema, which the file's defaults list names
+        by_key = {key: cls for cls, key in config.SCHEMA_KEYS.items()}
+        named = [d for d in data.pop("defaults", []) if d in by_key]
+        assert len(named) == 1, f"{path.relative_to(ROOT)} names none of {sorted(by_key)} in its defaults"
+        schema = by_key[named[0]]
+    twice = [k for k in restated(schema, data) if k not in IDENTITY.get(group, set())]
+    assert not twice, f"{path.relative_to(ROOT)} restates the defaults of {schema.__name__}: {twice}"
 
 
 def test_the_check_catches_a_restated_default():
-    assert list(restated(config.AlgoConfig, {"gamma": 0.99, "lr": 1.0})) == ["gamma"]
+    assert list(restated(config.PPOConfig, {"gamma": 0.99, "lr": 1.0})) == ["gamma"]
     assert list(restated(config.EnvConfig, {"sim": {"v_min": 12.88}, "num_workers": 4})) == ["sim.v_min"]
 
 

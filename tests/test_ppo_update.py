@@ -11,7 +11,7 @@ from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.ppo import PPO, _init_mean, paired_advantage
-from dvs_rg.config import AlgoConfig
+from dvs_rg.config import PPOConfig
 from dvs_rg.models.heads import mlp
 from dvs_rg.models.policy import make_actor_critic
 from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss
@@ -21,7 +21,7 @@ LOW, HIGH = 12.88, 30.76
 OPTIMUM = (15.0, 25.0)
 
 
-def _ppo(config: AlgoConfig, state_independent: bool = False) -> PPO:
+def _ppo(config: PPOConfig, state_independent: bool = False) -> PPO:
     torch.manual_seed(0)
     spec = Bounded(LOW, HIGH, shape=(2,))
     net = mlp(3, 2 if state_independent else 4, [16])
@@ -56,7 +56,7 @@ def _mean_limit(ppo: PPO) -> torch.Tensor:
 def test_the_paper_rule_reaches_a_planted_optimum_and_lambda_stays_bounded(state_independent):
     # lr 3e-3: large steps, so the KL early stop binds and the final KL often lands above
     # β_high·target; λ used to ratchet 0.2 → 0.45 → ... → 3.4-5.1 here in 25 iterations
-    ppo = _ppo(AlgoConfig(lr=3e-3, anneal_lr=False), state_independent)
+    ppo = _ppo(PPOConfig(lr=3e-3, anneal_lr=False), state_independent)
     torch.manual_seed(1)
     lambdas, stops = [], 0
     for i in range(25):
@@ -70,14 +70,14 @@ def test_the_paper_rule_reaches_a_planted_optimum_and_lambda_stays_bounded(state
 
 
 def test_lambda_is_lowered_but_not_raised_after_an_early_stop():
-    loss = _ppo(AlgoConfig()).loss
+    loss = _ppo(PPOConfig()).loss
     assert loss.update_kl_coef(0.05, stopped=True) == pytest.approx(0.2)
     assert loss.update_kl_coef(0.05, stopped=False) == pytest.approx(0.3)
     assert loss.update_kl_coef(0.001, stopped=True) == pytest.approx(0.2)
 
 
 def test_the_critic_trains_every_epoch_after_the_actor_stops():
-    config = AlgoConfig(epochs=4, minibatch_size=40, kl_stop=1e-6, lr=1e-2)
+    config = PPOConfig(epochs=4, minibatch_size=40, kl_stop=1e-6, lr=1e-2)
     ppo = _ppo(config)
     batch = _bandit_batch(ppo)
     critic_before = [p.detach().clone() for p in ppo.loss.critic_network.parameters()]
@@ -105,7 +105,7 @@ def test_paired_advantage_is_the_partner_s_return_to_go_difference():
 
 
 def test_paired_advantages_are_scaled_by_a_running_std_kept_in_the_state():
-    config = AlgoConfig(advantage="paired", epochs=1)
+    config = PPOConfig(advantage="paired", epochs=1)
     ppo = _ppo(config)
     batch = _bandit_batch(ppo, 8).reshape(2, 4)  # two partners, four steps each
     batch["next", "done"][:, :3] = False

@@ -22,7 +22,7 @@ from torchrl.modules import AdditiveGaussianModule
 from torchrl.objectives import DDPGLoss, SoftUpdate, TD3Loss
 
 from dvs_rg.algorithms.ppo import state_input
-from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.config import ModelConfig, OffPolicyConfig
 from dvs_rg.models.deterministic import make_actor_qvalue
 
 DONE_KEYS = (("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated"))
@@ -56,7 +56,7 @@ class OffPolicy:
     buffer: TensorDictReplayBuffer
     noise: AdditiveGaussianModule
     policy: TensorDictSequential
-    config: AlgoConfig
+    config: OffPolicyConfig
     in_key: str
     #: The critic's loss key: "loss_qvalue" (TD3) or "loss_value" (DDPG).
     critic_key: str
@@ -65,7 +65,7 @@ class OffPolicy:
     steps: int = 0
 
     @classmethod
-    def build(cls, actor, qvalue, action_spec, in_key: str, config: AlgoConfig) -> OffPolicy:
+    def build(cls, actor, qvalue, action_spec, in_key: str, config: OffPolicyConfig) -> OffPolicy:
         span = float((action_spec.space.high - action_spec.space.low).max())
         if config.name == "td3":
             loss: TD3Loss | DDPGLoss = TD3Loss(

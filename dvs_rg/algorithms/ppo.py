@@ -12,7 +12,7 @@ from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.objectives.value import GAE
 
-from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.config import ModelConfig, PPOConfig
 from dvs_rg.errors import check
 from dvs_rg.models.deterministic import ACTIVATIONS
 from dvs_rg.models.exploration import CorrelatedExploration
@@ -110,7 +110,7 @@ class PPO:
     loss: AdaptiveKLClipPPOLoss
     advantage: GAE
     optimizer: torch.optim.Optimizer
-    config: AlgoConfig
+    config: PPOConfig
     actor: nn.Module
     #: The collecting policy: ``actor``, or it with time-correlated noise (algo.exploration).
     collector_policy: nn.Module | None = None
@@ -118,7 +118,7 @@ class PPO:
     paired_scale_sq: float = 0.0
 
     @classmethod
-    def build(cls, actor, critic, config: AlgoConfig) -> PPO:
+    def build(cls, actor, critic, config: PPOConfig) -> PPO:
         loss = AdaptiveKLClipPPOLoss(
             actor,
             critic,

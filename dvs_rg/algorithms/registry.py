@@ -8,6 +8,7 @@ actor returned beside it is the deterministic policy that evaluation and checkpo
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import torch
 from torch import nn
@@ -19,13 +20,56 @@ from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.offpolicy import OffPolicy, build_actor_qvalue
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
 from dvs_rg.algorithms.rule import RuleConfig
-from dvs_rg.config import AlgoConfig, ModelConfig
+from dvs_rg.config import AlgoConfig, LearnerConfig, ModelConfig, OffPolicyConfig, PPOConfig
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
 
-OFF_POLICY = ("td3", "ddpg")
 #: The controllers that do not learn (:mod:`dvs_rg.algorithms.controllers`).
 CONTROLLERS = tuple(controllers.CONTROLLERS)
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnerSpec:
+    """A learner: its schema (``algo``), whether it learns from its own fresh batches only
+    (on-policy) or from a replay buffer, and its builders."""
+
+    name: str
+    schema: type[LearnerConfig]
+    on_policy: bool
+    #: ``(model, algo, env, adjacency, window) -> (actor, learner)``.
+    build: Callable
+    #: ``(model, env, adjacency) -> actor``: an untrained actor of a checkpoint's shape.
+    eval_actor: Callable
+
+
+def _build_ppo(model, algo, env, adjacency, window):
+    actor, critic = build_actor_critic(model, env, adjacency, window)
+    return actor, PPO.build(actor, critic, algo)
+
+
+def _ppo_actor(model, env, adjacency):
+    # the actor alone: a critic that reads the episode's time is not built
+    return build_actor_critic(dataclasses.replace(model, critic_time=False), env, adjacency)[0]
+
+
+def _build_offpolicy(model, algo, env, adjacency, window):
+    actor, qvalue = build_actor_qvalue(model, env, adjacency)
+    spec = env.full_action_spec_unbatched["action"]
+    return actor, OffPolicy.build(actor, qvalue, spec, actor.in_keys[0], algo)
+
+
+def _offpolicy_actor(model, env, adjacency):
+    return build_actor_qvalue(model, env, adjacency)[0]
+
+
+#: Every learner by ``algo.name``; a new one is a module in ``algorithms/``, its schema in
+#: :data:`dvs_rg.config.ALGO_SCHEMAS` and its entry here.
+LEARNERS: dict[str, LearnerSpec] = {
+    "ppo": LearnerSpec("ppo", PPOConfig, True, _build_ppo, _ppo_actor),
+    "td3": LearnerSpec("td3", OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
+    "ddpg": LearnerSpec("ddpg", OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
+}
+OFF_POLICY = tuple(name for name, spec in LEARNERS.items() if not spec.on_policy)
 
 
 class Controller(nn.Module):
@@ -88,20 +132,11 @@ def build_learner(
     if algo.name in CONTROLLERS:
         controller = Controller(make_controller(algo.name, env, layout, rule, mtfc))
         return controller, controller
-    if algo.name == "ppo":
-        actor, critic = build_actor_critic(model, env, adjacency, window)
-        return actor, PPO.build(actor, critic, algo)
-    check(
-        algo.name in OFF_POLICY, "algo.name", algo.name, f"one of ('ppo', {', '.join(map(repr, OFF_POLICY))})"
-    )
-    actor, qvalue = build_actor_qvalue(model, env, adjacency)
-    spec = env.full_action_spec_unbatched["action"]
-    return actor, OffPolicy.build(actor, qvalue, spec, actor.in_keys[0], algo)
+    check(algo.name in LEARNERS, "algo.name", algo.name, f"one of {(*LEARNERS, *CONTROLLERS)}")
+    return LEARNERS[algo.name].build(model, algo, env, adjacency, window)
 
 
 def build_eval_actor(model: ModelConfig, algo_name: str, env: EnvBase, adjacency: torch.Tensor) -> nn.Module:
     """An untrained actor of the shape a checkpoint's ``actor`` holds."""
-    if algo_name in OFF_POLICY:
-        return build_actor_qvalue(model, env, adjacency)[0]
-    # the actor alone: a critic that reads the episode's time is not built
-    return build_actor_critic(dataclasses.replace(model, critic_time=False), env, adjacency)[0]
+    check(algo_name in LEARNERS, "algo.name", algo_name, f"one of {tuple(LEARNERS)}")
+    return LEARNERS[algo_name].eval_actor(model, env, adjacency)
