@@ -13,7 +13,18 @@ from hydra.core.config_store import ConfigStore
 from hydra.experimental.callback import Callback
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
+from dvs_rg.algo_configs import (  # noqa: F401 (the algo schemas, re-exported: one import for every schema)
+    ALGO_SCHEMAS,
+    ALGORITHMS,
+    SCHEMA_KEYS,
+    SCHEMA_NAMES,
+    AlgoConfig,
+    ControllerConfig,
+    LearnerConfig,
+    OffPolicyConfig,
+    PPOConfig,
+    algo_config,
+)
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.envs.rewards import REWARDS
@@ -22,17 +33,8 @@ from dvs_rg.metric_registry import SELECT
 from dvs_rg.seeds import TRAIN_VALIDATION
 from dvs_rg.sim.config import SimConfig
 
-#: Learners, then the controllers that do not learn.
-ALGORITHMS = ("ppo", "td3", "ddpg", *CONTROLLER_SPECS)
 #: How a run's workers collect (``env.collector``; :mod:`dvs_rg.collectors`).
 COLLECTORS = ("parallel", "processes", "ray")
-#: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
-ADVANTAGE_NORMS = ("batch", "seed")
-#: PPO's exploration noise in the pre-tanh space (dvs_rg.models.exploration).
-EXPLORATIONS = ("step", "episode", "ar1")
-#: PPO's advantage: GAE on the critic, or the return-to-go difference with the partner
-#: worker on the same demand seed.
-ADVANTAGES = ("gae", "paired")
 
 
 @dataclass
@@ -155,171 +157,6 @@ class ModelConfig:
         check(self.squash in ("tanh", "sigmoid"), "model.squash", self.squash, "'tanh' or 'sigmoid'")
         check(self.embed_dim >= 1, "model.embed_dim", self.embed_dim, "a number >= 1")
         check(self.init_std > 0, "model.init_std", self.init_std, "a number > 0")
-
-
-@dataclass
-class AlgoConfig:
-    """What every learner and controller has (``algo``); each algorithm's own settings are
-    in its schema below (:data:`ALGO_SCHEMAS`), which its ``conf/algo/*.yaml`` names, so a
-    key that another algorithm owns (``algo.kl_target`` for TD3) fails at compose time."""
-
-    #: "ppo", "td3", "ddpg", or a controller that does not learn: "no_vsl", "rule", "mtfc".
-    name: str = "ppo"
-    #: Training iterations; each collects ``episodes_per_iteration`` episodes per worker.
-    iterations: int = 50
-    episodes_per_iteration: int = 1
-
-    def __post_init__(self) -> None:
-        names = SCHEMA_NAMES.get(type(self), ALGORITHMS)
-        check(self.name in names, "algo.name", self.name,
-              f"one of {names} with this algo group (another algorithm: algo=<its name>, "
-              f"e.g. algo=td3, or +experiment=<experiment>)")  # fmt: skip
-        for key in ("iterations", "episodes_per_iteration"):
-            check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
-
-
-@dataclass
-class LearnerConfig(AlgoConfig):
-    """What PPO, TD3 and DDPG share: the optimiser, the discount and the reward's scaling."""
-
-    lr: float = 3e-4
-    critic_lr: float = 1e-3
-    #: Anneal both learning rates linearly to 0 over the run.
-    anneal_lr: bool = True
-    max_grad_norm: float = 0.5
-    gamma: float = 0.99
-    #: Advantages and value targets use (r - reward_loc) / reward_scale: centring the
-    #: rewards (about 0.65 a step) keeps value targets near 0 (std ~3 with γ = 0.99), which
-    #: the critic fits in a few epochs; a small scale inflates them and stalls it.
-    reward_loc: float = 0.65
-    reward_scale: float = 1.0
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for key in ("lr", "critic_lr", "max_grad_norm", "reward_scale"):
-            check(getattr(self, key) > 0, f"algo.{key}", getattr(self, key), "a number > 0")
-        check(0 < self.gamma <= 1, "algo.gamma", self.gamma, "a number in (0, 1]")
-
-
-@dataclass
-class PPOConfig(LearnerConfig):
-    """PPO with the clipped surrogate and the adaptive KL penalty (paper Algorithm 1)."""
-
-    name: str = "ppo"
-    epochs: int = 30
-    minibatch_size: int = 20
-    gae_lambda: float = 0.95
-    clip_epsilon: float | None = 0.2
-    use_kl: bool = True
-    kl_coef: float = 0.2
-    kl_target: float = 0.01
-    beta_low: float = 0.5
-    beta_high: float = 2.0
-    alpha: float = 1.5
-    entropy_coeff: float = 0.0
-    critic_coeff: float = 0.5
-    normalize_advantage: bool = True
-    #: "batch": standardise over each minibatch; "seed": over the episodes of each demand
-    #: seed of the iteration (removes what the demand alone adds to an advantage).
-    advantage_norm: str = "batch"
-    #: Stop an iteration's epochs once a minibatch's KL(π_old‖π) exceeds kl_stop × kl_target
-    #: (as Stable-Baselines3's target_kl); null: run every epoch.
-    kl_stop: float | None = 1.5
-    #: Pre-tanh exploration noise: "step" (fresh every decision, the paper's), "episode"
-    #: (one draw per episode and worker) or "ar1" (correlated in time by exploration_rho).
-    exploration: str = "step"
-    #: AR(1) correlation of the noise from one decision to the next (exploration=ar1).
-    exploration_rho: float = 0.9
-    #: Worker 2k+1 explores with the negated noise of worker 2k (with env.paired_demand,
-    #: the two run the same demand: their difference is the policy's response to ±noise).
-    antithetic: bool = False
-    #: "gae" (the critic's GAE, the paper's) or "paired": the discounted return-to-go
-    #: difference with the partner worker of the same demand seed (workers 2k, 2k+1),
-    #: divided by a running std of these differences (not by this batch's).
-    advantage: str = "gae"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for key in ("epochs", "minibatch_size"):
-            check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
-        check(0 < self.gae_lambda <= 1, "algo.gae_lambda", self.gae_lambda, "a number in (0, 1]")
-        check(self.clip_epsilon is None or self.clip_epsilon > 0, "algo.clip_epsilon", self.clip_epsilon,
-              "null (no clipping) or a number > 0")  # fmt: skip
-        check(self.advantage_norm in ADVANTAGE_NORMS, "algo.advantage_norm", self.advantage_norm,
-              f"one of {ADVANTAGE_NORMS}")  # fmt: skip
-        check(self.exploration in EXPLORATIONS, "algo.exploration", self.exploration, f"one of {EXPLORATIONS}")
-        check(0 <= self.exploration_rho < 1, "algo.exploration_rho", self.exploration_rho, "a correlation in [0, 1)")
-        check(self.advantage in ADVANTAGES, "algo.advantage", self.advantage, f"one of {ADVANTAGES}")
-        check(self.kl_stop is None or self.kl_stop > 0, "algo.kl_stop", self.kl_stop,
-              "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
-
-
-@dataclass
-class OffPolicyConfig(LearnerConfig):
-    """TD3 or DDPG: torchrl's losses with target networks and a replay buffer."""
-
-    name: str = "td3"
-    buffer_size: int = 100_000
-    batch_size: int = 128
-    #: Gradient steps per collected transition.
-    updates_per_step: float = 1.0
-    #: Transitions collected before the first gradient step.
-    learning_starts: int = 160
-    #: Soft target update: θ' ← τ θ + (1 - τ) θ'.
-    tau: float = 0.005
-    #: TD3: the actor and the targets move every ``policy_delay`` critic steps.
-    policy_delay: int = 2
-    #: TD3 target smoothing noise and its clip, as fractions of the action range.
-    policy_noise: float = 0.1
-    noise_clip: float = 0.25
-    #: Gaussian exploration noise (fraction of the action range), annealed over the run.
-    exploration_sigma: float = 0.2
-    exploration_sigma_end: float = 0.02
-    #: Collected frames over which the noise anneals (8000: the 100 episodes of 80 steps).
-    #: A count of its own, not the run's length, so a stopped-and-resumed run and an
-    #: uninterrupted one explore alike.
-    exploration_anneal_frames: int = 8000
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for key in ("batch_size", "buffer_size", "policy_delay", "exploration_anneal_frames"):
-            check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
-        check(self.updates_per_step > 0, "algo.updates_per_step", self.updates_per_step, "a number > 0")
-        check(0 < self.tau <= 1, "algo.tau", self.tau, "a number in (0, 1]")
-
-
-@dataclass
-class ControllerConfig(AlgoConfig):
-    """A controller that does not learn: one iteration through the same collector, then the
-    validation episodes (its own settings are the top-level ``rule`` and ``mtfc``)."""
-
-    name: str = "no_vsl"
-    iterations: int = 1
-
-
-#: Each algorithm's schema (``conf/algo/<group option>.yaml`` names ``<schema>_schema``).
-ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
-    "ppo": PPOConfig, "td3": OffPolicyConfig, "ddpg": OffPolicyConfig,
-    **{name: ControllerConfig for name in CONTROLLER_SPECS},
-}  # fmt: skip
-#: The names each schema serves.
-SCHEMA_NAMES: dict[type, tuple[str, ...]] = {
-    schema: tuple(n for n, s in ALGO_SCHEMAS.items() if s is schema) for schema in dict.fromkeys(ALGO_SCHEMAS.values())
-}
-
-
-#: The ConfigStore name of each schema in the ``algo`` group.
-SCHEMA_KEYS = {
-    PPOConfig: "ppo_schema",
-    OffPolicyConfig: "offpolicy_schema",
-    ControllerConfig: "controller_schema",
-}
-
-
-def algo_config(name: str, **values: Any) -> AlgoConfig:
-    """The schema of algorithm ``name`` with ``values`` (its defaults for the rest)."""
-    check(name in ALGO_SCHEMAS, "algo.name", name, f"one of {ALGORITHMS}")
-    return ALGO_SCHEMAS[name](name=name, **values)
 
 
 @dataclass

@@ -27,7 +27,6 @@ if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_
     _parse_early(sys.argv[1:], __doc__)
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from dvs_rg import provenance
 from dvs_rg.algorithms.baselines import fixed_limits_policy
@@ -38,6 +37,7 @@ from dvs_rg.errors import ConfigError
 from dvs_rg.evaluate_cli import TEST_SEEDS, parse
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
+from dvs_rg.group_files import load_option, option_path
 from dvs_rg.journal import JOURNAL, EpisodeJournal
 from dvs_rg.methods import (
     Method,
@@ -154,23 +154,12 @@ def _progress(total: int, done: int):
     return step
 
 
-#: Sensor-fault profiles, one YAML file each (``conf/faults/NAME.yaml``).
-FAULTS_DIR = Path(__file__).resolve().parents[1] / "conf" / "faults"
-
-
 def fault_profile(name: str) -> FaultConfig:
     """The profile ``conf/faults/NAME.yaml`` (or a path to such a file), validated."""
-    path = Path(name) if name.endswith((".yaml", ".yml")) else FAULTS_DIR / f"{name}.yaml"
-    known = sorted(p.stem for p in FAULTS_DIR.glob("*.yaml"))
-    if not path.is_file():
-        raise ConfigError(f"--faults {name!r} is not allowed: known profiles are {known} (or a .yaml path)")
-    values = OmegaConf.load(path)
-    values.pop("defaults", None)
+    values = load_option("faults", option_path("faults", name, "--faults", "profiles"))
     profile: FaultConfig = typed_section(FaultConfig, values)
     fault_transform(profile)  # checks kind and rate now, before SUMO starts
     return profile
-
-
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -8,26 +8,21 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from dvs_rg.errors import ConfigError
+from dvs_rg.group_files import load_option, option_path
 from dvs_rg.sim.config import SimConfig
-
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "conf" / "scenario"
 
 
 def preset_path(name: str) -> Path:
     """The file of preset NAME (``conf/scenario/NAME.yaml``, or a YAML path), or an error
     naming the known presets."""
-    path = Path(name) if name.endswith((".yaml", ".yml")) else SCENARIO_DIR / f"{name}.yaml"
-    if not path.is_file():
-        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
-        raise ConfigError(f"scenario {name!r} is not allowed: known presets are {known} (or a .yaml path)")
-    return path
+    return option_path("scenario", name, "scenario", "presets")
 
 
 def scenario_preset(name: str, overrides: list[str] = ()) -> tuple[str, SimConfig, dict]:
     """The preset ``conf/scenario/NAME.yaml`` (or a YAML path) with ``KEY=VALUE`` overrides:
     its label, its simulation config and the values it sets."""
     path = preset_path(name)
-    values = dict(OmegaConf.to_container(OmegaConf.load(path)))
+    values = load_option("scenario", path)
     allowed = sorted(f.name for f in fields(SimConfig))
     label = path.stem
     for item in overrides:
