@@ -88,7 +88,7 @@ reproduce: $(STAMP)
 # runs), DVS-Rule and no control on the paper's merge under sensor faults: none, 10 % and 30 %
 # dropout, frozen detectors (benchmarks/results/robustness/); it stops with a message,
 # writing nothing, unless all six runs are there (a fresh clone has none).
-ROBUSTNESS_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,runs/reproduction/$(e)_seed$(s)))
+ROBUSTNESS_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,benchmarks/results/reproduction/training/$(e)_seed$(s)))
 robustness-congested: $(STAMP)
 	$(PY) -m dvs_rg.evaluate --policy policies/lanedrop_eidm/rg_seed0.pt policies/lanedrop_eidm/rg_seed1.pt \
 		policies/lanedrop_eidm/rg_seed2.pt --seeds $(LEARNING_SEEDS) --faults none dropout30 --jobs 2 \

@@ -3,7 +3,10 @@
 1. ``train``: every learned method (DVS-RG, DVS-PPO, DVS-TD3, DVS-DDPG, TD3LVSL) for seeds
    0, 1, 2 with its defaults, as one Hydra sweep into ``--runs`` with ``resume=auto``: a run
    that finished is skipped and one that stopped goes on, so the command can be re-run after
-   a crash.
+   a crash or in the next session. The runs sit in ``reproduction/training/`` and each one
+   finished is archived (``python -m dvs_rg.archive``: its learner state dropped), so a
+   session commits what it finished: ``python -m dvs_rg.archive
+   benchmarks/results/reproduction/training && git add benchmarks/results/reproduction``.
 2. ``evaluate``: the learning curves (``dvs_rg.report``), then every method (with No-VSL
    and DVS-Rule) on the 24 test demand seeds, paired against No-VSL (``dvs_rg.evaluate``).
 
@@ -29,12 +32,17 @@ from pathlib import Path
 
 from benchmarks.common import load_record, run_command
 from dvs_rg import provenance
+from dvs_rg.archive import archive_all
 from dvs_rg.files import atomic_write_text
 from dvs_rg.seeds import STUDY_TEST
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ("rg", "ppo", "td3", "ddpg", "td3lvsl", "rg_signal")
 SEEDS = (0, 1, 2)
+#: The training runs: 18 of them take longer than a session here, so they are kept (and
+#: committed) beside the results; each finished one is archived (``dvs_rg.archive``), and
+#: a rerun skips it and resumes the one a session's end cut short.
+RUNS = ROOT / "benchmarks/results/reproduction/training"
 
 
 #: The paper's Table II (TST, AWT, BT, TTC = our NPC) and its printed changes against
@@ -98,7 +106,8 @@ def _commit() -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.reproduce", description=__doc__)
     parser.add_argument("--stage", choices=("all", "train", "evaluate"), default="all")
-    parser.add_argument("--runs", type=Path, default=Path("runs/reproduction"))
+    parser.add_argument("--runs", type=Path, default=RUNS,
+                        help="the run folders (default: committed beside the results, archived once finished)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/reproduction")
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=EXPERIMENTS)
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
@@ -117,6 +126,8 @@ def main(argv: list[str] | None = None) -> None:
                  f"hydra.sweep.dir={args.runs}", "logger.progress=false", *args.overrides]  # fmt: skip
         record["wall_s"]["train"] = run_command(train)
         record["train_command"] = " ".join(train[1:])
+        for run, what in archive_all([args.runs]).items():  # small enough to commit
+            print(f"{run}: {what}")
     if args.stage in ("all", "evaluate"):
         report = [py, "-m", "dvs_rg.report", str(args.runs), "--out", str(args.out)]
         evaluate = [py, "-m", "dvs_rg.evaluate", str(args.runs), "--out", str(args.out),

@@ -36,6 +36,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from dvs_rg.algorithms.registry import build_learner
+from dvs_rg.archive import ARCHIVED
 from dvs_rg.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from dvs_rg.collection import Collection, WorkerFailure, spec_env
 from dvs_rg.config import TrainConfig, apply_smoke, register_configs, to_dataclass
@@ -331,6 +332,12 @@ def run(cfg: DictConfig) -> dict:
                 f"run folder: {typed.out_dir} is complete ({_iterations(resumed['iteration'])}): nothing to do"
             )
             return resumed["history"][-1]
+        if resumed.get(ARCHIVED):
+            raise CheckpointError(
+                f"resume={where}: the run was archived once finished (python -m dvs_rg.archive): its "
+                f"learner state is gone, so it cannot train on to {typed.algo.iterations} iterations; "
+                "start a new run"
+            )
     out = Path(typed.out_dir)
     check_out_dir(out, "out_dir")
     start = resumed["iteration"] if resumed else 0

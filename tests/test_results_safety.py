@@ -22,6 +22,8 @@ from benchmarks.common import RESULTS, is_committed, parse_args, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCHMARKS = ("env_overhead", "reset", "parallel", "train_iteration", "worker_faults", "error_latency", "ppo_trust_region")
+#: Where make reproduce keeps its training runs (committed, archived once finished).
+TRAINING = Path("benchmarks/results/reproduction/training")
 RUNS = [f"{e}_seed{s}" for e in ("rg", "ppo") for s in (0, 1, 2)]
 
 needs_make = pytest.mark.skipif(shutil.which("make") is None, reason="needs GNU make")
@@ -49,27 +51,27 @@ def make(folder: Path, target: str) -> tuple[subprocess.CompletedProcess, list[s
 
 @needs_make
 def test_make_robustness_without_its_runs_stops_and_writes_nothing(sandbox):
-    (sandbox / "runs" / "reproduction" / "rg_seed0").mkdir(parents=True)
-    (sandbox / "runs" / "reproduction" / "rg_seed0" / "checkpoint.pt").write_bytes(b"")
+    (sandbox / TRAINING / "rg_seed0").mkdir(parents=True)
+    (sandbox / TRAINING / "rg_seed0" / "checkpoint.pt").write_bytes(b"")
     proc, calls = make(sandbox, "robustness")
     assert proc.returncode != 0
-    assert "no checkpoint.pt in runs/reproduction/rg_seed1" in proc.stderr
-    assert "runs/reproduction/rg_seed0 " not in proc.stderr  # the one that is there is not named
+    assert "no checkpoint.pt in benchmarks/results/reproduction/training/rg_seed1" in proc.stderr
+    assert "reproduction/training/rg_seed0 " not in proc.stderr  # the one that is there is not named
     assert "made by make reproduce; no results were written" in proc.stderr
-    assert calls == [] and not (sandbox / "benchmarks").exists()
+    assert calls == [] and not (sandbox / "benchmarks/results/robustness").exists()
 
 
 @needs_make
 def test_make_robustness_evaluates_exactly_the_six_runs(sandbox):
     for run in RUNS:
-        (sandbox / "runs" / "reproduction" / run).mkdir(parents=True)
-        (sandbox / "runs" / "reproduction" / run / "checkpoint.pt").write_bytes(b"")
+        (sandbox / TRAINING / run).mkdir(parents=True)
+        (sandbox / TRAINING / run / "checkpoint.pt").write_bytes(b"")
     proc, calls = make(sandbox, "robustness")
     assert proc.returncode == 0, proc.stderr
     (call,) = calls
     args = call.split()
     assert args[:2] == ["-m", "dvs_rg.evaluate"]
-    assert args[2:8] == [f"runs/reproduction/{run}" for run in RUNS]
+    assert args[2:8] == [f"benchmarks/results/reproduction/training/{run}" for run in RUNS]
     assert "--out benchmarks/results/robustness" in call
 
 

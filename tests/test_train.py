@@ -219,3 +219,33 @@ def test_runs_of_one_name_from_two_sweeps_keep_apart_in_the_table():
             Method("ppo_seed0", "ppo", None, None)]  # fmt: skip
     dirs = [Path("sweepA/rg_seed0"), Path("sweepB/rg_seed0"), Path("sweepA/ppo_seed0")]
     assert [r[0] for r in unique_names(runs, dirs)] == ["sweepA/rg_seed0", "sweepB/rg_seed0", "ppo_seed0"]
+
+
+def test_an_archived_run_is_small_complete_and_refuses_to_train_on(full_run, tmp_path):
+    import shutil
+
+    from dvs_rg.archive import archive_all, archive_run
+
+    run = tmp_path / "run"
+    shutil.copytree(full_run, run)
+    before = (run / "checkpoint.pt").stat().st_size
+    whole = load_checkpoint(run / "checkpoint.pt", resume=True)
+    assert whole["learner"]  # optimisers and more: what only further training reads
+    partial = tmp_path / "partial"
+    partial.mkdir()
+    save_checkpoint(partial / "checkpoint.pt", {**whole, "iteration": 1})
+    assert archive_all([tmp_path]) == {partial: "in progress (iteration 1 of 2): kept whole", run: "archived"}
+    assert load_checkpoint(partial / "checkpoint.pt", resume=True)["learner"]  # the next session resumes it
+    state = load_checkpoint(run / "checkpoint.pt", resume=True)
+    assert state["learner"] == {} and state["archived"] and (run / "checkpoint.pt").stat().st_size < before / 2
+    _assert_same_tensors(state["actor"], whole["actor"])
+    assert state["history"] == whole["history"] and archive_run(run) == "already archived"
+    # a rerun of the sweep sees it complete; training it further is refused with the reason
+    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true", f"hydra.run.dir={run}"]
+    proc = subprocess.run([*cmd, "resume=auto"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "is complete" in proc.stdout + proc.stderr, proc.stderr[-2000:]
+    # (smoke caps a run at 2 iterations: the archived run is made to look one short of its budget)
+    save_checkpoint(run / "checkpoint.pt", {**{k: v for k, v in state.items() if k not in ("format", "version")},
+                                            "iteration": 1})  # fmt: skip
+    proc = subprocess.run([*cmd, "resume=auto"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "was archived once finished" in proc.stderr, proc.stderr[-2000:]
