@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast results robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
+.PHONY: install train test test-fast results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -139,6 +139,15 @@ congested: $(STAMP)
 	$(PY) -m benchmarks.congested --stage train --experiments rg_congested ppo_congested
 	$(PY) -m benchmarks.congested --stage evaluate --experiments rg_congested ppo_congested \
 		--policy policies/lanedrop_eidm/td3_seed0.pt policies/lanedrop_eidm/td3_seed1.pt policies/lanedrop_eidm/td3_seed2.pt
+
+# Do issue 20's congested PPO settings hold? A 6-trial Optuna study on the validation seeds,
+# 180 training episodes a trial (~25 min each here alone, ~2.5 h in all): the first trial
+# is the settings themselves. Resumable across sessions: the study and its archived trial
+# runs are committed in benchmarks/results/tuning/ppo_signal/ (commit after each trial).
+TUNE_SIGNAL := benchmarks/results/tuning/ppo_signal
+tune-signal: $(STAMP)
+	$(PY) -m dvs_rg.tune conf/tune/ppo_signal.yaml +experiment=rg_congested --out $(TUNE_SIGNAL) \
+		--trials 6 --episodes 180
 
 # DVS-RG with the congested settings on the paper's merge: 3 training runs (~15 min each
 # here), then the 24 test seeds (benchmarks/results/paper_merge/)

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from dvs_rg.archive import archive_run
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
@@ -166,16 +167,29 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
         folder = trial_folder(out, values)
         print(f"[dvs_rg.tune] trial {done + 1}/{trials}: {values} -> {folder}", flush=True)
         study.tell(trial, train_and_score(overrides, values, folder, episodes, validations))
-    finished = [t for t in study.trials if t.state == complete]
+        if (folder / "checkpoint.pt").is_file():  # the finished trial's run, small enough to commit
+            archive_run(folder)
+        write_summary(study, out, space_file, overrides, episodes, validations, trials)
+    return write_summary(study, out, space_file, overrides, episodes, validations, trials)
+
+
+def write_summary(study, out: Path, space_file: Path, overrides: list[str], episodes: int | None,
+                  validations: int, trials: int) -> dict:  # fmt: skip
+    """``best.json`` and ``trials.csv`` of the trials finished so far (after each one, so a
+    study cut short shows where it stands)."""
+    import optuna
+
+    finished = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     best = max(finished, key=lambda t: t.value)
     defaults = [t for t in finished if t.user_attrs.get("defaults")]
     result = {"space": str(space_file), "overrides": overrides, "episodes": episodes,
-              "validations": validations, "trials": len(finished), "best_value": best.value,
-              "best": best.params, "best_is_defaults": bool(best.user_attrs.get("defaults")),
+              "validations": validations, "trials": len(finished), "trials_planned": trials,
+              "best_value": best.value, "best": best.params,
+              "best_is_defaults": bool(best.user_attrs.get("defaults")),
               "defaults_value": defaults[0].value if defaults else None,
               "defaults": defaults[0].params if defaults else None}  # fmt: skip
     atomic_write_text(out / "best.json", json.dumps(result, indent=1))
-    atomic_write_text(out / "trials.csv", _table(finished, list(space)))
+    atomic_write_text(out / "trials.csv", _table(finished, list(load_space(space_file))))
     return result
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from dvs_rg.checkpoint import load_checkpoint
 from dvs_rg.errors import ConfigError
 from dvs_rg.tune import CONF, _compose, budget_overrides, default_values, load_space, study, trial_folder
 
@@ -22,6 +23,8 @@ def test_a_smoke_study_trains_each_trial_and_resumes_without_repeating(tmp_path)
     folder = trial_folder(tmp_path / "study", first["best"])
     history = json.loads((folder / "history.json").read_text())
     assert first["best_value"] == max(r["eval"]["return"] for r in history if "eval" in r)
+    # each finished trial's run is archived (small enough to commit with the study)
+    assert load_checkpoint(folder / "checkpoint.pt", resume=True)["archived"]
     # asking for 2 keeps the first trial and trains one more
     second = study(space, overrides, tmp_path / "study", trials=2, seed=0)
     assert second["trials"] == 2
