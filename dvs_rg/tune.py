@@ -34,6 +34,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from dvs_rg import provenance
 from dvs_rg.archive import archive_run
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.errors import ConfigError
@@ -190,6 +191,8 @@ def write_summary(study, out: Path, space_file: Path, overrides: list[str], epis
               "defaults": defaults[0].params if defaults else None}  # fmt: skip
     atomic_write_text(out / "best.json", json.dumps(result, indent=1))
     atomic_write_text(out / "trials.csv", _table(finished, list(load_space(space_file))))
+    seeds = _compose([*overrides, "out_dir=/tmp/unused"]).env.eval_demand_seeds  # validation only
+    provenance.write(out, seeds=seeds, trials=len(finished), trials_planned=trials)
     return result
 
 
