@@ -11,8 +11,6 @@ from typing import Any
 from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.errors import check
 
-#: Learners, then the controllers that do not learn.
-ALGORITHMS = ("ppo", "td3", "ddpg", *CONTROLLER_SPECS)
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
 ADVANTAGE_NORMS = ("batch", "seed")
 #: PPO's exploration noise in the pre-tanh space (dvs_rg.models.exploration).
@@ -167,6 +165,8 @@ ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
     "ppo": PPOConfig, "td3": OffPolicyConfig, "ddpg": OffPolicyConfig,
     **{name: ControllerConfig for name in CONTROLLER_SPECS},
 }  # fmt: skip
+#: Learners, then the controllers that do not learn.
+ALGORITHMS = tuple(ALGO_SCHEMAS)
 #: The names each schema serves.
 SCHEMA_NAMES: dict[type, tuple[str, ...]] = {
     schema: tuple(n for n, s in ALGO_SCHEMAS.items() if s is schema) for schema in dict.fromkeys(ALGO_SCHEMAS.values())
