@@ -61,19 +61,24 @@ scaling: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[ray]'
 	$(PY) -m benchmarks.scaling --force
 
-# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~70 min on 2 cores; finished runs
-# are skipped), then their learning curves and a Table II with paired differences on 24
-# test seeds against no control, DVS-Rule and the best fixed plan measured on the
-# validation seeds; results in benchmarks/results/learning/.
+# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~70 min on 2 cores), then their
+# learning curves and a Table II with paired differences on 24 test seeds against no
+# control, DVS-Rule and the headroom study's best fixed plan on the paper's merge
+# (benchmarks/results/headroom/summary.md); results in benchmarks/results/learning/. The
+# runs are make reproduce's own rg and ppo runs (the same experiments and seeds): trained
+# once, committed and archived in $(REPRO_TRAINING), finished ones skipped.
 LEARNING := benchmarks/results/learning
 LEARNING_SEEDS := $(shell seq 20001 20024)
-LEARNING_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,runs/learning/$(e)_seed$(s)))
+REPRO_TRAINING := benchmarks/results/reproduction/training
+LEARNING_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,$(REPRO_TRAINING)/$(e)_seed$(s)))
+PAPER_PLAN := 14.69,15.11,30.64,23.21,30.26
 learning: $(STAMP)
-	$(PY) -m dvs_rg.train -m +experiment=rg,ppo seed=0,1,2 resume=auto hydra.sweep.dir=runs/learning logger.progress=false
+	$(PY) -m dvs_rg.train -m +experiment=rg,ppo seed=0,1,2 resume=auto hydra.sweep.dir=$(REPRO_TRAINING) logger.progress=false
 	@$(call need_runs,$(LEARNING_RUNS),the training sweep of make learning)
-	$(PY) -m dvs_rg.report runs/learning --out $(LEARNING)
-	$(PY) -m dvs_rg.evaluate runs/learning --out $(LEARNING)/eval --jobs 2 --seeds $(LEARNING_SEEDS) \
-		--fixed 20,20,20,23,30.76
+	$(PY) -m dvs_rg.archive $(LEARNING_RUNS)
+	$(PY) -m dvs_rg.report $(LEARNING_RUNS) --out $(LEARNING)
+	$(PY) -m dvs_rg.evaluate $(LEARNING_RUNS) --out $(LEARNING)/eval --jobs 2 --seeds $(LEARNING_SEEDS) \
+		--fixed $(PAPER_PLAN)
 
 # Every learned method (rg, ppo, td3, ddpg, td3lvsl, and rg_signal: DVS-RG with issue 20's
 # settings) for seeds 0-2 (~3 h here), then every method on the 24 test seeds, paired against
@@ -88,7 +93,7 @@ reproduce: $(STAMP)
 # runs), DVS-Rule and no control on the paper's merge under sensor faults: none, 10 % and 30 %
 # dropout, frozen detectors (benchmarks/results/robustness/); it stops with a message,
 # writing nothing, unless all six runs are there (a fresh clone has none).
-ROBUSTNESS_RUNS := $(foreach e,rg ppo,$(foreach s,0 1 2,benchmarks/results/reproduction/training/$(e)_seed$(s)))
+ROBUSTNESS_RUNS := $(LEARNING_RUNS)
 robustness-congested: $(STAMP)
 	$(PY) -m dvs_rg.evaluate --policy policies/lanedrop_eidm/rg_seed0.pt policies/lanedrop_eidm/rg_seed1.pt \
 		policies/lanedrop_eidm/rg_seed2.pt --seeds $(LEARNING_SEEDS) --faults none dropout30 --jobs 2 \
@@ -161,7 +166,7 @@ state-dependent: $(STAMP)
 # Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
 # finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and
 # a rerun on current results changes no file. Here (2 cores, everything serial): reproduce
-# ~3 h (18 training runs), learning ~70 min, robustness ~20 min (+40 min congested), congested ~2.5 h, headroom
+# ~3 h (18 training runs), learning ~10 min after reproduce (its runs are reproduce's rg and ppo runs; alone ~70 min), robustness ~20 min (+40 min congested), congested ~2.5 h, headroom
 # ~4 h, paper-merge ~1 h, state-dependent ~40 min. What fans out on Ray: the training sweeps
 # (-m hydra/launcher=ray_jobs: one job per run) and every evaluation and headroom episode
 # (--ray), so on a cluster the wall time is about the longest single run.

@@ -79,7 +79,7 @@ def test_make_robustness_evaluates_exactly_the_six_runs(sandbox):
 def test_make_learning_stops_before_report_and_evaluate_without_its_runs(sandbox):
     proc, calls = make(sandbox, "learning")  # the stub's training sweep makes no runs
     assert proc.returncode != 0
-    assert "make learning: no checkpoint.pt in runs/learning/rg_seed0" in proc.stderr
+    assert "make learning: no checkpoint.pt in benchmarks/results/reproduction/training/rg_seed0" in proc.stderr
     assert [c.split()[1] for c in calls] == ["dvs_rg.train"]
 
 
