@@ -1,14 +1,15 @@
 """The ``algo`` group's schemas, one per algorithm (BenchMARL's way): what every method
 has (:class:`AlgoConfig`), what the learners share (:class:`LearnerConfig`), and each
-algorithm's own settings. ``conf/algo/NAME.yaml`` names its schema in its defaults list
-(:data:`SCHEMA_KEYS`), so a key that another algorithm owns fails at compose time."""
+algorithm's own settings (a controller's sit in its own module: ``RuleSchema``,
+``MtfcSchema``). ``conf/algo/NAME.yaml`` names its schema (``SCHEMA``) in its defaults list,
+so a key that another algorithm owns fails at compose time; :data:`dvs_rg.config.ALGO_SCHEMAS`
+maps every ``algo.name`` to its schema."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import ClassVar
 
-from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.errors import check
 
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
@@ -23,8 +24,13 @@ ADVANTAGES = ("gae", "paired")
 @dataclass
 class AlgoConfig:
     """What every learner and controller has (``algo``); each algorithm's own settings are
-    in its schema below (:data:`ALGO_SCHEMAS`), which its ``conf/algo/*.yaml`` names, so a
-    key that another algorithm owns (``algo.kl_target`` for TD3) fails at compose time."""
+    in its schema (a subclass), which its ``conf/algo/*.yaml`` names, so a key that another
+    algorithm owns (``algo.kl_target`` for TD3) fails at compose time."""
+
+    #: The names a schema serves (None: any, the base that Python's defaults build) and its
+    #: name in Hydra's ConfigStore (``conf/algo/*.yaml`` lists it in its defaults).
+    NAMES: ClassVar[tuple[str, ...] | None] = None
+    SCHEMA: ClassVar[str | None] = None
 
     #: "ppo", "td3", "ddpg", or a controller that does not learn: "no_vsl", "rule", "mtfc".
     name: str = "ppo"
@@ -33,10 +39,11 @@ class AlgoConfig:
     episodes_per_iteration: int = 1
 
     def __post_init__(self) -> None:
-        names = SCHEMA_NAMES.get(type(self), ALGORITHMS)
-        check(self.name in names, "algo.name", self.name,
-              f"one of {names} with this algo group (another algorithm: algo=<its name>, "
-              f"e.g. algo=td3, or +experiment=<experiment>)")  # fmt: skip
+        names = type(self).NAMES
+        if names is not None:
+            check(self.name in names, "algo.name", self.name,
+                  f"one of {names} with this algo group (another algorithm: algo=<its name>, "
+                  f"e.g. algo=td3, or +experiment=<experiment>)")  # fmt: skip
         for key in ("iterations", "episodes_per_iteration"):
             check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
 
@@ -68,6 +75,8 @@ class LearnerConfig(AlgoConfig):
 class PPOConfig(LearnerConfig):
     """PPO with the clipped surrogate and the adaptive KL penalty (paper Algorithm 1)."""
 
+    NAMES: ClassVar[tuple[str, ...]] = ("ppo",)
+    SCHEMA: ClassVar[str] = "ppo_schema"
     name: str = "ppo"
     epochs: int = 30
     minibatch_size: int = 20
@@ -121,6 +130,8 @@ class PPOConfig(LearnerConfig):
 class OffPolicyConfig(LearnerConfig):
     """TD3 or DDPG: torchrl's losses with target networks and a replay buffer."""
 
+    NAMES: ClassVar[tuple[str, ...]] = ("td3", "ddpg")
+    SCHEMA: ClassVar[str] = "offpolicy_schema"
     name: str = "td3"
     buffer_size: int = 100_000
     batch_size: int = 128
@@ -154,34 +165,10 @@ class OffPolicyConfig(LearnerConfig):
 @dataclass
 class ControllerConfig(AlgoConfig):
     """A controller that does not learn: one iteration through the same collector, then the
-    validation episodes (its own settings are the top-level ``rule`` and ``mtfc``)."""
+    validation episodes. No-VSL has no settings; a controller with settings has a schema of
+    its own, in its module, that adds them (``RuleSchema``, ``MtfcSchema``)."""
 
+    NAMES: ClassVar[tuple[str, ...]] = ("no_vsl",)
+    SCHEMA: ClassVar[str] = "controller_schema"
     name: str = "no_vsl"
     iterations: int = 1
-
-
-#: Each algorithm's schema (``conf/algo/<group option>.yaml`` names ``<schema>_schema``).
-ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
-    "ppo": PPOConfig, "td3": OffPolicyConfig, "ddpg": OffPolicyConfig,
-    **{name: ControllerConfig for name in CONTROLLER_SPECS},
-}  # fmt: skip
-#: Learners, then the controllers that do not learn.
-ALGORITHMS = tuple(ALGO_SCHEMAS)
-#: The names each schema serves.
-SCHEMA_NAMES: dict[type, tuple[str, ...]] = {
-    schema: tuple(n for n, s in ALGO_SCHEMAS.items() if s is schema) for schema in dict.fromkeys(ALGO_SCHEMAS.values())
-}
-
-
-#: The ConfigStore name of each schema in the ``algo`` group.
-SCHEMA_KEYS = {
-    PPOConfig: "ppo_schema",
-    OffPolicyConfig: "offpolicy_schema",
-    ControllerConfig: "controller_schema",
-}
-
-
-def algo_config(name: str, **values: Any) -> AlgoConfig:
-    """The schema of algorithm ``name`` with ``values`` (its defaults for the rest)."""
-    check(name in ALGO_SCHEMAS, "algo.name", name, f"one of {ALGORITHMS}")
-    return ALGO_SCHEMAS[name](name=name, **values)

@@ -13,25 +13,36 @@ from hydra.core.config_store import ConfigStore
 from hydra.experimental.callback import Callback
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from dvs_rg.algo_configs import (  # noqa: F401 (the algo schemas, re-exported: one import for every schema)
-    ALGO_SCHEMAS,
-    ALGORITHMS,
-    SCHEMA_KEYS,
-    SCHEMA_NAMES,
+from dvs_rg.algo_configs import (  # noqa: F401 (re-exported: one import for every schema)
     AlgoConfig,
     ControllerConfig,
     LearnerConfig,
     OffPolicyConfig,
     PPOConfig,
-    algo_config,
 )
-from dvs_rg.algorithms.mtfc import MtfcConfig
-from dvs_rg.algorithms.rule import RuleConfig
+from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.envs.rewards import REWARDS
 from dvs_rg.errors import ConfigError, check, check_out_dir
 from dvs_rg.metric_registry import SELECT
 from dvs_rg.seeds import TRAIN_VALIDATION
 from dvs_rg.sim.config import SimConfig
+
+#: Every ``algo.name`` and its schema: the learners, then the controllers that do not learn
+#: (each controller's schema sits in its own module, named by its ``ControllerSpec``).
+ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
+    "ppo": PPOConfig, "td3": OffPolicyConfig, "ddpg": OffPolicyConfig,
+    **{name: spec.schema for name, spec in CONTROLLER_SPECS.items()},
+}  # fmt: skip
+ALGORITHMS = tuple(ALGO_SCHEMAS)
+#: The ConfigStore name of each schema in the ``algo`` group (``conf/algo/*.yaml`` names it).
+SCHEMA_KEYS: dict[type, str] = {schema: schema.SCHEMA for schema in dict.fromkeys(ALGO_SCHEMAS.values())}
+
+
+def algo_config(name: str, **values: Any) -> AlgoConfig:
+    """The schema of algorithm ``name`` with ``values`` (its defaults for the rest)."""
+    check(name in ALGO_SCHEMAS, "algo.name", name, f"one of {ALGORITHMS}")
+    return ALGO_SCHEMAS[name](name=name, **values)
+
 
 #: How a run's workers collect (``env.collector``; :mod:`dvs_rg.collectors`).
 COLLECTORS = ("parallel", "processes", "ray")
@@ -196,10 +207,6 @@ class TrainConfig:
     #: base one built in Python becomes its algorithm's schema (:meth:`__post_init__`).
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
-    #: DVS-Rule's thresholds and limits (``algo.name=rule``).
-    rule: RuleConfig = field(default_factory=RuleConfig)
-    #: MTFC's PI gains, target and variant (``algo.name=mtfc``).
-    mtfc: MtfcConfig = field(default_factory=MtfcConfig)
     experiment: str = "rg"
     seed: int = 0
     #: Shrink every budget so that any experiment finishes in under a minute.
@@ -253,8 +260,8 @@ def register_configs() -> None:
     """Store the schemas with Hydra (``conf/config.yaml`` names ``train_schema``)."""
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
-    for schema in SCHEMA_NAMES:
-        cs.store(group="algo", name=SCHEMA_KEYS[schema], node=schema)
+    for schema, key in SCHEMA_KEYS.items():
+        cs.store(group="algo", name=key, node=schema)
 
 
 def to_dataclass(cfg: DictConfig) -> TrainConfig:

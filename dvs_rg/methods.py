@@ -16,6 +16,7 @@ from typing import NamedTuple
 from omegaconf import OmegaConf
 from torchrl.envs import EnvBase
 
+from dvs_rg.algorithms import controllers
 from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
@@ -90,9 +91,9 @@ def _method(raw: dict, actor_state: dict, source: Path) -> Method:
     model: ModelConfig = typed_section(ModelConfig, raw["model"])
     name = raw["algo"]["name"]
     if name in CONTROLLERS:
-        rule = typed_section(RuleConfig, raw.get("rule", {}))
-        mtfc = typed_section(MtfcConfig, raw.get("mtfc", {}))
-        policy = None if name == "no_vsl" else partial(_controller, name, rule, mtfc=mtfc)
+        # its settings: its algo section, or (saved before they moved there) a section of its name
+        config = controllers.settings(name, raw.get(name) or raw["algo"])
+        policy = None if name == "no_vsl" else partial(_controller, name, config)
         return Method(f"{raw['experiment']}_seed{raw['seed']}", raw["experiment"], policy, env_cfg)
     env = episode_env(spec_window(env_cfg), [0])
     try:
@@ -112,8 +113,8 @@ def spec_window(env_cfg: EnvConfig) -> EnvConfig:
     return replace(env_cfg, sim=replace(sim, window_end=sim.window_begin + sim.control_interval))
 
 
-def _controller(name: str, rule: RuleConfig, env: EnvBase, mtfc: MtfcConfig | None = None):
-    return make_controller(name, env, env.base_env.layout, rule, mtfc)
+def _controller(name: str, config, env: EnvBase):
+    return make_controller(name, env, env.base_env.layout, config)
 
 
 def rule_policy(env: EnvBase):
@@ -130,7 +131,7 @@ class mtfc_policy:  # noqa: N801 (used like rule_policy)
         self.config = config or MtfcConfig()
 
     def __call__(self, env: EnvBase):
-        return _controller("mtfc", RuleConfig(), env, self.config)
+        return _controller("mtfc", self.config, env)
 
 
 class controller_policy:  # noqa: N801 (used like rule_policy)

@@ -23,7 +23,6 @@ from typing import Any
 
 import torch
 
-from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.algorithms.registry import CONTROLLERS
 from dvs_rg.checkpoint import CONFIG, CheckpointError, require_keys, safe_load
 from dvs_rg.checkpoint import FORMAT as CHECKPOINT_FORMAT
@@ -64,10 +63,10 @@ def policy_config(raw: dict) -> dict[str, Any]:
     name = raw["algo"]["name"]
     config = {key: raw[key] for key in ("env", "model", "experiment", "seed")}
     config["algo"] = {"name": name}
-    if name in CONTROLLERS:  # its settings' section (rule, mtfc), where it has one
-        key = CONTROLLER_SPECS[name].config_key
-        if key in raw:
-            config[key] = raw[key]
+    if name in CONTROLLERS:  # its settings: in its algo section (version 1 files: a section of its name)
+        config["algo"] = dict(raw["algo"])
+        if name in raw:
+            config[name] = raw[name]
     return config
 
 

@@ -79,8 +79,7 @@ class Run:
             adjacency = lane_adjacency(cfg.env.sim)
             layout = scenario_layout(cfg.env.sim)  # read from the network; SUMO not started
             self.actor, self.learner = build_learner(
-                cfg.model, cfg.algo, self.env, adjacency, layout, cfg.rule, cfg.mtfc,
-                (cfg.env.sim.window_begin, cfg.env.sim.window_end),
+                cfg.model, cfg.algo, self.env, adjacency, layout, (cfg.env.sim.window_begin, cfg.env.sim.window_end),
             )
             self.iteration = 0
             self.frames = 0

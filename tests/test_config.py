@@ -10,6 +10,9 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
+from dvs_rg.algorithms import controllers
+from dvs_rg.algorithms.mtfc import MtfcSchema
+from dvs_rg.algorithms.rule import RuleConfig, RuleSchema
 from dvs_rg.config import (
     AlgoConfig,
     ControllerConfig,
@@ -49,8 +52,19 @@ def test_every_experiment_file_is_listed():
 
 def test_the_tuned_mtfc_runs_on_the_lane_drop():
     cfg = to_dataclass(_compose(["+experiment=mtfc_lanedrop"]))
-    assert cfg.env.sim.scenario == "lanedrop" and cfg.mtfc.variant == "lanes"
-    assert cfg.mtfc.occupancy_target == pytest.approx(0.1417)
+    assert cfg.env.sim.scenario == "lanedrop" and cfg.algo.variant == "lanes"
+    assert cfg.algo.occupancy_target == pytest.approx(0.1417)
+    assert type(cfg.algo) is MtfcSchema  # MTFC's own schema: its settings under algo
+
+
+def test_a_controller_has_its_settings_under_algo_and_refuses_anothers():
+    cfg = to_dataclass(_compose(["+experiment=rule", "algo.occupancy_high=0.3"]))
+    assert type(cfg.algo) is RuleSchema and cfg.algo.occupancy_high == 0.3
+    assert controllers.settings("rule", cfg.algo) == RuleConfig(occupancy_high=0.3)
+    with pytest.raises(ConfigCompositionException, match="k_p"):
+        _compose(["+experiment=rule", "algo.k_p=1.5"])  # MTFC's gain
+    with pytest.raises(ConfigError, match="occupancy_mid"):
+        to_dataclass(_compose(["+experiment=rule", "algo.occupancy_mid=0.5"]))  # above occupancy_high
 
 
 def _compose(overrides: list[str]):
@@ -124,7 +138,7 @@ def test_a_key_of_another_algorithm_fails_at_compose_time():
     with pytest.raises(ConfigCompositionException, match="buffer_size"):
         _compose(["+experiment=rg", "algo.buffer_size=10"])
     assert type(to_dataclass(_compose(["+experiment=td3"])).algo) is OffPolicyConfig
-    assert type(to_dataclass(_compose(["+experiment=rule"])).algo) is ControllerConfig
+    assert type(to_dataclass(_compose(["+experiment=no_vsl"])).algo) is ControllerConfig
 
 
 def test_a_config_built_in_python_gets_its_algorithms_schema():
@@ -157,4 +171,5 @@ def test_the_learner_registry_and_the_schemas_agree():
 
     assert (*LEARNERS, *CONTROLLERS) == ALGORITHMS == tuple(ALGO_SCHEMAS)
     assert all(ALGO_SCHEMAS[name] is spec.schema for name, spec in LEARNERS.items())
-    assert all(ALGO_SCHEMAS[name] is ControllerConfig for name in CONTROLLERS)
+    assert ALGO_SCHEMAS["no_vsl"] is ControllerConfig
+    assert all(issubclass(ALGO_SCHEMAS[name], ControllerConfig) for name in CONTROLLERS)

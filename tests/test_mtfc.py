@@ -163,17 +163,23 @@ def test_mtfc_runs_a_short_sumo_episode_with_finite_metrics_and_limits_in_range(
 
 def test_smoke_training_of_mtfc_writes_its_run_and_evaluation_rebuilds_the_controller(tmp_path):
     from dvs_rg.checkpoint import load_checkpoint
-    from dvs_rg.methods import load_run
+    from dvs_rg.methods import load_policy_method, load_run
 
     out = tmp_path / "mtfc"
     cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=mtfc", "smoke=true", "logger.progress=false",
-           "mtfc.k_p=1.5", f"hydra.run.dir={out}"]  # fmt: skip
+           "algo.k_p=1.5", f"hydra.run.dir={out}"]  # fmt: skip
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     state = load_checkpoint(out)
-    assert state["config"]["experiment"] == "mtfc" and state["config"]["mtfc"]["k_p"] == 1.5
+    assert state["config"]["experiment"] == "mtfc" and state["config"]["algo"]["k_p"] == 1.5
     assert "eval" in state["history"][-1]
     assert (out / "config.json").exists() and (out / "history.json").exists()
     name, experiment, policy, _ = load_run(out)
     assert (name, experiment) == ("mtfc_seed0", "mtfc")
-    assert policy.keywords["mtfc"] == MtfcConfig(k_p=1.5)
+    assert policy.args == ("mtfc", MtfcConfig(k_p=1.5))
+    # its policy file keeps the settings (under algo), and a version-1 file (a section of
+    # the controller's name) still loads with its own
+    assert load_policy_method(out / "policy.pt").policy.args == ("mtfc", MtfcConfig(k_p=1.5))
+    shipped = load_policy_method(ROOT / "benchmarks/results/policies/mtfc_lanedrop.pt")
+    tuned = MtfcConfig(variant="lanes", occupancy_target=0.1417, k_p=2.825, k_i=0.3077, b_min=0.033)
+    assert shipped.policy.args == ("mtfc", tuned)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dvs_rg.config import ControllerConfig, EnvConfig, TrainConfig
+from dvs_rg.config import EnvConfig, TrainConfig, algo_config
 from dvs_rg.methods import rule_policy
 from dvs_rg.policy import fingerprint, save_policy
 from dvs_rg.runner import run_episodes
@@ -63,7 +63,7 @@ def test_replay_of_a_shared_rule_policy_file(tmp_path, capsys):
     """A policy.pt of a controller that does not learn: its config rebuilds DVS-Rule."""
     from dvs_rg.replay import main
 
-    cfg = TrainConfig(algo=ControllerConfig(name="rule"), experiment="rule", out_dir=str(tmp_path))
+    cfg = TrainConfig(algo=algo_config("rule"), experiment="rule", out_dir=str(tmp_path))
     raw = dataclasses.asdict(dataclasses.replace(cfg, env=EnvConfig(sim=SHORT)))
     path = save_policy(tmp_path / "policy.pt", {}, raw, fingerprint(SHORT))
     result = main([str(path), "--seed", str(SEED), "--no-progress"])

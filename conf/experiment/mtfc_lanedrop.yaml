@@ -5,12 +5,10 @@
 # [-4.5, -1.8], NPC -12.3 % [-14.4, -10.3] against No-VSL. The safety search kept the
 # default gains (+experiment=mtfc_lanes scenario=lanedrop): NPC -13.5 %, tts_system -2.8 %.
 defaults:
-  - override /algo: none
+  - override /algo: mtfc
   - override /scenario: lanedrop
 experiment: mtfc_lanedrop
 algo:
-  name: mtfc
-mtfc:
   variant: lanes
   occupancy_target: 0.1417
   k_p: 2.825

@@ -1,8 +1,6 @@
 # @package _global_
 # DVS-Rule (after Yuan et al. 2022): occupancy and flow thresholds downstream of each DSA
-# lane; thresholds in rule: (dvs_rg/algorithms/rule.py documents them).
+# lane; thresholds in algo (conf/algo/rule.yaml, dvs_rg/algorithms/rule.py).
 defaults:
-  - override /algo: none
+  - override /algo: rule
 experiment: rule
-algo:
-  name: rule

@@ -3,18 +3,20 @@
 Each :class:`ControllerSpec` says what ``algo.name`` selects it, which section of the run's
 config holds its settings, how it is built on a scenario's layout and action range, and the
 named variants that the command lines offer (``evaluate --controller``, ``replay NAME``, the
-headroom study's rows). Adding a controller is its module, its entry here, its settings'
-field in :class:`~dvs_rg.config.TrainConfig` and an experiment YAML.
+headroom study's rows). Adding a controller is its module (its settings class and the
+``algo`` schema that adds them to :class:`~dvs_rg.algo_configs.ControllerConfig`), its entry
+here, ``conf/algo/NAME.yaml`` and an experiment YAML.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController
-from dvs_rg.algorithms.rule import RuleConfig, RuleController
+from dvs_rg.algo_configs import AlgoConfig, ControllerConfig
+from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController, MtfcSchema
+from dvs_rg.algorithms.rule import RuleConfig, RuleController, RuleSchema
 
 
 @dataclass(frozen=True)
@@ -24,8 +26,9 @@ class ControllerSpec:
     name: str
     #: How tables and messages name it.
     label: str
-    #: The run config's section that holds its settings (``rule``, ``mtfc``); None: none.
-    config_key: str | None = None
+    #: Its ``algo`` schema (its settings beside a controller's run settings).
+    schema: type[ControllerConfig] = ControllerConfig
+    #: Its settings (what its builder and its named variants take); None: none.
     config_cls: type | None = None
     #: ``build(layout, v_min, v_max, config)``: its policy; None: no control (every lane at v_max).
     build: Callable[..., Any] | None = None
@@ -35,9 +38,9 @@ class ControllerSpec:
 
 CONTROLLERS: dict[str, ControllerSpec] = {
     "no_vsl": ControllerSpec("no_vsl", "No-VSL", variants={"no_vsl": lambda: None}),
-    "rule": ControllerSpec("rule", "DVS-Rule", "rule", RuleConfig, RuleController, {"rule": RuleConfig}),
+    "rule": ControllerSpec("rule", "DVS-Rule", RuleSchema, RuleConfig, RuleController, {"rule": RuleConfig}),
     "mtfc": ControllerSpec(
-        "mtfc", "MTFC", "mtfc", MtfcConfig, MtfcController,
+        "mtfc", "MTFC", MtfcSchema, MtfcConfig, MtfcController,
         {"mtfc": MtfcConfig, "mtfc_uniform": MtfcConfig, "mtfc_lanes": lambda: MtfcConfig(variant="lanes")},
     ),  # fmt: skip
 }
@@ -45,3 +48,16 @@ CONTROLLERS: dict[str, ControllerSpec] = {
 VARIANTS: dict[str, tuple[str, Callable[[], Any]]] = {
     variant: (spec.name, make) for spec in CONTROLLERS.values() for variant, make in spec.variants.items()
 }
+
+
+def settings(name: str, values: AlgoConfig | dict) -> Any:
+    """Controller ``name``'s settings (its ``config_cls``; None where it has none) from its
+    ``algo`` config, or from a saved config's section (a dict: its other keys ignored, its
+    missing ones the defaults)."""
+    cls = CONTROLLERS[name].config_cls
+    if cls is None:
+        return None
+    names = [f.name for f in fields(cls)]
+    if isinstance(values, dict):
+        return cls(**{k: v for k, v in values.items() if k in names})
+    return cls(**{k: getattr(values, k) for k in names})

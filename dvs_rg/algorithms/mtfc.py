@@ -22,10 +22,12 @@ begin) or the batch shape changes. A missing (NaN) reading holds that loop's sta
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import torch
 from tensordict import TensorDictBase
 
+from dvs_rg.algo_configs import ControllerConfig
 from dvs_rg.algorithms.rule import downstream_lanes
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
@@ -69,6 +71,20 @@ class MtfcConfig:
                   and all(isinstance(a, str) for a in self.areas) and len(set(self.areas)) == len(self.areas),
                   "areas", self.areas, "null (the merge area) or a non-empty list of distinct area names")  # fmt: skip
             self.areas = list(self.areas)
+
+
+@dataclass
+class MtfcSchema(MtfcConfig, ControllerConfig):
+    """``algo`` for MTFC (``conf/algo/mtfc.yaml``): its gains and target beside the run
+    settings of a controller (``algo.k_p=1.5``)."""
+
+    NAMES: ClassVar[tuple[str, ...]] = ("mtfc",)
+    SCHEMA: ClassVar[str] = "mtfc_schema"
+    name: str = "mtfc"
+
+    def __post_init__(self) -> None:
+        ControllerConfig.__post_init__(self)
+        MtfcConfig.__post_init__(self)
 
 
 class MtfcController:

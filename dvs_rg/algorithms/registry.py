@@ -16,10 +16,8 @@ from torchrl.envs import EnvBase
 
 from dvs_rg.algorithms import controllers
 from dvs_rg.algorithms.baselines import no_control_policy
-from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.algorithms.offpolicy import OffPolicy, build_actor_qvalue
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
-from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.config import AlgoConfig, LearnerConfig, ModelConfig, OffPolicyConfig, PPOConfig
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
@@ -95,13 +93,9 @@ class Controller(nn.Module):
         return {}
 
 
-def make_controller(
-    name: str, env: EnvBase, layout: Layout, rule: RuleConfig | None = None, mtfc: MtfcConfig | None = None,
-    config=None,
-):  # fmt: skip
+def make_controller(name: str, env: EnvBase, layout: Layout, config=None):
     """A controller of :data:`controllers.CONTROLLERS` on ``env``'s action range (``layout``:
-    the scenario's lanes), with its settings (``config``, or ``rule``/``mtfc`` for those two;
-    None: its defaults)."""
+    the scenario's lanes), with its settings (``config``; None: its defaults)."""
     check(name in controllers.CONTROLLERS, "algo.name", name, f"one of {tuple(controllers.CONTROLLERS)}")
     controller = controllers.CONTROLLERS[name]
     if controller.build is None:
@@ -110,8 +104,6 @@ def make_controller(
     check(spec.shape[-1] == len(layout.controlled_lanes), "env.sim.controlled_areas", spec.shape[-1],
           f"{controller.label} sets the {len(layout.controlled_lanes)} lanes of {layout.controlled_area}")  # fmt: skip
     low, high = float(spec.space.low.min()), float(spec.space.high.max())
-    if config is None:
-        config = {"rule": rule, "mtfc": mtfc}.get(controller.config_key)
     if config is None and controller.config_cls is not None:
         config = controller.config_cls()
     return controller.build(layout, low, high, config)
@@ -123,14 +115,14 @@ def build_learner(
     env: EnvBase,
     adjacency: torch.Tensor,
     layout: Layout | None = None,
-    rule: RuleConfig | None = None,
-    mtfc: MtfcConfig | None = None,
     window: tuple[float, float] | None = None,
 ):
-    """``(actor, learner)`` for ``algo.name`` (``layout``, ``rule``, ``mtfc``: for DVS-Rule
-    and MTFC; ``window``: the episode's begin and end, for a critic that reads the time)."""
+    """``(actor, learner)`` for ``algo.name`` (``layout``: the lanes, for a controller that
+    does not learn, whose settings are in ``algo``; ``window``: the episode's begin and end,
+    for a critic that reads the time)."""
     if algo.name in CONTROLLERS:
-        controller = Controller(make_controller(algo.name, env, layout, rule, mtfc))
+        config = controllers.settings(algo.name, algo)
+        controller = Controller(make_controller(algo.name, env, layout, config))
         return controller, controller
     check(algo.name in LEARNERS, "algo.name", algo.name, f"one of {(*LEARNERS, *CONTROLLERS)}")
     return LEARNERS[algo.name].build(model, algo, env, adjacency, window)

@@ -16,10 +16,12 @@ fraction, ``lane_speed`` in m/s). Limits default to 5-mph steps inside [v_min, v
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import torch
 from tensordict import TensorDictBase
 
+from dvs_rg.algo_configs import ControllerConfig
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
 
@@ -44,6 +46,20 @@ class RuleConfig:
         check(0 < self.v_low <= self.v_mid, "v_low", self.v_low, f"0 < v_low <= v_mid={self.v_mid}")
         check(self.effective_length > 0, "effective_length", self.effective_length, "> 0 m")
         check(self.depth >= 1, "depth", self.depth, ">= 1 hop")
+
+
+@dataclass
+class RuleSchema(RuleConfig, ControllerConfig):
+    """``algo`` for DVS-Rule (``conf/algo/rule.yaml``): its thresholds beside the run settings
+    of a controller (``algo.occupancy_high=0.3``)."""
+
+    NAMES: ClassVar[tuple[str, ...]] = ("rule",)
+    SCHEMA: ClassVar[str] = "rule_schema"
+    name: str = "rule"
+
+    def __post_init__(self) -> None:
+        ControllerConfig.__post_init__(self)
+        RuleConfig.__post_init__(self)
 
 
 def downstream_lanes(layout: Layout, depth: int) -> list[list[int]]:
