@@ -307,6 +307,11 @@ def run(cfg: DictConfig) -> dict:
     typed = to_dataclass(cfg)
     if typed.smoke:
         typed = apply_smoke(typed)
+    # The learner's math on one thread: a multi-threaded reduction sums in an order that
+    # depends on the machine's load, so the same run (or its resume) drifted by ~1e-7 per
+    # update, which PPO and SUMO amplify into different runs. The networks are small; the
+    # simulation runs in the worker processes.
+    torch.set_num_threads(1)
     if typed.env.collector == "ray":
         ray_module("env.collector=ray")  # without the [ray] extra: one clear error, nothing written
     resumed, changed = None, []
