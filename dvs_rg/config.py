@@ -30,9 +30,9 @@ from dvs_rg.sim.config import SimConfig
 #: Every ``algo.name`` and its schema: the learners, then the controllers that do not learn
 #: (each controller's schema sits in its own module, named by its ``ControllerSpec``).
 ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
-    "ppo": PPOConfig, "td3": OffPolicyConfig, "ddpg": OffPolicyConfig,
+    **{name: schema for schema in (PPOConfig, OffPolicyConfig) for name in schema.NAMES},
     **{name: spec.schema for name, spec in CONTROLLER_SPECS.items()},
-}  # fmt: skip
+}
 ALGORITHMS = tuple(ALGO_SCHEMAS)
 #: The ConfigStore name of each schema in the ``algo`` group (``conf/algo/*.yaml`` names it).
 SCHEMA_KEYS: dict[type, str] = {schema: schema.SCHEMA for schema in dict.fromkeys(ALGO_SCHEMAS.values())}

@@ -31,7 +31,6 @@ class LearnerSpec:
     """A learner: its schema (``algo``), whether it learns from its own fresh batches only
     (on-policy) or from a replay buffer, and its builders."""
 
-    name: str
     schema: type[LearnerConfig]
     on_policy: bool
     #: ``(model, algo, env, adjacency, window) -> (actor, learner)``.
@@ -60,14 +59,13 @@ def _offpolicy_actor(model, env, adjacency):
     return build_actor_qvalue(model, env, adjacency)[0]
 
 
-#: Every learner by ``algo.name``; a new one is a module in ``algorithms/``, its schema in
-#: :data:`dvs_rg.config.ALGO_SCHEMAS` and its entry here.
+#: Every learner by ``algo.name``; a new one is a module in ``algorithms/``, its schema
+#: (``NAMES`` lists it; :data:`dvs_rg.config.ALGO_SCHEMAS` names its class) and its entry here.
 LEARNERS: dict[str, LearnerSpec] = {
-    "ppo": LearnerSpec("ppo", PPOConfig, True, _build_ppo, _ppo_actor),
-    "td3": LearnerSpec("td3", OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
-    "ddpg": LearnerSpec("ddpg", OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
+    "ppo": LearnerSpec(PPOConfig, True, _build_ppo, _ppo_actor),
+    "td3": LearnerSpec(OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
+    "ddpg": LearnerSpec(OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
 }
-OFF_POLICY = tuple(name for name, spec in LEARNERS.items() if not spec.on_policy)
 
 
 class Controller(nn.Module):
