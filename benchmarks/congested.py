@@ -251,6 +251,12 @@ def main(argv: list[str] | None = None) -> None:
     for seed in args.seeds:
         if seed < 0:
             parser.error(f"--seeds {seed} is not allowed: training seeds are whole numbers >= 0")
+    for policy in args.policy:  # checked before hours of training, not at the evaluation after them
+        if "=" in policy.name and not policy.is_file():
+            parser.error(f"--policy {policy} looks like a Hydra override, which --policy swallowed: "
+                         "put the training overrides before --policy")  # fmt: skip
+        if not policy.is_file():
+            parser.error(f"--policy {policy} is not a file: a policy file (policies/{SCENARIO}/*.pt)")
     plan = fitted_plan()
     args.out.mkdir(parents=True, exist_ok=True)
     record_file = args.out / "congested.json"

@@ -145,3 +145,19 @@ def test_the_other_benchmarks_still_import_and_parse(capsys):
             importlib.import_module(f"benchmarks.{name}").main(["--help"])
         assert exc.value.code == 0
         assert f"python -m benchmarks.{name}" in capsys.readouterr().out
+
+
+def test_congested_refuses_a_policy_that_is_not_a_file_before_training(tmp_path, capsys):
+    """An override after --policy is swallowed by it: the command must stop at once, not
+    train for hours without the override and then fail at the evaluation."""
+    from benchmarks.congested import main
+
+    for argv, said in (
+        (["--policy", "policies/lanedrop_eidm/rg_seed0.pt", "algo.lr=1e-3"], "looks like a Hydra override"),
+        (["--policy", str(tmp_path / "missing.pt")], "missing.pt is not a file"),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            main(["--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "out"), *argv])
+        assert exc.value.code == 2
+        assert said in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "out").exists()
