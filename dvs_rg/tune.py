@@ -19,6 +19,12 @@ so the study says whether it beats them. ``--episodes N`` gives every trial the 
 x ``env.num_workers``), and ``logger.eval_every`` spaces ``--validations`` validations
 over the run, so no trial is scored on more (noisy) validations than another.
 
+``--training-seeds 0 1 2`` trains every trial once per training seed (``seed=k``, into
+``--out/trials/<values hash>-seed<k>``) and scores it by the mean of their scores: one seed
+per trial picks the values that were lucky on that seed, and a learner whose second seed
+fails must not win (issue 20's confirmation: the one-seed study's best failed on seed 1).
+A study keeps the training seeds it was started with.
+
 Writes ``--out/study.db``, ``--out/trials.csv`` and ``--out/best.json`` (the chosen values).
 """
 
@@ -79,10 +85,27 @@ def suggest(trial, space: dict[str, dict]) -> dict:
     return values
 
 
-def trial_folder(out: Path, values: dict) -> Path:
-    """A trial's run folder, named by its values: a retried trial finds its checkpoint."""
+def trial_folder(out: Path, values: dict, seed: int | None = None) -> Path:
+    """A trial's run folder, named by its values (and its training seed when the study has
+    several): a retried trial finds its checkpoint."""
     digest = hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()[:12]
-    return out / "trials" / digest
+    return out / "trials" / (digest if seed is None else f"{digest}-seed{seed}")
+
+
+def score_trial(overrides: list[str], values: dict, out: Path, training_seeds: tuple[int, ...] | None,
+                episodes: int | None, validations: int) -> tuple[float, dict[int, float]]:  # fmt: skip
+    """The trial's score, the mean over its training seeds (the config's seed when None), and
+    each seed's score; each finished run is archived."""
+    if training_seeds is None:
+        runs = [(None, overrides, trial_folder(out, values))]
+    else:
+        runs = [(k, [*overrides, f"seed={k}"], trial_folder(out, values, k)) for k in training_seeds]
+    scores = {}
+    for seed, items, folder in runs:
+        scores[seed] = train_and_score(items, values, folder, episodes, validations)
+        if (folder / "checkpoint.pt").is_file():  # the finished run, small enough to commit
+            archive_run(folder)
+    return sum(scores.values()) / len(scores), scores
 
 
 def _compose(items: list[str]):
@@ -143,9 +166,10 @@ def train_and_score(overrides: list[str], values: dict, folder: Path, episodes: 
 
 
 def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: int,
-          episodes: int | None = None, validations: int = 3) -> dict:  # fmt: skip
+          episodes: int | None = None, validations: int = 3,
+          training_seeds: tuple[int, ...] | None = None) -> dict:  # fmt: skip
     """Run the study to ``trials`` finished trials, the first on the defaults; write its table
-    and best values."""
+    and best values. ``training_seeds``: train each trial on each and score it by the mean."""
     import optuna
 
     space = load_space(space_file)
@@ -155,6 +179,14 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
     study = optuna.create_study(study_name="tune", storage=storage, load_if_exists=True, direction="maximize")
     # the sampler's seed moves on with the trials so far: a resumed study draws new values
     study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))
+    seeds = list(training_seeds) if training_seeds is not None else None
+    if not study.trials:
+        study.set_user_attr("training_seeds", seeds)
+    elif study.user_attrs.get("training_seeds") != seeds:
+        raise ConfigError(
+            f"--training-seeds {seeds} is not allowed for the study in {out}: it was started with "
+            f"{study.user_attrs.get('training_seeds')} (another study needs another --out)"
+        )
     if not study.trials and (defaults := default_values(overrides, space)) is not None:
         study.enqueue_trial(defaults, user_attrs={"defaults": True})
     for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
@@ -165,11 +197,12 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
     while (done := sum(t.state == complete for t in study.trials)) < trials:
         trial = study.ask()
         values = suggest(trial, space)
-        folder = trial_folder(out, values)
-        print(f"[dvs_rg.tune] trial {done + 1}/{trials}: {values} -> {folder}", flush=True)
-        study.tell(trial, train_and_score(overrides, values, folder, episodes, validations))
-        if (folder / "checkpoint.pt").is_file():  # the finished trial's run, small enough to commit
-            archive_run(folder)
+        print(f"[dvs_rg.tune] trial {done + 1}/{trials}: {values} -> {trial_folder(out, values)}"
+              + (f" (training seeds {seeds})" if seeds else ""), flush=True)  # fmt: skip
+        value, scores = score_trial(overrides, values, out, training_seeds, episodes, validations)
+        if training_seeds is not None:
+            trial.set_user_attr("scores", {str(k): v for k, v in scores.items()})
+        study.tell(trial, value)
         write_summary(study, out, space_file, overrides, episodes, validations, trials)
     return write_summary(study, out, space_file, overrides, episodes, validations, trials)
 
@@ -185,6 +218,8 @@ def write_summary(study, out: Path, space_file: Path, overrides: list[str], epis
     defaults = [t for t in finished if t.user_attrs.get("defaults")]
     result = {"space": str(space_file), "overrides": overrides, "episodes": episodes,
               "validations": validations, "trials": len(finished), "trials_planned": trials,
+              "training_seeds": study.user_attrs.get("training_seeds"),
+              "best_scores": best.user_attrs.get("scores"),
               "best_value": best.value, "best": best.params,
               "best_is_defaults": bool(best.user_attrs.get("defaults")),
               "defaults_value": defaults[0].value if defaults else None,
@@ -199,9 +234,12 @@ def write_summary(study, out: Path, space_file: Path, overrides: list[str], epis
 def _table(trials: list, keys: list[str]) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer)
-    writer.writerow(["trial", "value", "defaults", *keys])
+    seeds = sorted({k for t in trials for k in t.user_attrs.get("scores", {})}, key=int)
+    writer.writerow(["trial", "value", *(f"seed{k}" for k in seeds), "defaults", *keys])
     for t in trials:
-        writer.writerow([t.number, t.value, bool(t.user_attrs.get("defaults")), *(t.params.get(k) for k in keys)])
+        scores = t.user_attrs.get("scores", {})
+        writer.writerow([t.number, t.value, *(scores.get(k) for k in seeds), bool(t.user_attrs.get("defaults")),
+                         *(t.params.get(k) for k in keys)])  # fmt: skip
     return buffer.getvalue()
 
 
@@ -219,6 +257,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="training episodes per trial (sets algo.iterations); default: the config's")
     parser.add_argument("--validations", type=int, default=3,
                         help="validations per trial with --episodes (sets logger.eval_every)")  # fmt: skip
+    parser.add_argument("--training-seeds", type=int, nargs="+", default=None, metavar="K",
+                        help="train each trial once per seed and score it by the mean (default: the config's seed)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.trials < 1:
         parser.error(f"--trials={args.trials} is not allowed: a number >= 1")
@@ -228,9 +268,15 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--validations={args.validations} is not allowed: a number >= 1")
     if any(o.startswith(("out_dir=", "resume=", "hydra.")) for o in args.overrides):
         parser.error("out_dir=, resume= and hydra.* are set per trial by the study: leave them out")
+    seeds = args.training_seeds
+    if seeds is not None:
+        if any(o.startswith("seed=") for o in args.overrides):
+            parser.error("seed= and --training-seeds both set the training seed: give one of them")
+        if len(set(seeds)) != len(seeds) or min(seeds) < 0:
+            parser.error(f"--training-seeds {seeds} is not allowed: distinct whole numbers >= 0")
     try:
         result = study(args.space, args.overrides, args.out, args.trials, args.seed, args.episodes,
-                       args.validations)  # fmt: skip
+                       args.validations, None if seeds is None else tuple(seeds))  # fmt: skip
     except (ConfigError, CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -9,6 +9,12 @@ import pytest
 
 # Set before any dvs_rg import so that ParallelEnv workers (spawned) inherit it.
 os.environ.setdefault("DVS_RG_CACHE", str(Path(__file__).resolve().parents[1] / ".cache" / "dvs-rg-test"))
+# One intra-op thread per process, inherited by the subprocesses and workers a test starts:
+# make test runs two pytest workers on two cores, and torch's default of one thread per core
+# made their small tensor ops wait on each other (the planted-optimum PPO test: 13 s on one
+# thread, 32 s on two, beside a training run). Training sets the same for itself.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 
 class StartsSumo(BaseException):

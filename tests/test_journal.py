@@ -102,8 +102,10 @@ def test_ctrl_c_on_two_jobs_keeps_the_finished_episodes_and_says_so(tmp_path):
     cmd = [sys.executable, "-m", "dvs_rg.evaluate", "--out", str(out), "--jobs", "2", "--seeds",
            *map(str, range(20001, 20007)), "--fixed", "20,20,20,20,20"]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    # SIGINT as a terminal leaves it: a shell's background job (nohup make test &) ignores
+    # SIGINT, its children inherit that, and Python then installs no KeyboardInterrupt
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     journal = out / JOURNAL
     deadline = time.time() + 240
     while time.time() < deadline and not (journal.exists() and journal.read_text().count("\n") >= 2):

@@ -110,3 +110,50 @@ def test_the_study_finds_a_planted_optimum_far_from_the_defaults(tmp_path, monke
     result = study(space, ["+experiment=rg"], tmp_path / "study", trials=24, seed=0)
     assert result["defaults"] == {"algo.lr": pytest.approx(3e-4)} and not result["best_is_defaults"]
     assert abs(math.log10(result["best"]["algo.lr"] / planted)) < math.log10(2)
+
+
+def test_with_training_seeds_the_study_avoids_values_that_fail_on_a_seed(tmp_path, monkeypatch):
+    """A planted case of issue 20's confirmation: above lr 1e-2 the learner fails on training
+    seed 1 and wins on seed 0, whose optimum is 3e-2. Scored on seed 0 alone the study picks
+    the failing values; scored on seeds 0 and 1 it must land below 1e-2, both far from the
+    defaults (3e-4), and each trial holds both seeds' scores and runs."""
+    import math
+
+    import dvs_rg.tune as tune
+
+    def score(overrides, values, folder, episodes=None, validations=3):
+        seed = next((int(o.split("=")[1]) for o in overrides if o.startswith("seed=")), 0)
+        folder.mkdir(parents=True)
+        lr = values["algo.lr"]
+        return -((math.log10(lr) - math.log10(3e-2)) ** 2) - (10.0 if seed == 1 and lr > 1e-2 else 0.0)
+
+    monkeypatch.setattr(tune, "train_and_score", score)
+    space = tmp_path / "space.yaml"
+    space.write_text("algo.lr: {type: float, low: 1.0e-5, high: 1.0e-1, log: true}\n")
+    one = study(space, ["+experiment=rg"], tmp_path / "one", trials=24, seed=0)
+    assert one["best"]["algo.lr"] > 1e-2 and one["training_seeds"] is None
+    two = study(space, ["+experiment=rg"], tmp_path / "two", trials=24, seed=0, training_seeds=(0, 1))
+    assert 3e-3 < two["best"]["algo.lr"] <= 1e-2 and not two["best_is_defaults"]
+    assert two["training_seeds"] == [0, 1] and set(two["best_scores"]) == {"0", "1"}
+    assert two["best_value"] == pytest.approx(sum(two["best_scores"].values()) / 2)
+    assert (tmp_path / "two" / "trials.csv").read_text().splitlines()[0].startswith("trial,value,seed0,seed1,")
+    assert len(list((tmp_path / "two" / "trials").iterdir())) == 2 * 24
+    with pytest.raises(ConfigError, match=r"started with \[0, 1\]"):
+        study(space, ["+experiment=rg"], tmp_path / "two", trials=25, seed=0, training_seeds=(0, 2))
+
+
+@pytest.mark.parametrize(
+    "argv, said",
+    [(["seed=1", "--training-seeds", "0", "1"], "seed= and --training-seeds both set the training seed"),
+     (["--training-seeds", "0", "0"], "--training-seeds [0, 0] is not allowed: distinct whole numbers >= 0"),
+     (["--training-seeds", "-1"], "--training-seeds [-1] is not allowed")],
+)  # fmt: skip
+def test_bad_training_seeds_are_named_before_any_trial(tmp_path, capsys, argv, said):
+    from dvs_rg.tune import main
+
+    with pytest.raises(SystemExit) as exc:
+        overrides = [a for a in argv if "=" in a]
+        main([str(CONF / "tune" / "ppo.yaml"), "+experiment=rg", *overrides, "--out", str(tmp_path / "study"),
+              *(a for a in argv if a not in overrides)])  # fmt: skip
+    assert exc.value.code == 2 and said in capsys.readouterr().err
+    assert not (tmp_path / "study").exists()
