@@ -146,13 +146,15 @@ congested: $(STAMP)
 		--policy policies/lanedrop_eidm/td3_seed0.pt policies/lanedrop_eidm/td3_seed1.pt policies/lanedrop_eidm/td3_seed2.pt
 
 # Do issue 20's congested PPO settings hold? A 6-trial Optuna study on the validation seeds,
-# 180 training episodes a trial (~25 min each here alone, ~2.5 h in all): the first trial
-# is the settings themselves. Resumable across sessions: the study and its archived trial
-# runs are committed in benchmarks/results/tuning/ppo_signal/ (commit after each trial).
-TUNE_SIGNAL := benchmarks/results/tuning/ppo_signal
+# each trial trained on training seeds 0 and 1 and scored by their mean, 180 training
+# episodes a run (~30 min each here alone, ~6 h in all): the first trial is the settings
+# themselves. Resumable across sessions: the study and its archived trial runs are committed
+# in benchmarks/results/tuning/ppo_signal_2seeds/ (commit after each run). Its one-seed
+# predecessor, benchmarks/results/tuning/ppo_signal/, picked values that failed on seed 1.
+TUNE_SIGNAL := benchmarks/results/tuning/ppo_signal_2seeds
 tune-signal: $(STAMP)
 	$(PY) -m dvs_rg.tune conf/tune/ppo_signal.yaml +experiment=rg_congested --out $(TUNE_SIGNAL) \
-		--trials 6 --episodes 180
+		--trials 6 --episodes 180 --training-seeds 0 1
 
 # DVS-RG with the congested settings on the paper's merge: 3 training runs (~15 min each
 # here), then the 24 test seeds (benchmarks/results/paper_merge/)

@@ -27,6 +27,7 @@ if __name__ == "__main__":  # a typo in a config group is refused before torch l
 import dataclasses
 import json
 import logging
+import signal
 import time
 from pathlib import Path
 
@@ -363,12 +364,29 @@ def run(cfg: DictConfig) -> dict:
     return last
 
 
+class Terminated(BaseException):
+    """SIGTERM (``kill PID``, a scheduler's stop): raised in the training process so that the
+    run closes its workers on the way out, as it does on Ctrl-C; a BaseException, so no
+    ``except Exception`` holds it."""
+
+
+def _terminate(signum: int, frame) -> None:
+    raise Terminated(signum)
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
-    """``python -m dvs_rg.train``: bad input is one ``error:`` line (exit 2), no traceback."""
+    """``python -m dvs_rg.train``: bad input is one ``error:`` line (exit 2), no traceback;
+    Ctrl-C or SIGTERM closes the workers and says how to go on (exit 130 or 143)."""
     OmegaConf.resolve(cfg)
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         run(cfg)
+    except (KeyboardInterrupt, Terminated) as exc:
+        name, code = ("SIGTERM", 128 + signal.SIGTERM) if isinstance(exc, Terminated) else ("Ctrl-C", 130)
+        print(f"stopped by {name}: the run folder keeps its last checkpoint; the same command with "
+              "resume=auto goes on from it", file=sys.stderr)  # fmt: skip
+        sys.exit(code)
     except (ConfigError, CheckpointError) as exc:
         remove_if_empty(hydra_output_dir())  # a refused job leaves no folder behind
         print(f"error: {exc}", file=sys.stderr)

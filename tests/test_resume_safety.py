@@ -131,3 +131,38 @@ def test_resume_auto_in_an_empty_folder_starts_fresh(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert f"[dvs_rg] run folder: {out} (rg, seed 0, smoke: training for 1)" in proc.stdout
     assert load_checkpoint(out)["iteration"] == 1
+
+
+def test_sigterm_stops_a_run_with_its_workers_and_keeps_its_checkpoint(tmp_path):
+    """``kill PID`` (a scheduler's stop, a timeout, ``pkill``) is an interruption like Ctrl-C:
+    the run closes its worker processes (they used to outlive it, idle, for as long as the
+    machine ran), keeps its last checkpoint, says how to go on, and exits 143."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "env.sim.window_begin=3000",
+           "env.sim.window_end=3120", "algo.iterations=200", "algo.epochs=1", "env.eval_demand_seeds=[10001]",
+           "env.demand_pool=2", "logger.eval_every=1000", "logger.checkpoint_every=1", f"hydra.run.dir={out}",
+           "logger.progress=false"]  # fmt: skip
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    deadline = time.time() + 240
+    while time.time() < deadline and not (out / "checkpoint.pt").exists():
+        time.sleep(0.5)
+    assert (out / "checkpoint.pt").exists(), "no checkpoint within the time allowed"
+    proc.send_signal(signal.SIGTERM)  # to the training process alone, as kill PID does
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]
+    assert "Traceback" not in err and "stopped by SIGTERM" in err and "resume=auto" in err, err[-2000:]
+    deadline = time.time() + 30
+    while time.time() < deadline:  # the workers are in the run's process group
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.5)
+    else:
+        pytest.fail("the run's worker processes outlived it")
+    assert 1 <= load_checkpoint(out / "checkpoint.pt", resume=True)["iteration"] < 200
