@@ -107,16 +107,24 @@ def main(argv: list[str] | None = None) -> None:
 
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.paired", description=main.__doc__)
     parser.add_argument("folder", type=Path, help="an evaluation folder (holds episodes.csv)")
+    parser.add_argument("--baseline", default="no_vsl",
+                        help="the method every other is paired against (default no_vsl); another "
+                             "writes paired_vs_<METHOD>.md/.csv beside the no_vsl tables")  # fmt: skip
     args = parser.parse_args(argv)
     source = args.folder / "episodes.csv"
     if not source.is_file():
         parser.error(f"{source} does not exist: give a folder written by python -m dvs_rg.evaluate")
-    entries = paired_differences(read_episodes(source), COLUMNS)
+    rows = read_episodes(source)
+    methods = sorted({r["method"] for r in rows})
+    if args.baseline not in methods:
+        parser.error(f"--baseline {args.baseline!r} is not allowed: a method of {source}, one of {methods}")
+    entries = paired_differences(rows, COLUMNS, baseline=args.baseline)
     if not entries:
-        parser.error(f"{source} has no no_vsl episodes to pair with")
-    atomic_write_text(args.folder / "paired.csv", csv_text(entries))
-    text = paired_markdown(entries, COLUMNS)
-    atomic_write_text(args.folder / "paired.md", text)
+        parser.error(f"{source} has no method besides {args.baseline} to pair with it")
+    stem = "paired" if args.baseline == "no_vsl" else f"paired_vs_{args.baseline}"
+    atomic_write_text(args.folder / f"{stem}.csv", csv_text(entries))
+    text = paired_markdown(entries, COLUMNS, baseline=args.baseline)
+    atomic_write_text(args.folder / f"{stem}.md", text)
     print(text)
 
 

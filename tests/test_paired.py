@@ -71,3 +71,11 @@ def test_the_command_rewrites_paired_tables_from_an_evaluation_folder(tmp_path, 
     with pytest.raises(SystemExit):
         main([str(tmp_path / "nowhere")])
     assert "does not exist" in capsys.readouterr().err
+    # a candidate against an incumbent, paired per seed: rg is 2, 1 and 2 above no_vsl: no_vsl − rg is −5/3
+    main([str(tmp_path), "--baseline", "rg"])
+    vs = (tmp_path / "paired_vs_rg.md").read_text()
+    assert "method − rg" in vs and "| no_vsl | 3 | -1.67 " in vs
+    assert "| rg | 3 | " in (tmp_path / "paired.md").read_text()  # the no_vsl tables stay
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "--baseline", "td3"])
+    assert "--baseline 'td3' is not allowed: a method of" in capsys.readouterr().err
