@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import fnmatch
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -110,11 +111,23 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--baseline", default="no_vsl",
                         help="the method every other is paired against (default no_vsl); another "
                              "writes paired_vs_<METHOD>.md/.csv beside the no_vsl tables")  # fmt: skip
+    parser.add_argument("--relabel", nargs="+", default=[], metavar="GLOB=LABEL",
+                        help="rows whose run matches GLOB count as method LABEL, e.g. a candidate's runs "
+                             "against the shipped policies of the same method, each group pooled per seed")  # fmt: skip
     args = parser.parse_args(argv)
     source = args.folder / "episodes.csv"
     if not source.is_file():
         parser.error(f"{source} does not exist: give a folder written by python -m dvs_rg.evaluate")
     rows = read_episodes(source)
+    for item in args.relabel:
+        glob, _, label = item.rpartition("=")
+        if not glob or not label:
+            parser.error(f"--relabel {item!r} is not allowed: GLOB=LABEL, e.g. '*policies/*=shipped'")
+        matched = [r for r in rows if fnmatch.fnmatch(r["run"], glob)]
+        if not matched:
+            parser.error(f"--relabel {item!r} matches no run of {source}: {sorted({r['run'] for r in rows})}")
+        for r in matched:
+            r["method"] = label
     methods = sorted({r["method"] for r in rows})
     if args.baseline not in methods:
         parser.error(f"--baseline {args.baseline!r} is not allowed: a method of {source}, one of {methods}")

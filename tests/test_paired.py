@@ -79,3 +79,9 @@ def test_the_command_rewrites_paired_tables_from_an_evaluation_folder(tmp_path, 
     with pytest.raises(SystemExit):
         main([str(tmp_path), "--baseline", "td3"])
     assert "--baseline 'td3' is not allowed: a method of" in capsys.readouterr().err
+    # two groups of one method's runs, each pooled per seed: here no_vsl's rows relabelled
+    main([str(tmp_path), "--relabel", "no*=old", "rg=new", "--baseline", "old"])
+    assert "| new | 3 | +1.67 " in (tmp_path / "paired_vs_old.md").read_text()
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "--relabel", "td3*=x"])
+    assert "matches no run" in capsys.readouterr().err

@@ -1,0 +1,9 @@
+- +experiment=rg_congested
+- seed=0
+- resume=auto
+- logger.progress=false
+- algo.episodes_per_iteration=1
+- algo.iterations=150
+- algo.lr=2.64e-3
+- algo.kl_target=0.0166
+- model.init_std=0.91
