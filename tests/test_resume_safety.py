@@ -133,10 +133,12 @@ def test_resume_auto_in_an_empty_folder_starts_fresh(tmp_path):
     assert load_checkpoint(out)["iteration"] == 1
 
 
-def test_sigterm_stops_a_run_with_its_workers_and_keeps_its_checkpoint(tmp_path):
+@pytest.mark.parametrize("how", ["sigterm", "ctrl-c"])
+def test_a_stopped_run_closes_its_workers_keeps_its_checkpoint_and_says_so(tmp_path, how):
     """``kill PID`` (a scheduler's stop, a timeout, ``pkill``) is an interruption like Ctrl-C:
     the run closes its worker processes (they used to outlive it, idle, for as long as the
-    machine ran), keeps its last checkpoint, says how to go on, and exits 143."""
+    machine ran), keeps its last checkpoint and says how to go on in one line, without the
+    workers' tracebacks (a terminal's Ctrl-C reaches them too); exit 143 or 130."""
     import os
     import signal
     import time
@@ -146,16 +148,21 @@ def test_sigterm_stops_a_run_with_its_workers_and_keeps_its_checkpoint(tmp_path)
            "env.sim.window_end=3120", "algo.iterations=200", "algo.epochs=1", "env.eval_demand_seeds=[10001]",
            "env.demand_pool=2", "logger.eval_every=1000", "logger.checkpoint_every=1", f"hydra.run.dir={out}",
            "logger.progress=false"]  # fmt: skip
+    # SIGINT as a terminal leaves it (a background shell's job ignores it; see test_journal)
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     deadline = time.time() + 240
     while time.time() < deadline and not (out / "checkpoint.pt").exists():
         time.sleep(0.5)
     assert (out / "checkpoint.pt").exists(), "no checkpoint within the time allowed"
-    proc.send_signal(signal.SIGTERM)  # to the training process alone, as kill PID does
+    if how == "sigterm":
+        proc.send_signal(signal.SIGTERM)  # to the training process alone, as kill PID does
+    else:
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the whole process group
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]
-    assert "Traceback" not in err and "stopped by SIGTERM" in err and "resume=auto" in err, err[-2000:]
+    name, code = ("SIGTERM", 128 + signal.SIGTERM) if how == "sigterm" else ("Ctrl-C", 130)
+    assert proc.returncode == code, err[-2000:]
+    assert "Traceback" not in err and f"stopped by {name}" in err and "resume=auto" in err, err[-2000:]
     deadline = time.time() + 30
     while time.time() < deadline:  # the workers are in the run's process group
         try:

@@ -7,6 +7,8 @@ builds the lane-node features V, the flat 44-vector and the constant adjacency E
 
 from __future__ import annotations
 
+import multiprocessing
+import signal
 from collections.abc import Sequence
 from functools import partial
 
@@ -156,6 +158,20 @@ def make_base_env(
     return MergeEnv(config, demand_seeds=demand_seeds, demand_pool=demand_pool, seed=seed)
 
 
+def make_worker_env(
+    config: SimConfig | None = None,
+    demand_seeds: Sequence[int] | None = None,
+    demand_pool: int = 16,
+    seed: int = 0,
+) -> MergeEnv:
+    """:func:`make_base_env` for a ParallelEnv worker: in a child process it leaves Ctrl-C to
+    the parent, which closes its workers (a terminal sends SIGINT to the whole group, and each
+    worker printed its own KeyboardInterrupt traceback)."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return make_base_env(config, demand_seeds, demand_pool, seed)
+
+
 def make_env(
     config: SimConfig | None = None,
     demand_seeds: Sequence[int] | None = None,
@@ -186,7 +202,7 @@ def make_parallel_env(
     factories = []
     for i in range(num_workers):
         seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
-        factories.append(partial(make_base_env, config, seeds, demand_pool, seed + i))
+        factories.append(partial(make_worker_env, config, seeds, demand_pool, seed + i))
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
     if pipe_timeout is not None:
         parallel.pipe_timeout = float(pipe_timeout)
