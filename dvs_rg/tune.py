@@ -180,6 +180,9 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
     # the sampler's seed moves on with the trials so far: a resumed study draws new values
     study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))
     seeds = list(training_seeds) if training_seeds is not None else None
+    if not (out / provenance.RECORD).is_file():  # a study stopped in its first trial still has its record
+        validation = _compose([*overrides, "out_dir=/tmp/unused"]).env.eval_demand_seeds
+        provenance.write(out, seeds=validation, trials=0, trials_planned=trials)
     if not study.trials:
         study.set_user_attr("training_seeds", seeds)
     elif study.user_attrs.get("training_seeds") != seeds:

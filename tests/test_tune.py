@@ -157,3 +157,22 @@ def test_bad_training_seeds_are_named_before_any_trial(tmp_path, capsys, argv, s
               *(a for a in argv if a not in overrides)])  # fmt: skip
     assert exc.value.code == 2 and said in capsys.readouterr().err
     assert not (tmp_path / "study").exists()
+
+
+def test_a_study_stopped_in_its_first_trial_has_its_provenance_record(tmp_path, monkeypatch):
+    """A long study is committed mid-way (its runs resume from the repository), and every
+    results folder needs its record (tests/test_provenance.py), before any trial finishes too."""
+    import dvs_rg.tune as tune
+    from dvs_rg import provenance
+
+    def stopped(overrides, values, folder, episodes=None, validations=3):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tune, "train_and_score", stopped)
+    space = tmp_path / "space.yaml"
+    space.write_text("algo.lr: {type: float, low: 1.0e-5, high: 1.0e-1, log: true}\n")
+    with pytest.raises(KeyboardInterrupt):
+        study(space, ["+experiment=rg"], tmp_path / "study", trials=2, seed=0, training_seeds=(0, 1))
+    record = provenance.read(tmp_path / "study")
+    validation = list(_compose(["+experiment=rg", "out_dir=/tmp/x"]).env.eval_demand_seeds)
+    assert record["trials"] == 0 and record["trials_planned"] == 2 and list(record["seeds"]) == validation
