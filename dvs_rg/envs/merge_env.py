@@ -158,18 +158,13 @@ def make_base_env(
     return MergeEnv(config, demand_seeds=demand_seeds, demand_pool=demand_pool, seed=seed)
 
 
-def make_worker_env(
-    config: SimConfig | None = None,
-    demand_seeds: Sequence[int] | None = None,
-    demand_pool: int = 16,
-    seed: int = 0,
-) -> MergeEnv:
+def make_worker_env(*args, **kwargs) -> MergeEnv:
     """:func:`make_base_env` for a ParallelEnv worker: in a child process it leaves Ctrl-C to
     the parent, which closes its workers (a terminal sends SIGINT to the whole group, and each
     worker printed its own KeyboardInterrupt traceback)."""
     if multiprocessing.parent_process() is not None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    return make_base_env(config, demand_seeds, demand_pool, seed)
+    return make_base_env(*args, **kwargs)
 
 
 def make_env(
