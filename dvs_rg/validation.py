@@ -23,9 +23,11 @@ def validate(policy, cfg: TrainConfig, runner: TaskRunner) -> dict[str, float]:
 def validation_runner(cfg: TrainConfig) -> TaskRunner:
     """Where a run's validation episodes go: ``logger.eval_jobs`` processes kept for the
     run (the SUMO workers idle meanwhile), or with ``env.collector=ray`` Ray tasks on the
-    CPUs the run's idle worker actors hold."""
+    CPUs the run's idle worker actors hold. One job runs here, in every mode: Ray stops an
+    idle task worker within a second while the actors hold the CPUs, so each validation
+    would start a fresh one that imports torch again (15 s a validation on this machine)."""
     jobs = min(cfg.logger.eval_jobs, len(cfg.env.eval_demand_seeds))
-    if cfg.env.collector == "ray":
+    if cfg.env.collector == "ray" and jobs > 1:
         return TaskRunner(jobs, cfg.env.ray_address, cpus=0)
     return TaskRunner(jobs)
 

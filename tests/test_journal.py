@@ -97,9 +97,20 @@ def test_an_out_folder_that_cannot_be_made_fails_before_any_episode():
     assert time.perf_counter() - start < 60  # no episode ran
 
 
+#: ``python -m dvs_rg.evaluate`` with 10-minute episodes (20 decisions), not the paper's 40.
+TEN_MINUTE_EVALUATE = """
+import sys
+import dvs_rg.evaluate as ev
+from dvs_rg.config import EnvConfig
+from dvs_rg.sim.config import SimConfig
+ev.baseline_env = lambda runs: EnvConfig(sim=SimConfig(window_begin=3000, window_end=3600))
+ev.main(sys.argv[1:])
+"""
+
+
 def test_ctrl_c_on_two_jobs_keeps_the_finished_episodes_and_says_so(tmp_path):
     out = tmp_path / "eval"
-    cmd = [sys.executable, "-m", "dvs_rg.evaluate", "--out", str(out), "--jobs", "2", "--seeds",
+    cmd = [sys.executable, "-c", TEN_MINUTE_EVALUATE, "--out", str(out), "--jobs", "2", "--seeds",
            *map(str, range(20001, 20007)), "--fixed", "20,20,20,20,20"]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     # SIGINT as a terminal leaves it: a shell's background job (nohup make test &) ignores

@@ -89,9 +89,8 @@ def test_an_unknown_fault_profile_names_the_known_ones(capsys):
     assert "'sunspots'" in err and "dropout10" in err and "frozen" in err
 
 
-def test_td3_resume_gives_the_same_result_as_an_uninterrupted_run(tmp_path):
-    full, half = tmp_path / "full", tmp_path / "half"
-    _train("+experiment=td3", f"hydra.run.dir={full}")
+def test_td3_resume_gives_the_same_result_as_an_uninterrupted_run(sweep, tmp_path):
+    full, half = sweep / "td3_seed0", tmp_path / "half"  # the sweep's job is a plain smoke run
     _train("+experiment=td3", "algo.iterations=1", f"hydra.run.dir={half}")
     _train("+experiment=td3", f"resume={half}", f"hydra.run.dir={tmp_path / 'unused'}")
     a, b = load_checkpoint(full), load_checkpoint(half)

@@ -96,8 +96,8 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_pa
 
 
 def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
-    """``env.collector=ray``: the workers as Ray actors (torchrl's RayCollector) and the
-    validation as Ray tasks give the run that worker processes give, record for record."""
+    """``env.collector=ray``: the workers as Ray actors (torchrl's RayCollector) give the
+    run that worker processes give, record for record."""
     pytest.importorskip("ray", reason="the [ray] extra is not installed (CI installs it)")
     import json
 
@@ -113,3 +113,20 @@ def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
     assert "eval" in learning(on_ray)[-1]
     # the workers get the weights before the first batch: no RayCollector UserWarning
     assert "before weight synchronization was initialized" not in (on_ray / "stderr.txt").read_text()
+
+
+def test_a_ray_runs_validation_fans_out_as_ray_tasks_and_one_job_stays_in_the_run():
+    """Several validation jobs are Ray tasks on the CPUs the idle actors hold; one job runs
+    in the training process (a Ray task would start a worker that imports torch again)."""
+    from dataclasses import replace
+
+    from dvs_rg.config import EnvConfig, LoggerConfig, TrainConfig
+    from dvs_rg.validation import validation_runner
+
+    seeds = (10001, 10002)
+    two = TrainConfig(env=EnvConfig(collector="ray", eval_demand_seeds=seeds), logger=LoggerConfig(eval_jobs=2))
+    runner = validation_runner(two)
+    assert (runner.ray_address, runner.jobs, runner.cpus, runner.in_process) == ("local", 2, 0, False)
+    one = replace(two, logger=LoggerConfig(eval_jobs=1))
+    assert validation_runner(one).in_process
+    assert not validation_runner(replace(two, env=replace(two.env, collector="parallel"))).in_process
