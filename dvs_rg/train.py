@@ -27,7 +27,6 @@ if __name__ == "__main__":  # a typo in a config group is refused before torch l
 import dataclasses
 import json
 import logging
-import signal
 import time
 from pathlib import Path
 
@@ -52,6 +51,7 @@ from dvs_rg.resume_rules import check_resume, hparams, task_overrides
 from dvs_rg.run_folders import adopt_hydra_output, hydra_output_dir, remove_if_empty
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.layouts import scenario_layout
+from dvs_rg.stopping import stops_cleanly
 from dvs_rg.timing import iteration_timing
 from dvs_rg.validation import validate, validation_runner, validation_score
 
@@ -364,29 +364,14 @@ def run(cfg: DictConfig) -> dict:
     return last
 
 
-class Terminated(BaseException):
-    """SIGTERM (``kill PID``, a scheduler's stop): raised in the training process so that the
-    run closes its workers on the way out, as it does on Ctrl-C; a BaseException, so no
-    ``except Exception`` holds it."""
-
-
-def _terminate(signum: int, frame) -> None:
-    raise Terminated(signum)
-
-
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
     """``python -m dvs_rg.train``: bad input is one ``error:`` line (exit 2), no traceback;
     Ctrl-C or SIGTERM closes the workers and says how to go on (exit 130 or 143)."""
     OmegaConf.resolve(cfg)
-    signal.signal(signal.SIGTERM, _terminate)
     try:
-        run(cfg)
-    except (KeyboardInterrupt, Terminated) as exc:
-        name, code = ("SIGTERM", 128 + signal.SIGTERM) if isinstance(exc, Terminated) else ("Ctrl-C", 130)
-        print(f"stopped by {name}: the run folder keeps its last checkpoint; the same command with "
-              "resume=auto goes on from it", file=sys.stderr)  # fmt: skip
-        sys.exit(code)
+        with stops_cleanly("the run folder keeps its last checkpoint; the same command with resume=auto goes on from it"):
+            run(cfg)
     except (ConfigError, CheckpointError) as exc:
         remove_if_empty(hydra_output_dir())  # a refused job leaves no folder behind
         print(f"error: {exc}", file=sys.stderr)

@@ -45,6 +45,7 @@ from dvs_rg.archive import archive_run
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.errors import ConfigError
 from dvs_rg.files import atomic_write_text
+from dvs_rg.stopping import stops_cleanly
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 TYPES = ("float", "int", "categorical")
@@ -278,8 +279,10 @@ def main(argv: list[str] | None = None) -> None:
         if len(set(seeds)) != len(seeds) or min(seeds) < 0:
             parser.error(f"--training-seeds {seeds} is not allowed: distinct whole numbers >= 0")
     try:
-        result = study(args.space, args.overrides, args.out, args.trials, args.seed, args.episodes,
-                       args.validations, None if seeds is None else tuple(seeds))  # fmt: skip
+        with stops_cleanly(f"{args.out} keeps its finished trials and the running trial's last checkpoint; "
+                           "the same command goes on from there"):  # fmt: skip
+            result = study(args.space, args.overrides, args.out, args.trials, args.seed, args.episodes,
+                           args.validations, None if seeds is None else tuple(seeds))  # fmt: skip
     except (ConfigError, CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)

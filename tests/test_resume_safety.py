@@ -133,43 +133,26 @@ def test_resume_auto_in_an_empty_folder_starts_fresh(tmp_path):
     assert load_checkpoint(out)["iteration"] == 1
 
 
+#: 200 iterations of 4 decisions, a checkpoint each: a run that is still going when it is stopped.
+LONG_TINY_RUN = ["env.sim.window_begin=3000", "env.sim.window_end=3120", "algo.iterations=200", "algo.epochs=1",
+                 "env.eval_demand_seeds=[10001]", "env.demand_pool=2", "logger.eval_every=1000",
+                 "logger.checkpoint_every=1", "logger.progress=false"]  # fmt: skip
+
+
 @pytest.mark.parametrize("how", ["sigterm", "ctrl-c"])
 def test_a_stopped_run_closes_its_workers_keeps_its_checkpoint_and_says_so(tmp_path, how):
     """``kill PID`` (a scheduler's stop, a timeout, ``pkill``) is an interruption like Ctrl-C:
     the run closes its worker processes (they used to outlive it, idle, for as long as the
     machine ran), keeps its last checkpoint and says how to go on in one line, without the
     workers' tracebacks (a terminal's Ctrl-C reaches them too); exit 143 or 130."""
-    import os
     import signal
-    import time
+
+    from tests.drills import stop_after_checkpoint
 
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "env.sim.window_begin=3000",
-           "env.sim.window_end=3120", "algo.iterations=200", "algo.epochs=1", "env.eval_demand_seeds=[10001]",
-           "env.demand_pool=2", "logger.eval_every=1000", "logger.checkpoint_every=1", f"hydra.run.dir={out}",
-           "logger.progress=false"]  # fmt: skip
-    # SIGINT as a terminal leaves it (a background shell's job ignores it; see test_journal)
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
-    deadline = time.time() + 240
-    while time.time() < deadline and not (out / "checkpoint.pt").exists():
-        time.sleep(0.5)
-    assert (out / "checkpoint.pt").exists(), "no checkpoint within the time allowed"
-    if how == "sigterm":
-        proc.send_signal(signal.SIGTERM)  # to the training process alone, as kill PID does
-    else:
-        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the whole process group
-    _, err = proc.communicate(timeout=120)
-    name, code = ("SIGTERM", 128 + signal.SIGTERM) if how == "sigterm" else ("Ctrl-C", 130)
-    assert proc.returncode == code, err[-2000:]
+    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", *LONG_TINY_RUN, f"hydra.run.dir={out}"]
+    code, err = stop_after_checkpoint(cmd, ROOT, out, how)
+    name = "SIGTERM" if how == "sigterm" else "Ctrl-C"
+    assert code == (128 + signal.SIGTERM if how == "sigterm" else 130), err[-2000:]
     assert "Traceback" not in err and f"stopped by {name}" in err and "resume=auto" in err, err[-2000:]
-    deadline = time.time() + 30
-    while time.time() < deadline:  # the workers are in the run's process group
-        try:
-            os.killpg(proc.pid, 0)
-        except ProcessLookupError:
-            break
-        time.sleep(0.5)
-    else:
-        pytest.fail("the run's worker processes outlived it")
     assert 1 <= load_checkpoint(out / "checkpoint.pt", resume=True)["iteration"] < 200

@@ -176,3 +176,29 @@ def test_a_study_stopped_in_its_first_trial_has_its_provenance_record(tmp_path, 
     record = provenance.read(tmp_path / "study")
     validation = list(_compose(["+experiment=rg", "out_dir=/tmp/x"]).env.eval_demand_seeds)
     assert record["trials"] == 0 and record["trials_planned"] == 2 and list(record["seeds"]) == validation
+
+
+def test_a_killed_study_closes_its_workers_keeps_its_trial_and_says_so(tmp_path):
+    """``kill PID`` stops a study as it stops a training run (``dvs_rg.stopping``, whose
+    Ctrl-C ``test_resume_safety`` checks): the running trial's workers are closed (a killed
+    study's used to stay, idle), its checkpoint stays for the rerun, and one line says so."""
+    import signal
+    import sys
+
+    from tests.drills import stop_after_checkpoint
+    from tests.test_resume_safety import LONG_TINY_RUN, ROOT
+
+    space = tmp_path / "space.yaml"
+    space.write_text("algo.lr: {type: float, low: 1.0e-4, high: 1.0e-3, log: true}\n")
+    out = tmp_path / "study"
+    tiny = [o for o in LONG_TINY_RUN if not o.startswith("logger.progress=")]  # the study sets it
+    cmd = [sys.executable, "-m", "dvs_rg.tune", str(space), "+experiment=rg", *tiny, "--out", str(out), "--trials", "1"]
+    code, err = stop_after_checkpoint(cmd, ROOT, out / "trials", "sigterm")
+    assert code == 128 + signal.SIGTERM, err[-2000:]
+    assert "Traceback" not in err and f"stopped by SIGTERM: {out} keeps" in err, err[-2000:]
+    [checkpoint] = (out / "trials").rglob("checkpoint.pt")
+    assert 1 <= load_checkpoint(checkpoint, resume=True)["iteration"] < 200
+    import optuna
+
+    [trial] = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'study.db'}").trials
+    assert trial.state == optuna.trial.TrialState.RUNNING  # the rerun retries its values, resuming its run
