@@ -196,7 +196,7 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
     for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
         # the process that ran it was stopped: mark it failed, retry its values (its run resumes)
         study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
-        study.enqueue_trial(stale.params)
+        study.enqueue_trial(stale.params, user_attrs=stale.user_attrs)  # the defaults stay the defaults
     complete = optuna.trial.TrialState.COMPLETE
     while (done := sum(t.state == complete for t in study.trials)) < trials:
         trial = study.ask()
@@ -219,7 +219,10 @@ def write_summary(study, out: Path, space_file: Path, overrides: list[str], epis
 
     finished = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     best = max(finished, key=lambda t: t.value)
-    defaults = [t for t in finished if t.user_attrs.get("defaults")]
+    own = default_values(overrides, load_space(space_file))
+    for t in finished:  # the mark, also where a stopped first trial's retry lost it (before the fix)
+        t.user_attrs["defaults"] = bool(t.user_attrs.get("defaults")) or t.params == own
+    defaults = [t for t in finished if t.user_attrs["defaults"]]
     result = {"space": str(space_file), "overrides": overrides, "episodes": episodes,
               "validations": validations, "trials": len(finished), "trials_planned": trials,
               "training_seeds": study.user_attrs.get("training_seeds"),

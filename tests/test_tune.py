@@ -202,3 +202,32 @@ def test_a_killed_study_closes_its_workers_keeps_its_trial_and_says_so(tmp_path)
 
     [trial] = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'study.db'}").trials
     assert trial.state == optuna.trial.TrialState.RUNNING  # the rerun retries its values, resuming its run
+
+
+def test_a_first_trial_stopped_and_retried_is_still_the_defaults(tmp_path, monkeypatch):
+    """The first trial is the config's own values; a study stopped in it retries those values
+    on resume, and the retry is still marked as the defaults (it once lost the mark, so that
+    best.json could not say whether the best beats them)."""
+    import optuna
+
+    import dvs_rg.tune as tune
+
+    space = tmp_path / "space.yaml"
+    space.write_text("algo.lr: {type: float, low: 1.0e-4, high: 1.0e-3, log: true}\n")
+    overrides = ["+experiment=rg"]
+    out = tmp_path / "study"
+
+    def stopped(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tune, "score_trial", stopped)
+    with pytest.raises(KeyboardInterrupt):
+        study(space, overrides, out, trials=1, seed=0)
+    monkeypatch.setattr(tune, "score_trial", lambda overrides, values, *a: (-values["algo.lr"], {}))
+    result = study(space, overrides, out, trials=2, seed=0)
+    assert result["defaults"] == default_values(overrides, load_space(space)) and result["defaults_value"] is not None
+    trials = optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'study.db'}").trials
+    retried = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE and t.params == result["defaults"]]
+    assert len(retried) == 1 and retried[0].user_attrs["defaults"]
+    csv_rows = (out / "trials.csv").read_text().splitlines()[1:]
+    assert sorted(row.split(",")[2] for row in csv_rows) == ["False", "True"]
