@@ -134,9 +134,10 @@ def budget_overrides(cfg, episodes: int | None, validations: int) -> list[str]:
     return [f"algo.iterations={iterations}", f"logger.eval_every={iterations // validations}"]
 
 
-def default_values(overrides: list[str], space: dict[str, dict]) -> dict | None:
-    """The composed config's value of every key of ``space``, or None where one lies outside."""
-    cfg = _compose([*overrides, "out_dir=/tmp/unused"])
+def default_values(overrides: list[str], space: dict[str, dict], cfg=None) -> dict | None:
+    """The composed config's value (``cfg``'s, when given) of every key of ``space``, or None
+    where one lies outside."""
+    cfg = _compose([*overrides, "out_dir=/tmp/unused"]) if cfg is None else cfg
     values = {}
     for key, spec in space.items():
         value = OmegaConf.select(cfg, key)
@@ -181,8 +182,9 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
     # the sampler's seed moves on with the trials so far: a resumed study draws new values
     study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))
     seeds = list(training_seeds) if training_seeds is not None else None
+    base = _compose([*overrides, "out_dir=/tmp/unused"])  # composed once: 0.3 s a composition
+    own, validation = default_values(overrides, space, base), list(base.env.eval_demand_seeds)
     if not (out / provenance.RECORD).is_file():  # a study stopped in its first trial still has its record
-        validation = _compose([*overrides, "out_dir=/tmp/unused"]).env.eval_demand_seeds
         provenance.write(out, seeds=validation, trials=0, trials_planned=trials)
     if not study.trials:
         study.set_user_attr("training_seeds", seeds)
@@ -191,8 +193,8 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
             f"--training-seeds {seeds} is not allowed for the study in {out}: it was started with "
             f"{study.user_attrs.get('training_seeds')} (another study needs another --out)"
         )
-    if not study.trials and (defaults := default_values(overrides, space)) is not None:
-        study.enqueue_trial(defaults, user_attrs={"defaults": True})
+    if not study.trials and own is not None:
+        study.enqueue_trial(own, user_attrs={"defaults": True})
     for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
         # the process that ran it was stopped: mark it failed, retry its values (its run resumes)
         study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
@@ -207,19 +209,19 @@ def study(space_file: Path, overrides: list[str], out: Path, trials: int, seed: 
         if training_seeds is not None:
             trial.set_user_attr("scores", {str(k): v for k, v in scores.items()})
         study.tell(trial, value)
-        write_summary(study, out, space_file, overrides, episodes, validations, trials)
-    return write_summary(study, out, space_file, overrides, episodes, validations, trials)
+        write_summary(study, out, space_file, overrides, episodes, validations, trials, own, validation)
+    return write_summary(study, out, space_file, overrides, episodes, validations, trials, own, validation)
 
 
 def write_summary(study, out: Path, space_file: Path, overrides: list[str], episodes: int | None,
-                  validations: int, trials: int) -> dict:  # fmt: skip
+                  validations: int, trials: int, own: dict | None, validation: list[int]) -> dict:  # fmt: skip
     """``best.json`` and ``trials.csv`` of the trials finished so far (after each one, so a
-    study cut short shows where it stands)."""
+    study cut short shows where it stands); ``own``: the defaults' values, ``validation``: the
+    validation seeds."""
     import optuna
 
     finished = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     best = max(finished, key=lambda t: t.value)
-    own = default_values(overrides, load_space(space_file))
     for t in finished:  # the mark, also where a stopped first trial's retry lost it (before the fix)
         t.user_attrs["defaults"] = bool(t.user_attrs.get("defaults")) or t.params == own
     defaults = [t for t in finished if t.user_attrs["defaults"]]
@@ -233,8 +235,7 @@ def write_summary(study, out: Path, space_file: Path, overrides: list[str], epis
               "defaults": defaults[0].params if defaults else None}  # fmt: skip
     atomic_write_text(out / "best.json", json.dumps(result, indent=1))
     atomic_write_text(out / "trials.csv", _table(finished, list(load_space(space_file))))
-    seeds = _compose([*overrides, "out_dir=/tmp/unused"]).env.eval_demand_seeds  # validation only
-    provenance.write(out, seeds=seeds, trials=len(finished), trials_planned=trials)
+    provenance.write(out, seeds=validation, trials=len(finished), trials_planned=trials)
     return result
 
 
