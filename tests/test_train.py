@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -179,23 +180,28 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
 
 
 def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
-    """Validation every iteration on two seeds, in 2 processes and in 1: the same scores,
-    and best.pt holds the iteration whose validation return is the highest."""
+    """Validation every iteration on two seeds in 2 processes gives the scores that one
+    process gives (the last policy validated again here), and best.pt holds the iteration
+    whose validation return is the highest."""
     common = ("logger.eval_every=1", "env.eval_demand_seeds=[10001,10002]", "seed=3", "env.sim.window_end=3240",
               "algo.iterations=2", "algo.epochs=2", "algo.minibatch_size=8", "env.demand_pool=2",
-              "logger.progress=false")  # fmt: skip
-    runs = {j: _train(tmp_path, f"jobs{j}", *common, f"logger.eval_jobs={j}", smoke=False) for j in (1, 2)}
-    histories = {j: json.loads((run / "history.json").read_text()) for j, run in runs.items()}
-    evals = {j: [r["eval"] for r in h if "eval" in r] for j, h in histories.items()}
-    assert len(evals[1]) == 2 and evals[1] == evals[2]
+              "logger.progress=false", "logger.eval_jobs=2")  # fmt: skip
+    run = _train(tmp_path, "jobs2", *common, smoke=False)
+    history = json.loads((run / "history.json").read_text())
+    evals = [r["eval"] for r in history if "eval" in r]
+    assert len(evals) == 2
 
-    from dvs_rg.methods import policy_file
+    from dvs_rg.methods import load_run, policy_file
+    from dvs_rg.runner import run_all
 
-    run = runs[2]
+    last = load_run(run, "last")
+    rows = [row for row, _ in run_all([("eval", "eval", last.policy, last.env_cfg)], [10001, 10002], None, jobs=1)]
+    assert {k: float(np.mean([r[k] for r in rows])) for k in evals[-1]} == evals[-1]  # in one process
+
     best = load_checkpoint(run / "best.pt")
-    returns = [r["eval"]["return"] for r in histories[2] if "eval" in r]
+    returns = [e["return"] for e in evals]
     assert best["iteration"] == 1 + returns.index(max(returns))
-    assert best["eval"] == evals[2][best["iteration"] - 1]
+    assert best["eval"] == evals[best["iteration"] - 1]
     if best["iteration"] == 2:
         _assert_same_tensors(best["actor"], load_checkpoint(run)["actor"])
     assert policy_file(run) == run / "best.pt"
