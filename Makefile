@@ -23,17 +23,19 @@ train: $(STAMP)
 	$(PY) -m dvs_rg.train +experiment=rg
 
 # Two pytest workers, each test file on one (its module fixtures are built once): the suite
-# waits on SUMO and imports as much as on a core, so two overlap well on two cores.
+# waits on SUMO and imports as much as on a core, so two overlap well on two cores. The files
+# go out in the order tests/conftest.py gives them, the slowest first (xdist's default order,
+# by number of tests, left the few-test, minutes-long files to the end).
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 # The tests that start no SUMO (272 of 516 now; under 5 min here with two studies beside): SUMO's entry points
 # raise there, so a test that needs SUMO and is not marked `sumo` fails rather than passes slowly.
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check .
-	DVS_RG_NO_SUMO=1 $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not sumo"
+	DVS_RG_NO_SUMO=1 $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder -m "not sumo"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -72,10 +72,19 @@ SUMO_MODULES = frozenset({
 })
 
 
+#: The slowest modules (minutes each, measured alone with ``--durations``), run first: the
+#: two workers take whole modules (``--dist loadfile``), so a long module started last ran
+#: alone at the end (about a minute of the suite's wall time).
+SLOWEST_FIRST = ("test_train", "test_ray", "test_resume_safety", "test_recovery", "test_methods", "test_tune",
+                 "test_cli_errors", "test_journal", "test_env")  # fmt: skip
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.module.__name__.rpartition(".")[2] in SUMO_MODULES:
             item.add_marker(pytest.mark.sumo)
+    rank = {name: i for i, name in enumerate(SLOWEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.module.__name__.rpartition(".")[2], len(rank)))  # stable
 
 
 @pytest.fixture(scope="session")
