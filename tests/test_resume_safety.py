@@ -35,10 +35,12 @@ def _snapshot(folder: Path) -> dict[str, tuple[int, str]]:
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
-    """An rg smoke run stopped after 1 of its 2 iterations: resumable, or complete at 1."""
+    """An rg smoke run stopped after 1 of its 2 iterations: resumable, or complete at 1. It
+    starts with ``resume=auto`` in an empty folder, as a sweep's first run does."""
     base = tmp_path_factory.mktemp("resume")
     out = base / "run"
-    proc = _train(base / "cwd", "+experiment=rg", "smoke=true", "algo.iterations=1", f"hydra.run.dir={out}")
+    proc = _train(base / "cwd", "+experiment=rg", "smoke=true", "algo.iterations=1", "resume=auto",
+                  f"hydra.run.dir={out}")  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     return out, proc
 
@@ -124,11 +126,8 @@ def test_resume_auto_of_a_complete_run_does_nothing_and_keeps_its_hydra_record(r
     }
 
 
-def test_resume_auto_in_an_empty_folder_starts_fresh(tmp_path):
-    out = tmp_path / "fresh"
-    proc = _train(tmp_path / "cwd", "+experiment=rg", "smoke=true", "algo.iterations=1", "resume=auto",
-                  f"hydra.run.dir={out}")  # fmt: skip
-    assert proc.returncode == 0, proc.stderr[-3000:]
+def test_resume_auto_in_an_empty_folder_starts_fresh(smoke_run):
+    out, proc = smoke_run
     assert f"[dvs_rg] run folder: {out} (rg, seed 0, smoke: training for 1)" in proc.stdout
     assert load_checkpoint(out)["iteration"] == 1
 
