@@ -107,14 +107,20 @@ def test_truncated_and_foreign_checkpoints_get_clear_errors(tmp_path):
         load_checkpoint(tmp_path / "missing")
 
 
-@pytest.mark.parametrize("experiment", ["ppo", "vs_ppo"])
-def test_flat_and_shared_limit_experiments_train(tmp_path, experiment):
-    out = tmp_path / experiment
-    cmd = [sys.executable, "-m", "dvs_rg.train", f"+experiment={experiment}", "smoke=true",
-           "algo.iterations=1", f"hydra.run.dir={out}"]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+@pytest.fixture(scope="module")
+def flat_sweep(tmp_path_factory) -> Path:
+    """One multirun, one process: DVS-PPO (flat limits) and VS-PPO (one shared limit), seeds 0 and 1."""
+    sweep = tmp_path_factory.mktemp("multirun") / "sweep"
+    cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "seed=0,1", "+experiment=ppo,vs_ppo", "smoke=true",
+           "algo.iterations=1", f"hydra.sweep.dir={sweep}"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    state = load_checkpoint(out)
+    return sweep
+
+
+@pytest.mark.parametrize("experiment", ["ppo", "vs_ppo"])
+def test_flat_and_shared_limit_experiments_train(flat_sweep, experiment):
+    state = load_checkpoint(flat_sweep / f"{experiment}_seed0")
     assert state["config"]["experiment"] == experiment
     action_dim = 1 if experiment == "vs_ppo" else 5
     # the actor's last layer outputs loc and scale per action dimension
@@ -122,18 +128,13 @@ def test_flat_and_shared_limit_experiments_train(tmp_path, experiment):
     assert last.shape == (2 * action_dim,)
 
 
-def test_multirun_puts_one_job_per_experiment_and_seed_in_one_sweep_folder(tmp_path):
-    sweep = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "seed=0,1", "+experiment=rg", "smoke=true",
-           "algo.iterations=1", f"hydra.sweep.dir={sweep}"]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
-    assert jobs == ["rg_seed0", "rg_seed1"]
+def test_multirun_puts_one_job_per_experiment_and_seed_in_one_sweep_folder(flat_sweep):
+    jobs = sorted(p.name for p in flat_sweep.iterdir() if p.is_dir())
+    assert jobs == ["ppo_seed0", "ppo_seed1", "vs_ppo_seed0", "vs_ppo_seed1"]
     for job in jobs:
-        state = load_checkpoint(sweep / job)
-        assert state["config"]["seed"] == int(job[-1])
-        assert list((sweep / job / "tensorboard").glob("events.out.tfevents.*"))
+        state = load_checkpoint(flat_sweep / job)
+        assert state["config"]["seed"] == int(job[-1]) and state["config"]["experiment"] == job[: -len("_seed0")]
+        assert list((flat_sweep / job / "tensorboard").glob("events.out.tfevents.*"))
 
 
 def test_an_unknown_or_missing_logger_backend_is_named():
