@@ -95,3 +95,25 @@ def net_file() -> Path:
 @pytest.fixture
 def short_config() -> SimConfig:
     return SHORT
+
+
+@pytest.fixture(scope="session")
+def rg_smoke_run(tmp_path_factory) -> Path:
+    """``python -m dvs_rg.train +experiment=rg smoke=true``, run once for the whole session
+    and read by every module that needs it (test_train, test_policy; each pytest worker is
+    a process of its own, so the first one to ask trains it, under a lock, and the others wait).
+    Tests read it and copy it before they change it."""
+    import subprocess
+    import sys
+
+    from filelock import FileLock
+
+    shared = tmp_path_factory.getbasetemp().parent  # common to the session's workers
+    out = shared / "rg_smoke_run"
+    with FileLock(str(shared / "rg_smoke_run.lock")):
+        if not (out / "policy.pt").is_file():
+            cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true", f"hydra.run.dir={out}"]
+            proc = subprocess.run(cmd, cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True,
+                                  timeout=300, env=os.environ.copy())  # fmt: skip
+            assert proc.returncode == 0, proc.stderr[-3000:]
+    return out

@@ -4,8 +4,6 @@ it was trained on another scenario or lane layout, or when it holds a crafted pi
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -19,12 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("policy") / "rg"
-    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true", f"hydra.run.dir={out}"]
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=os.environ.copy())
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    return out
+def smoke_run(rg_smoke_run) -> Path:
+    return rg_smoke_run
 
 
 def _edited(smoke_run: Path, tmp_path: Path, **fingerprint_changes) -> Path:

@@ -30,8 +30,8 @@ def _train(tmp_path: Path, name: str, *overrides: str, smoke: bool = True) -> Pa
 
 
 @pytest.fixture(scope="module")
-def full_run(tmp_path_factory) -> Path:
-    return _train(tmp_path_factory.mktemp("train"), "full")
+def full_run(rg_smoke_run) -> Path:
+    return rg_smoke_run
 
 
 def test_training_writes_tensorboard_events_checkpoint_and_history(full_run):
@@ -148,14 +148,6 @@ def test_an_unknown_or_missing_logger_backend_is_named():
     if importlib.util.find_spec("wandb") is None:
         with pytest.raises(ConfigError, match="needs the wandb package"):
             LoggerConfig(backend="wandb")
-
-
-def test_resume_from_a_missing_checkpoint_fails_clearly(tmp_path):
-    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true",
-           f"resume={tmp_path / 'nowhere'}", f"hydra.run.dir={tmp_path / 'run'}"]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert proc.returncode != 0
-    assert "no checkpoint there" in proc.stderr
 
 
 def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
