@@ -16,8 +16,10 @@ METHODS = ("td3", "ddpg", "td3lvsl", "no_vsl", "rule")
 
 
 def _train(*overrides: str, multirun: bool = False) -> subprocess.CompletedProcess:
+    # one SUMO worker a run: each worker process imports torch (seconds), and the two-worker
+    # path is what test_train and test_env check
     cmd = [sys.executable, "-m", "dvs_rg.train", *(["-m"] if multirun else []), "smoke=true",
-           "logger.progress=false", *overrides]  # fmt: skip
+           "logger.progress=false", "env.num_workers=1", *overrides]  # fmt: skip
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return proc
