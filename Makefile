@@ -10,11 +10,13 @@ STAMP  := $(VENV)/.installed
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
 # CPU index: `make install TORCH_INDEX=https://download.pytorch.org/whl/cpu`.
 TORCH_INDEX ?=
+# the extras installed with the package: `make install EXTRAS=test,ray` adds the Ray extra in the same pip run
+EXTRAS ?= test
 $(STAMP): setup.cfg pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
 	touch $(STAMP)
 
 install: $(STAMP)
