@@ -18,9 +18,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _train(cwd: Path, *overrides: str, timeout: int = 300) -> subprocess.CompletedProcess:
-    """``python -m dvs_rg.train OVERRIDES`` from ``cwd`` (where its default outputs/ would go)."""
+    """``python -m dvs_rg.train OVERRIDES`` from ``cwd`` (where its default outputs/ would go),
+    with one SUMO worker (each worker process imports torch: seconds a command)."""
     cwd.mkdir(parents=True, exist_ok=True)
-    cmd = [sys.executable, "-m", "dvs_rg.train", *overrides]
+    cmd = [sys.executable, "-m", "dvs_rg.train", "env.num_workers=1", *overrides]
     return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
 
 

@@ -15,7 +15,7 @@ from dvs_rg.tune import CONF, _compose, budget_overrides, default_values, load_s
 def test_a_smoke_study_trains_each_trial_and_resumes_without_repeating(tmp_path):
     space = tmp_path / "space.yaml"
     space.write_text("algo.lr: {type: float, low: 1.0e-4, high: 1.0e-3, log: true}\n")
-    overrides = ["+experiment=rg", "smoke=true", "env.sim.window_end=3060"]
+    overrides = ["+experiment=rg", "smoke=true", "env.sim.window_end=3060", "env.num_workers=1"]
     first = study(space, overrides, tmp_path / "study", trials=1, seed=0)
     assert first["trials"] == 1 and set(first["best"]) == {"algo.lr"}
     # the first trial is the config's own value, so the study can say whether it beats it
@@ -191,7 +191,7 @@ def test_a_killed_study_closes_its_workers_keeps_its_trial_and_says_so(tmp_path)
     space = tmp_path / "space.yaml"
     space.write_text("algo.lr: {type: float, low: 1.0e-4, high: 1.0e-3, log: true}\n")
     out = tmp_path / "study"
-    tiny = [o for o in LONG_TINY_RUN if not o.startswith("logger.progress=")]  # the study sets it
+    tiny = [o for o in LONG_TINY_RUN if not o.startswith("logger.progress=")] + ["env.num_workers=1"]
     cmd = [sys.executable, "-m", "dvs_rg.tune", str(space), "+experiment=rg", *tiny, "--out", str(out), "--trials", "1"]
     code, err = stop_after_checkpoint(cmd, ROOT, out / "trials", "sigterm")
     assert code == 128 + signal.SIGTERM, err[-2000:]
