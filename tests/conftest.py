@@ -98,7 +98,7 @@ def short_config() -> SimConfig:
 
 
 @pytest.fixture(scope="session")
-def rg_smoke_run(tmp_path_factory) -> Path:
+def rg_smoke_run(tmp_path_factory, worker_id) -> Path:
     """``python -m dvs_rg.train +experiment=rg smoke=true``, run once for the whole session
     and read by every module that needs it (test_train, test_policy; each pytest worker is
     a process of its own, so the first one to ask trains it, under a lock, and the others wait).
@@ -108,7 +108,10 @@ def rg_smoke_run(tmp_path_factory) -> Path:
 
     from filelock import FileLock
 
-    shared = tmp_path_factory.getbasetemp().parent  # common to the session's workers
+    base = tmp_path_factory.getbasetemp()
+    # under xdist the parent of each worker's folder is the session's; without it, the parent
+    # holds every earlier session's folder, so the run goes in this session's own
+    shared = base if worker_id == "master" else base.parent
     out = shared / "rg_smoke_run"
     with FileLock(str(shared / "rg_smoke_run.lock")):
         if not (out / "policy.pt").is_file():
