@@ -9,16 +9,13 @@ from typing import Any
 
 import torch
 
+from dvs_rg.errors import CheckpointError
 from dvs_rg.files import atomic_path
 
 FORMAT = "dvs-rg-checkpoint"
 VERSION = 1
 #: The policy of the best validation score (``logger.select``), beside ``checkpoint.pt`` (the last one).
 BEST = "best.pt"
-
-
-class CheckpointError(RuntimeError):
-    """A checkpoint file that cannot be read: truncated, foreign or of another version."""
 
 
 def save_checkpoint(path: Path, state: dict[str, Any]) -> Path:

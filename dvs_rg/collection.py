@@ -22,11 +22,8 @@ from dvs_rg.config import TrainConfig
 from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
 from dvs_rg.envs.setup import configure
+from dvs_rg.errors import WorkerFailure
 from dvs_rg.seeding import IterationSeeds
-
-
-class WorkerFailure(RuntimeError):
-    """SUMO workers crashed or hung more often than ``env.max_worker_restarts`` allows."""
 
 
 def spec_env(cfg: TrainConfig):

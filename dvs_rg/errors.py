@@ -10,6 +10,14 @@ class ConfigError(ValueError):
     """A user-facing parameter has a value that is not allowed."""
 
 
+class CheckpointError(RuntimeError):
+    """A checkpoint file that cannot be read: truncated, foreign or of another version."""
+
+
+class WorkerFailure(RuntimeError):
+    """SUMO workers crashed or hung more often than ``env.max_worker_restarts`` allows."""
+
+
 class SumoNotFoundError(RuntimeError):
     """A SUMO binary (sumo, netconvert) or the libsumo module is missing."""
 

@@ -132,8 +132,8 @@ def test_a_congested_batch_holds_mirrored_episode_noise_and_paired_advantages(tm
 
     from hydra import compose, initialize_config_dir
 
-    from dvs_rg.config import register_configs, to_dataclass
-    from dvs_rg.train import Run, apply_smoke
+    from dvs_rg.config import apply_smoke, register_configs, to_dataclass
+    from dvs_rg.training import Run
 
     register_configs()
     conf = Path(__file__).resolve().parents[1] / "conf"

@@ -17,7 +17,7 @@ from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.envs.transforms import SystemTimeReward
 from dvs_rg.errors import ConfigError
 from dvs_rg.sim.config import SimConfig
-from dvs_rg.train import Run
+from dvs_rg.training import Run
 from tests.test_train import ROOT
 
 

@@ -3,9 +3,10 @@
 Each :class:`ControllerSpec` says what ``algo.name`` selects it, which section of the run's
 config holds its settings, how it is built on a scenario's layout and action range, and the
 named variants that the command lines offer (``evaluate --controller``, ``replay NAME``, the
-headroom study's rows). Adding a controller is its module (its settings class and the
-``algo`` schema that adds them to :class:`~dvs_rg.algo_configs.ControllerConfig`), its entry
-here, ``conf/algo/NAME.yaml`` and an experiment YAML.
+headroom study's rows). Adding a controller is its module, its settings class and the
+``algo`` schema that adds them to :class:`~dvs_rg.algo_configs.ControllerConfig` (in
+:mod:`~dvs_rg.algorithms.controller_settings`, which loads no torch), its entry here,
+``conf/algo/NAME.yaml`` and an experiment YAML.
 """
 
 from __future__ import annotations
@@ -15,8 +16,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from dvs_rg.algo_configs import AlgoConfig, ControllerConfig
-from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController, MtfcSchema
-from dvs_rg.algorithms.rule import RuleConfig, RuleController, RuleSchema
+from dvs_rg.algorithms.controller_settings import MtfcConfig, MtfcSchema, RuleConfig, RuleSchema
 
 
 @dataclass(frozen=True)
@@ -36,11 +36,23 @@ class ControllerSpec:
     variants: dict[str, Callable[[], Any]] = field(default_factory=dict)
 
 
+def _rule(*args: Any) -> Any:
+    from dvs_rg.algorithms.rule import RuleController  # torch loads with a controller, not with a config
+
+    return RuleController(*args)
+
+
+def _mtfc(*args: Any) -> Any:
+    from dvs_rg.algorithms.mtfc import MtfcController
+
+    return MtfcController(*args)
+
+
 CONTROLLERS: dict[str, ControllerSpec] = {
     "no_vsl": ControllerSpec("no_vsl", "No-VSL", variants={"no_vsl": lambda: None}),
-    "rule": ControllerSpec("rule", "DVS-Rule", RuleSchema, RuleConfig, RuleController, {"rule": RuleConfig}),
+    "rule": ControllerSpec("rule", "DVS-Rule", RuleSchema, RuleConfig, _rule, {"rule": RuleConfig}),
     "mtfc": ControllerSpec(
-        "mtfc", "MTFC", MtfcSchema, MtfcConfig, MtfcController,
+        "mtfc", "MTFC", MtfcSchema, MtfcConfig, _mtfc,
         {"mtfc": MtfcConfig, "mtfc_uniform": MtfcConfig, "mtfc_lanes": lambda: MtfcConfig(variant="lanes")},
     ),  # fmt: skip
 }

@@ -21,70 +21,13 @@ begin) or the batch shape changes. A missing (NaN) reading holds that loop's sta
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
-
 import torch
 from tensordict import TensorDictBase
 
-from dvs_rg.algo_configs import ControllerConfig
+from dvs_rg.algorithms.controller_settings import MtfcConfig, MtfcSchema  # noqa: F401 (its settings' home)
 from dvs_rg.algorithms.rule import downstream_lanes
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
-
-VARIANTS = ("uniform", "lanes")
-
-
-@dataclass
-class MtfcConfig:
-    """Gains, target and limits of MTFC. The defaults are starting values to be tuned: with
-    no control the merge area's interval occupancy runs about 0.1-0.3."""
-
-    #: "uniform" (one loop, one limit for all controlled lanes) or "lanes" (one per lane).
-    variant: str = "uniform"
-    #: The critical occupancy the loop holds the bottleneck at (fraction).
-    occupancy_target: float = 0.18
-    #: Proportional gain on the occupancy's change (per unit of occupancy).
-    k_p: float = 2.0
-    #: Integral gain on the error against the target (per unit of occupancy and interval).
-    k_i: float = 0.5
-    #: The lowest control signal: limits stay at or above v_min + b_min · (v_max - v_min).
-    b_min: float = 0.0
-    #: "uniform": the bottleneck's state areas; None: the layout's merge area.
-    areas: list[str] | None = None
-    #: "lanes": hops of the lane graph downstream of each controlled lane.
-    depth: int = 2
-    #: Post limits in steps of this size (m/s) from v_min; None: continuous.
-    step: float | None = None
-
-    def __post_init__(self) -> None:
-        check(self.variant in VARIANTS, "variant", self.variant, f"one of {VARIANTS}")
-        check(0 < self.occupancy_target < 1, "occupancy_target", self.occupancy_target,
-              "an occupancy fraction in (0, 1)")  # fmt: skip
-        check(self.k_p >= 0, "k_p", self.k_p, "a gain >= 0")
-        check(self.k_i > 0, "k_i", self.k_i, "a gain > 0 (the integral term holds the target)")
-        check(0 <= self.b_min < 1, "b_min", self.b_min, "a control signal in [0, 1)")
-        check(self.depth >= 1, "depth", self.depth, ">= 1 hop")
-        check(self.step is None or self.step > 0, "step", self.step, "null (continuous) or a step > 0 m/s")
-        if self.areas is not None:
-            check(isinstance(self.areas, list | tuple) and len(self.areas) > 0
-                  and all(isinstance(a, str) for a in self.areas) and len(set(self.areas)) == len(self.areas),
-                  "areas", self.areas, "null (the merge area) or a non-empty list of distinct area names")  # fmt: skip
-            self.areas = list(self.areas)
-
-
-@dataclass
-class MtfcSchema(MtfcConfig, ControllerConfig):
-    """``algo`` for MTFC (``conf/algo/mtfc.yaml``): its gains and target beside the run
-    settings of a controller (``algo.k_p=1.5``)."""
-
-    NAMES: ClassVar[tuple[str, ...]] = ("mtfc",)
-    SCHEMA: ClassVar[str] = "mtfc_schema"
-    name: str = "mtfc"
-
-    def __post_init__(self) -> None:
-        ControllerConfig.__post_init__(self)
-        MtfcConfig.__post_init__(self)
 
 
 class MtfcController:

@@ -15,51 +15,12 @@ fraction, ``lane_speed`` in m/s). Limits default to 5-mph steps inside [v_min, v
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
-
 import torch
 from tensordict import TensorDictBase
 
-from dvs_rg.algo_configs import ControllerConfig
+from dvs_rg.algorithms.controller_settings import RuleConfig, RuleSchema  # noqa: F401 (its settings' home)
 from dvs_rg.errors import check
 from dvs_rg.scenario.layout import Layout
-
-
-@dataclass
-class RuleConfig:
-    """Thresholds and limits of DVS-Rule."""
-
-    occupancy_high: float = 0.25
-    occupancy_mid: float = 0.12
-    flow_high: float = 1600.0  # veh/h/lane
-    v_low: float = 17.88  # 40 mph
-    v_mid: float = 24.59  # 55 mph
-    #: Mean vehicle length plus gap (m) for the flow estimate (Table I: 0.2·8 + 0.8·3.5 + 2.5).
-    effective_length: float = 6.9
-    depth: int = 2
-
-    def __post_init__(self) -> None:
-        check(0 < self.occupancy_mid <= self.occupancy_high <= 1, "occupancy_mid", self.occupancy_mid,
-              f"0 < occupancy_mid <= occupancy_high={self.occupancy_high} <= 1")  # fmt: skip
-        check(self.flow_high > 0, "flow_high", self.flow_high, "> 0 veh/h")
-        check(0 < self.v_low <= self.v_mid, "v_low", self.v_low, f"0 < v_low <= v_mid={self.v_mid}")
-        check(self.effective_length > 0, "effective_length", self.effective_length, "> 0 m")
-        check(self.depth >= 1, "depth", self.depth, ">= 1 hop")
-
-
-@dataclass
-class RuleSchema(RuleConfig, ControllerConfig):
-    """``algo`` for DVS-Rule (``conf/algo/rule.yaml``): its thresholds beside the run settings
-    of a controller (``algo.occupancy_high=0.3``)."""
-
-    NAMES: ClassVar[tuple[str, ...]] = ("rule",)
-    SCHEMA: ClassVar[str] = "rule_schema"
-    name: str = "rule"
-
-    def __post_init__(self) -> None:
-        ControllerConfig.__post_init__(self)
-        RuleConfig.__post_init__(self)
 
 
 def downstream_lanes(layout: Layout, depth: int) -> list[list[int]]:

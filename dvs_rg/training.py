@@ -1,0 +1,308 @@
+"""One training run (:class:`Run`: env, collector, learner, logger and checkpoints) and
+:func:`train`, which resumes or starts it from a checked config. ``python -m dvs_rg.train``
+(:mod:`dvs_rg.train`) composes and checks the config before this module, and with it torch,
+torchrl and SUMO, loads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import time
+from pathlib import Path
+
+import torch
+from tqdm import tqdm
+
+from dvs_rg.algorithms.registry import build_learner
+from dvs_rg.archive import ARCHIVED
+from dvs_rg.checkpoint import BEST, load_checkpoint, save_checkpoint
+from dvs_rg.collection import Collection, spec_env
+from dvs_rg.config import TrainConfig
+from dvs_rg.envs.merge_env import lane_adjacency
+from dvs_rg.errors import CheckpointError, check_out_dir
+from dvs_rg.files import atomic_write_text
+from dvs_rg.logger import RunLogger
+from dvs_rg.metric_registry import EPISODE
+from dvs_rg.policy import POLICY, fingerprint, save_policy
+from dvs_rg.resume_rules import check_resume, hparams, task_overrides
+from dvs_rg.run_folders import adopt_hydra_output
+from dvs_rg.seeding import IterationSeeds
+from dvs_rg.sim.layouts import scenario_layout
+from dvs_rg.timing import iteration_timing
+from dvs_rg.validation import validate, validation_runner, validation_score
+
+#: ``[dvs_rg] ...`` lines: on the console and in the run's train.log (conf/config.yaml).
+log = logging.getLogger("dvs_rg")
+
+
+class Run:
+    """One training run: env, collector, learner, logger and checkpoints."""
+
+    def __init__(self, cfg: TrainConfig, raw: dict, resumed: dict | None = None) -> None:
+        self.cfg = cfg
+        self.raw = raw
+        self.out = Path(cfg.out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        torch.manual_seed(cfg.seed)
+        self.seeds = IterationSeeds(cfg.seed, cfg.env.demand_pool, cfg.env.paired_demand)
+        self.collection: Collection | None = None
+        self.validation = validation_runner(cfg)  # its processes are kept for the run
+        # parallel: the ParallelEnv; processes/ray: the specs only (SUMO starts on a reset);
+        # a restart of the workers replaces it in the collection
+        self.env = spec_env(cfg)
+        try:
+            adjacency = lane_adjacency(cfg.env.sim)
+            layout = scenario_layout(cfg.env.sim)  # read from the network; SUMO not started
+            self.actor, self.learner = build_learner(
+                cfg.model, cfg.algo, self.env, adjacency, layout, (cfg.env.sim.window_begin, cfg.env.sim.window_end),
+            )
+            self.iteration = 0
+            self.frames = 0
+            self.history: list[dict] = []
+            if resumed is not None:
+                self._restore(resumed)
+            c = cfg.logger
+            self.writer = RunLogger(self.out, c.backend, c.csv, f"{cfg.experiment}_seed{cfg.seed}")
+            self.collection = Collection(cfg, self.env, self.learner.policy, self.seeds, self._restarted,
+                                         self._failure_message)  # fmt: skip
+        except BaseException:
+            self._shut_down()  # never leave SUMO workers (or validation processes) behind
+            raise
+
+    def _shut_down(self) -> None:
+        try:
+            self.validation.close()
+        finally:
+            if self.collection is not None:
+                self.collection.close()  # its env may be a restarted one
+            else:
+                self.env.close(raise_if_closed=False)
+
+    def _restore(self, state: dict) -> None:
+        try:
+            self.actor.load_state_dict(state["actor"])
+            self.learner.load_state_dict(state["learner"])
+        except (KeyError, RuntimeError) as exc:
+            raise CheckpointError(
+                f"the checkpoint's networks do not fit this run's config ({exc}); resume with the "
+                "config the run was started with"
+            ) from None
+        self.iteration = state["iteration"]
+        self.frames = state["frames"]
+        self.history = state["history"]
+
+    def checkpoint(self) -> None:
+        save_checkpoint(
+            self.out / "checkpoint.pt",
+            {
+                "actor": self.actor.state_dict(),
+                "learner": self.learner.state_dict(),
+                "iteration": self.iteration,
+                "frames": self.frames,
+                "history": self.history,
+                "config": self.raw,
+            },
+        )
+        atomic_write_text(self.out / "history.json", json.dumps(self.history, indent=1))
+
+    def _score(self, scores: dict) -> float:
+        return validation_score(scores, self.cfg.logger.select)
+
+    def _best_score(self) -> float:
+        """The best validation score of the evaluations so far (``-inf`` before the first)."""
+        return max((self._score(r["eval"]) for r in self.history if "eval" in r), default=float("-inf"))
+
+    def save_best(self, scores: dict) -> None:
+        """Keep the policy of the best validation score so far in ``best.pt`` (model
+        selection on the validation seeds; the test seeds stay unseen)."""
+        save_checkpoint(
+            self.out / BEST,
+            {
+                "actor": self.actor.state_dict(),
+                "iteration": self.iteration,
+                "frames": self.frames,
+                "eval": scores,
+                "config": self.raw,
+            },
+        )
+        # the same actor for sharing: weights, the config that rebuilds it, the scenario's fingerprint
+        save_policy(self.out / POLICY, self.actor.state_dict(), self.raw, fingerprint(self.cfg.env.sim))
+
+    def _restarted(self, restarts: int, i: int) -> None:
+        self._log("faults", {"worker_restarts": restarts}, i)
+
+    def _failure_message(self, failure: str, i: int, restarts: int) -> str:
+        saved = self.out / "checkpoint.pt"
+        where = (
+            f"the last checkpoint ({saved}) holds iteration {self.iteration}"
+            if saved.exists()
+            else "no checkpoint was written yet"
+        )
+        overrides = " ".join(task_overrides())
+        return (
+            f"{failure} during iteration {i + 1} after {restarts} restart(s) "
+            f"(env.max_worker_restarts={self.cfg.env.max_worker_restarts}); {where}. "
+            f"Resume with: python -m dvs_rg.train {overrides} resume={self.out}".replace("  ", " ")
+        )
+
+    def train(self) -> dict:
+        cfg = self.cfg
+        if self.iteration == 0:
+            baseline = validate(None, cfg, self.validation)
+            self.history.append({"iteration": 0, "eval_no_control": baseline})
+            self._log("eval_no_control", baseline, 0)
+        bar = tqdm(
+            range(self.iteration, cfg.algo.iterations),
+            initial=self.iteration,
+            total=cfg.algo.iterations,
+            disable=not cfg.logger.progress,
+            desc=cfg.experiment,
+        )
+        for i in bar:
+            start = time.perf_counter()
+            seed, batch = self.collection.collect(i)
+            collect_s = time.perf_counter() - start
+            start = time.perf_counter()
+            self.learner.set_progress(i)
+            stats = self.learner.update(batch, torch.Generator().manual_seed(seed))
+            self.collection.sync_weights()
+            update_s = time.perf_counter() - start
+            self.iteration = i + 1
+            self.frames += batch.numel()
+            record = self._record(batch, stats, collect_s, update_s)
+            if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
+                start = time.perf_counter()
+                with torch.no_grad():
+                    record["eval"] = validate(self.actor, cfg, self.validation)
+                record["timing"]["validation_s"] = time.perf_counter() - start
+                self._log("timing", {"validation_s": record["timing"]["validation_s"]}, self.iteration)
+                self._log("eval", record["eval"], self.iteration)
+                if self._score(record["eval"]) > self._best_score():
+                    self.save_best(record["eval"])
+            self.history.append(record)
+            bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")
+            if self.iteration % cfg.logger.checkpoint_every == 0 or self.iteration == cfg.algo.iterations:
+                self.checkpoint()
+        self.writer.hparams(hparams(self.raw), {"hparam/final_eval_return": self._final("return")})
+        return self.history[-1]
+
+    def _final(self, key: str) -> float:
+        for record in reversed(self.history):
+            if "eval" in record:
+                return record["eval"][key]
+        return float("nan")
+
+    def _record(self, batch, stats: dict, collect_s: float, update_s: float) -> dict:
+        done = batch["next", "done"].squeeze(-1)
+        final = batch["next", "metrics"][done]
+        episodes = done.sum()
+        train = {"return": float(batch["next", "reward"].sum() / episodes)}
+        # the paper's reward ½(v̄_MA + N̄PC), whatever reward the learner trains on
+        paper = 0.5 * (batch["next", "v_ma"] + batch["next", "npc_share"])
+        train["paper_return"] = float(paper.sum() / episodes)
+        train.update({k: float(final[k].mean()) for k in EPISODE})
+        train["v_ma"] = float(batch["next", "v_ma"].mean())
+        train["npc_share"] = float(batch["next", "npc_share"].mean())
+        # the posted limits (m/s): a policy stuck at its initial limits shows here first
+        limits = batch["action"].reshape(-1, batch["action"].shape[-1])
+        train["limit_mean"] = float(limits.mean())
+        train.update({f"limit_lane{j}": float(v) for j, v in enumerate(limits.mean(0))})
+        # a ParallelEnv stepped from here waits for every worker at every step
+        timing = iteration_timing(batch, collect_s, update_s, per_step_sync=self.collection.per_step_sync)
+        self._log("charts", train, self.iteration)
+        self._log("losses", stats, self.iteration)
+        self._log("timing", timing, self.iteration)
+        return {
+            "iteration": self.iteration,
+            "frames": self.frames,
+            "train": train,
+            "losses": stats,
+            "timing": timing,
+        }
+
+    def _log(self, group: str, values: dict, step: int) -> None:
+        for key, value in values.items():
+            self.writer.scalar(f"{group}/{key}", value, step)
+
+    def close(self) -> None:
+        self.writer.close()
+        self._shut_down()
+
+
+def _iterations(n: int) -> str:
+    return f"{n} iteration" + "s" * (n != 1)
+
+
+def _say(message: str) -> None:
+    """``[dvs_rg] message`` on the console, and in train.log under Hydra."""
+    if log.isEnabledFor(logging.INFO) and log.hasHandlers():
+        log.info(message)
+    else:
+        print(f"[dvs_rg] {message}", flush=True)
+
+
+def train(typed: TrainConfig) -> dict:
+    """Train with a checked config (:func:`dvs_rg.train.run`); returns the last history record."""
+    # The learner's math on one thread: a multi-threaded reduction sums in an order that
+    # depends on the machine's load, so the same run (or its resume) drifted by ~1e-7 per
+    # update, which PPO and SUMO amplify into different runs. The networks are small; the
+    # simulation runs in the worker processes.
+    torch.set_num_threads(1)
+    resumed, changed = None, []
+    if typed.resume:  # a resumed run goes on in its own folder, TensorBoard curves included
+        where = typed.resume
+        folder = Path(where)
+        try:
+            resumed = load_checkpoint(folder, resume=True)  # fails clearly before SUMO starts
+        except CheckpointError as exc:
+            text = str(exc)  # named as typed: resume=PATH ...
+            raise CheckpointError(text if text.startswith("resume=") else f"resume={text}") from None
+        changed = check_resume(where, resumed["config"], typed)
+        typed = dataclasses.replace(
+            typed, out_dir=str((folder if folder.is_dir() else folder.parent).absolute())
+        )
+        adopt_hydra_output(Path(typed.out_dir))
+        if resumed["iteration"] >= typed.algo.iterations:
+            _say(
+                f"run folder: {typed.out_dir} is complete ({_iterations(resumed['iteration'])}): nothing to do"
+            )
+            return resumed["history"][-1]
+        if resumed.get(ARCHIVED):
+            raise CheckpointError(
+                f"resume={where}: the run was archived once finished (python -m dvs_rg.archive): its "
+                f"learner state is gone, so it cannot train on to {typed.algo.iterations} iterations; "
+                "start a new run"
+            )
+    out = Path(typed.out_dir)
+    check_out_dir(out, "out_dir")
+    start = resumed["iteration"] if resumed else 0
+    what = f"resuming at iteration {start} of" if resumed else "training for"
+    smoke = ", smoke" if typed.smoke else ""
+    raw = dataclasses.asdict(typed)
+    trainer = Run(typed, raw, resumed)  # a checkpoint that does not fit is refused here, before any write
+    try:
+        _say(
+            f"run folder: {out} ({typed.experiment}, seed {typed.seed}{smoke}: {what} {typed.algo.iterations})"
+        )
+        if changed:
+            _say(f"resuming with changed settings (resume_with_changes=true): {', '.join(changed)}")
+        atomic_write_text(out / "config.json", json.dumps(raw, indent=1, default=str))
+        last = trainer.train()
+    finally:
+        trainer.close()
+    _say(f"run folder: {out} (complete: {_iterations(trainer.iteration)})")
+    return last
+
+
+def _iterations(n: int) -> str:
+    return f"{n} iteration" + "s" * (n != 1)
+
+
+def _say(message: str) -> None:
+    """``[dvs_rg] message`` on the console, and in train.log under Hydra."""
+    if log.isEnabledFor(logging.INFO) and log.hasHandlers():
+        log.info(message)
+    else:
+        print(f"[dvs_rg] {message}", flush=True)
