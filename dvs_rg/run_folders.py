@@ -10,6 +10,22 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+#: ``[dvs_rg] ...`` lines: on the console and in the run's train.log (conf/config.yaml).
+log = logging.getLogger("dvs_rg")
+
+
+def say(message: str) -> None:
+    """``[dvs_rg] message`` on the console, and in train.log under Hydra."""
+    if log.isEnabledFor(logging.INFO) and log.hasHandlers():
+        log.info(message)
+    else:
+        print(f"[dvs_rg] {message}", flush=True)
+
+
+def iterations(n: int) -> str:
+    """``1 iteration``, ``2 iterations``."""
+    return f"{n} iteration" + "s" * (n != 1)
+
 
 def hydra_output_dir() -> Path | None:
     """The folder Hydra made for this job (``hydra.runtime.output_dir``); None without Hydra."""

@@ -14,8 +14,10 @@ run's own folder and is checked before anything is written (:func:`~dvs_rg.resum
 run's experiment, seed and smoke are what it is; its other settings may change only with
 ``resume_with_changes=true``. Every run prints its folder when it starts and ends.
 
-The config is composed and checked before torch, torchrl and SUMO load (the run itself is
-:mod:`dvs_rg.training`), so a bad value is refused in about a second.
+The config is composed and checked before torch, torchrl and SUMO load, and a resumed
+checkpoint before torchrl and SUMO do (the run itself is :mod:`dvs_rg.training`): a bad
+value is refused in about a second, and ``resume=auto`` of a finished run does nothing in
+a few.
 """
 
 from __future__ import annotations
@@ -33,10 +35,11 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from dvs_rg.config import apply_smoke, register_configs, to_dataclass
+from dvs_rg.config import TrainConfig, apply_smoke, register_configs, to_dataclass
 from dvs_rg.distributed import ray_module
 from dvs_rg.errors import CheckpointError, ConfigError, WorkerFailure, check_out_dir
-from dvs_rg.run_folders import hydra_output_dir, remove_if_empty
+from dvs_rg.resume_rules import check_resume
+from dvs_rg.run_folders import adopt_hydra_output, hydra_output_dir, iterations, remove_if_empty, say
 from dvs_rg.stopping import stops_cleanly
 
 register_configs()
@@ -60,11 +63,42 @@ def run(cfg: DictConfig) -> dict:
     if typed.resume == "auto":
         own = Path(typed.out_dir) / "checkpoint.pt"
         typed = dataclasses.replace(typed, resume=str(own) if own.exists() else None)
-    if not typed.resume:  # a resume's folder is the checkpoint's, checked once it is read
-        check_out_dir(Path(typed.out_dir), "out_dir")
-    from dvs_rg.training import train  # torch, torchrl and SUMO load for a config that passed
+    resumed, changed = None, []
+    if typed.resume:  # a resumed run goes on in its own folder, TensorBoard curves included
+        typed, resumed, changed = _resume(typed)
+        if resumed["iteration"] >= typed.algo.iterations:
+            say(f"run folder: {typed.out_dir} is complete ({iterations(resumed['iteration'])}): nothing to do")
+            return resumed["history"][-1]
+    check_out_dir(Path(typed.out_dir), "out_dir")
+    from dvs_rg.training import train  # torchrl and SUMO load for a run that passed every check
 
-    return train(typed)
+    return train(typed, resumed, changed)
+
+
+def _resume(typed: TrainConfig) -> tuple[TrainConfig, dict, list[str]]:
+    """The config moved to the checkpoint's folder, the checkpoint, and the settings it
+    changes (``resume_with_changes=true``); a checkpoint that cannot be read, another run's,
+    or an archived one with iterations left is refused before anything is written."""
+    from dvs_rg.archive import ARCHIVED  # torch loads to read the checkpoint
+    from dvs_rg.checkpoint import load_checkpoint
+
+    where = typed.resume
+    folder = Path(where)
+    try:
+        resumed = load_checkpoint(folder, resume=True)  # fails clearly before SUMO starts
+    except CheckpointError as exc:
+        text = str(exc)  # named as typed: resume=PATH ...
+        raise CheckpointError(text if text.startswith("resume=") else f"resume={text}") from None
+    changed = check_resume(where, resumed["config"], typed)
+    typed = dataclasses.replace(typed, out_dir=str((folder if folder.is_dir() else folder.parent).absolute()))
+    adopt_hydra_output(Path(typed.out_dir))
+    if resumed["iteration"] < typed.algo.iterations and resumed.get(ARCHIVED):
+        raise CheckpointError(
+            f"resume={where}: the run was archived once finished (python -m dvs_rg.archive): its "
+            f"learner state is gone, so it cannot train on to {typed.algo.iterations} iterations; "
+            "start a new run"
+        )
+    return typed, resumed, changed
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")

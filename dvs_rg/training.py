@@ -1,14 +1,13 @@
 """One training run (:class:`Run`: env, collector, learner, logger and checkpoints) and
 :func:`train`, which resumes or starts it from a checked config. ``python -m dvs_rg.train``
-(:mod:`dvs_rg.train`) composes and checks the config before this module, and with it torch,
-torchrl and SUMO, loads.
+(:mod:`dvs_rg.train`) checks the config, and a resumed checkpoint, before this module, and
+with it torchrl and SUMO, loads.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import time
 from pathlib import Path
 
@@ -16,25 +15,21 @@ import torch
 from tqdm import tqdm
 
 from dvs_rg.algorithms.registry import build_learner
-from dvs_rg.archive import ARCHIVED
-from dvs_rg.checkpoint import BEST, load_checkpoint, save_checkpoint
+from dvs_rg.checkpoint import BEST, save_checkpoint
 from dvs_rg.collection import Collection, spec_env
 from dvs_rg.config import TrainConfig
 from dvs_rg.envs.merge_env import lane_adjacency
-from dvs_rg.errors import CheckpointError, check_out_dir
+from dvs_rg.errors import CheckpointError
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
 from dvs_rg.metric_registry import EPISODE
 from dvs_rg.policy import POLICY, fingerprint, save_policy
-from dvs_rg.resume_rules import check_resume, hparams, task_overrides
-from dvs_rg.run_folders import adopt_hydra_output
+from dvs_rg.resume_rules import hparams, task_overrides
+from dvs_rg.run_folders import iterations, say
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.timing import iteration_timing
 from dvs_rg.validation import validate, validation_runner, validation_score
-
-#: ``[dvs_rg] ...`` lines: on the console and in the run's train.log (conf/config.yaml).
-log = logging.getLogger("dvs_rg")
 
 
 class Run:
@@ -231,78 +226,30 @@ class Run:
         self._shut_down()
 
 
-def _iterations(n: int) -> str:
-    return f"{n} iteration" + "s" * (n != 1)
-
-
-def _say(message: str) -> None:
-    """``[dvs_rg] message`` on the console, and in train.log under Hydra."""
-    if log.isEnabledFor(logging.INFO) and log.hasHandlers():
-        log.info(message)
-    else:
-        print(f"[dvs_rg] {message}", flush=True)
-
-
-def train(typed: TrainConfig) -> dict:
-    """Train with a checked config (:func:`dvs_rg.train.run`); returns the last history record."""
+def train(typed: TrainConfig, resumed: dict | None = None, changed: list[str] = ()) -> dict:
+    """Train with a checked config, from the checkpoint ``resumed`` if one (its settings
+    ``changed``; :func:`dvs_rg.train.run` checked both); returns the last history record."""
     # The learner's math on one thread: a multi-threaded reduction sums in an order that
     # depends on the machine's load, so the same run (or its resume) drifted by ~1e-7 per
     # update, which PPO and SUMO amplify into different runs. The networks are small; the
     # simulation runs in the worker processes.
     torch.set_num_threads(1)
-    resumed, changed = None, []
-    if typed.resume:  # a resumed run goes on in its own folder, TensorBoard curves included
-        where = typed.resume
-        folder = Path(where)
-        try:
-            resumed = load_checkpoint(folder, resume=True)  # fails clearly before SUMO starts
-        except CheckpointError as exc:
-            text = str(exc)  # named as typed: resume=PATH ...
-            raise CheckpointError(text if text.startswith("resume=") else f"resume={text}") from None
-        changed = check_resume(where, resumed["config"], typed)
-        typed = dataclasses.replace(
-            typed, out_dir=str((folder if folder.is_dir() else folder.parent).absolute())
-        )
-        adopt_hydra_output(Path(typed.out_dir))
-        if resumed["iteration"] >= typed.algo.iterations:
-            _say(
-                f"run folder: {typed.out_dir} is complete ({_iterations(resumed['iteration'])}): nothing to do"
-            )
-            return resumed["history"][-1]
-        if resumed.get(ARCHIVED):
-            raise CheckpointError(
-                f"resume={where}: the run was archived once finished (python -m dvs_rg.archive): its "
-                f"learner state is gone, so it cannot train on to {typed.algo.iterations} iterations; "
-                "start a new run"
-            )
     out = Path(typed.out_dir)
-    check_out_dir(out, "out_dir")
     start = resumed["iteration"] if resumed else 0
     what = f"resuming at iteration {start} of" if resumed else "training for"
     smoke = ", smoke" if typed.smoke else ""
     raw = dataclasses.asdict(typed)
     trainer = Run(typed, raw, resumed)  # a checkpoint that does not fit is refused here, before any write
     try:
-        _say(
+        say(
             f"run folder: {out} ({typed.experiment}, seed {typed.seed}{smoke}: {what} {typed.algo.iterations})"
         )
         if changed:
-            _say(f"resuming with changed settings (resume_with_changes=true): {', '.join(changed)}")
+            say(f"resuming with changed settings (resume_with_changes=true): {', '.join(changed)}")
         atomic_write_text(out / "config.json", json.dumps(raw, indent=1, default=str))
         last = trainer.train()
     finally:
         trainer.close()
-    _say(f"run folder: {out} (complete: {_iterations(trainer.iteration)})")
+    say(f"run folder: {out} (complete: {iterations(trainer.iteration)})")
     return last
 
-
-def _iterations(n: int) -> str:
-    return f"{n} iteration" + "s" * (n != 1)
-
-
-def _say(message: str) -> None:
-    """``[dvs_rg] message`` on the console, and in train.log under Hydra."""
-    if log.isEnabledFor(logging.INFO) and log.hasHandlers():
-        log.info(message)
-    else:
-        print(f"[dvs_rg] {message}", flush=True)
