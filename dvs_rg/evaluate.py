@@ -34,7 +34,7 @@ from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.config import FaultConfig
 from dvs_rg.envs.setup import fault_transform
 from dvs_rg.errors import ConfigError
-from dvs_rg.evaluate_cli import TEST_SEEDS, parse
+from dvs_rg.evaluate_cli import TEST_SEEDS, check_plan, parse
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
 from dvs_rg.group_files import load_option, option_path
@@ -42,7 +42,6 @@ from dvs_rg.journal import JOURNAL, EpisodeJournal
 from dvs_rg.methods import (
     Method,
     baseline_env,
-    check_plan,
     find_run_dirs,
     load_policy_method,
     load_run,

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from dvs_rg.errors import ConfigError, check_out_dir
 from dvs_rg.seeds import EVALUATE_TEST
+from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.layouts import controlled_lanes
 
 #: The default test demand seeds (disjoint from training's and from validation's 10001-).
 TEST_SEEDS = EVALUATE_TEST
@@ -60,4 +62,31 @@ def parse(argv: list[str] | None = None, description: str | None = None):
     for path in args.runs:
         if not path.exists():
             parser.error(f"{path}: no such run or sweep folder")
+    if not args.runs and not args.policy:  # the plans run on the default scenario: checked now
+        from dvs_rg.config import EnvConfig
+
+        sim = EnvConfig().sim
+        for plan in args.fixed:
+            try:
+                check_plan(plan, sim)
+            except ConfigError as exc:
+                parser.error(str(exc))
     return parser, args
+
+
+def check_plan(plan: str, sim: SimConfig) -> list[float]:
+    """The limits of ``--fixed PLAN`` (comma-separated m/s): one per controlled lane of
+    ``sim``, each in [v_min, v_max], else a :class:`ConfigError` naming the plan as typed."""
+    try:
+        limits = [float(v) for v in plan.split(",")]
+    except ValueError:
+        raise ConfigError(f"--fixed {plan} is not allowed: comma-separated speeds in m/s") from None
+    lanes = len(controlled_lanes(sim))  # read from the network; SUMO not started
+    if len(limits) != lanes:
+        raise ConfigError(
+            f"--fixed {plan} is not allowed: {lanes} speeds, one per controlled lane ({len(limits)} given)"
+        )
+    if not all(sim.v_min <= v <= sim.v_max for v in limits):
+        raise ConfigError(f"--fixed {plan} is not allowed: speeds in [{sim.v_min:g}, {sim.v_max:g}] m/s")
+    return limits
+

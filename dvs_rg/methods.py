@@ -28,8 +28,6 @@ from dvs_rg.errors import ConfigError
 from dvs_rg.evaluate_cli import CHECKPOINTS
 from dvs_rg.policy import check_fingerprint, fingerprint, load_policy
 from dvs_rg.runner import episode_env
-from dvs_rg.sim.config import SimConfig
-from dvs_rg.sim.layouts import controlled_lanes
 
 
 class Method(NamedTuple):
@@ -206,23 +204,6 @@ def baseline_env(runs: list) -> EnvConfig:
             + "; ".join(differs)
         )
     return EnvConfig(sim=sims[0])
-
-
-def check_plan(plan: str, sim: SimConfig) -> list[float]:
-    """The limits of ``--fixed PLAN`` (comma-separated m/s): one per controlled lane of
-    ``sim``, each in [v_min, v_max], else a :class:`ConfigError` naming the plan as typed."""
-    try:
-        limits = [float(v) for v in plan.split(",")]
-    except ValueError:
-        raise ConfigError(f"--fixed {plan} is not allowed: comma-separated speeds in m/s") from None
-    lanes = len(controlled_lanes(sim))  # read from the network; SUMO not started
-    if len(limits) != lanes:
-        raise ConfigError(
-            f"--fixed {plan} is not allowed: {lanes} speeds, one per controlled lane ({len(limits)} given)"
-        )
-    if not all(sim.v_min <= v <= sim.v_max for v in limits):
-        raise ConfigError(f"--fixed {plan} is not allowed: speeds in [{sim.v_min:g}, {sim.v_max:g}] m/s")
-    return limits
 
 
 def find_run_dirs(paths: list[Path]) -> list[Path]:
