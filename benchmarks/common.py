@@ -93,6 +93,8 @@ def write_result(name: str, figures: dict, args: argparse.Namespace | None = Non
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
             "platform": platform.platform(),
+            # what else ran: about 0 on a quiet machine, about 2 beside a two-worker training
+            "load_1min": round(os.getloadavg()[0], 2),
         },
         "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         **figures,

@@ -1,7 +1,8 @@
-"""How long a command takes to answer a typo (issue 23: "within about 2 s").
+"""How long a command takes to answer a typo or a bad value (issue 23: "within about 2 s").
 
 Each command below is run as a user types it, ``--rounds`` times, and timed from start to
-exit: argument and config errors are read and checked before torch, torchrl and SUMO load.
+exit: argument and config errors are read and checked before torch, torchrl and SUMO load
+(a resume's checkpoint is read with torch, before torchrl and SUMO).
 The figure is each command's median wall time and its exit status (2: a usage error).
 """
 
@@ -14,11 +15,14 @@ import time
 
 from benchmarks.common import RESULTS, median, parse_args, write_result
 
-#: A typo for each command-line entry point, with the error it must give.
+#: A typo or a bad value for each command-line entry point.
 TYPOS = {
     "train": ["-m", "dvs_rg.train", "+experiment=rgg"],
     "train_scenario": ["-m", "dvs_rg.train", "+experiment=rg", "scenario=lanedrp"],
+    "train_value": ["-m", "dvs_rg.train", "+experiment=rg", "env.sim.v_min=50"],
+    "train_resume": ["-m", "dvs_rg.train", "+experiment=rg", "resume=no_such_run/"],
     "evaluate": ["-m", "dvs_rg.evaluate", "--seeds", "abc", "--out", "eval/"],
+    "evaluate_plan": ["-m", "dvs_rg.evaluate", "--fixed", "20,20,20", "--out", "eval/"],
     "headroom": ["-m", "dvs_rg.headroom", "lanedrp"],
     "replay": ["-m", "dvs_rg.replay", "no_vsl", "--seed", "abc"],
 }

@@ -1,4 +1,7 @@
-"""Checkpoints: written atomically, with the config and a format version."""
+"""Checkpoints: written atomically, with the config and a format version.
+
+torch loads when a checkpoint is read or written, not with this module: a resume of a
+missing or foreign file is refused before it does (``python -m dvs_rg.train``)."""
 
 from __future__ import annotations
 
@@ -6,8 +9,6 @@ import pickle
 import zipfile
 from pathlib import Path
 from typing import Any
-
-import torch
 
 from dvs_rg.errors import CheckpointError
 from dvs_rg.files import atomic_path
@@ -20,6 +21,8 @@ BEST = "best.pt"
 
 def save_checkpoint(path: Path, state: dict[str, Any]) -> Path:
     """Write ``state`` to ``path`` via a temporary file and a rename: never half-written."""
+    import torch
+
     with atomic_path(Path(path)) as tmp:
         torch.save({"format": FORMAT, "version": VERSION, **state}, tmp)
     return Path(path)
@@ -48,6 +51,8 @@ def safe_load(path: Path, what: str = "checkpoint") -> Any:
     :class:`CheckpointError` (``what`` names the kind of file in the message)."""
     if not _torch_file(Path(path)):
         raise CheckpointError(f"{path} is not a {what}: not a file that torch.save wrote")
+    import torch
+
     try:
         return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:

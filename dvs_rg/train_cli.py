@@ -1,8 +1,7 @@
-"""What ``python -m dvs_rg.train`` can refuse before torch loads: an unknown config-group
-option (``+experiment=rgg``, ``scenario=lanedrp``), named with the options there are.
-
-Hydra refuses these too, but only after the training modules are imported (about 8 s); the
-full check of every key and type stays Hydra's (``dvs_rg.config``).
+"""What ``python -m dvs_rg.train`` refuses before Hydra starts: an unknown config-group
+option (``+experiment=rgg``, ``scenario=lanedrp``), named in one line with the options there
+are (Hydra's own refusal is a paragraph). The check of every key, type and value is Hydra's
+and the schemas' (:mod:`dvs_rg.config`), also before torch loads.
 """
 
 from __future__ import annotations

@@ -57,20 +57,25 @@ def test_bad_training_input_is_one_line_and_leaves_no_folder(tmp_path, override,
     assert list((tmp_path / "cwd").iterdir()) == []  # no outputs/rg/seed-1/<time>/
 
 
-def test_a_bad_training_value_is_refused_before_torch_and_sumo_load(tmp_path):
-    """``python -m dvs_rg.train`` composes and checks its config before the run's modules
-    (torch, torchrl, libsumo) load: a bad value costs about a second, not the imports."""
+@pytest.mark.parametrize(
+    "override, message",
+    [("algo.iterations=0", "algo.iterations=0 is not allowed"), ("resume=nowhere", "no checkpoint there")],
+)
+def test_a_bad_training_value_is_refused_before_torch_and_sumo_load(tmp_path, override, message):
+    """``python -m dvs_rg.train`` composes and checks its config, and finds a resume's
+    checkpoint, before the run's modules (torch, torchrl, libsumo) load: a bad value costs
+    about a second, not the imports."""
     script = tmp_path / "refuse.py"
     script.write_text(
         "import runpy, sys\n"
-        "sys.argv = ['dvs_rg.train', '+experiment=rg', 'algo.iterations=0']\n"
+        f"sys.argv = ['dvs_rg.train', '+experiment=rg', {override!r}]\n"
         "try:\n"
         "    runpy.run_module('dvs_rg.train', run_name='__main__', alter_sys=True)\n"
         "except SystemExit as exc:\n"
         "    print(exc.code, sorted(m for m in ('torch', 'torchrl', 'libsumo') if m in sys.modules))\n"
     )
     proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=120)
-    assert "algo.iterations=0 is not allowed" in proc.stderr, proc.stderr[-3000:]
+    assert message in proc.stderr, proc.stderr[-3000:]
     assert proc.stdout.split() == ["2", "[]"], (proc.stdout, proc.stderr[-3000:])
 
 
