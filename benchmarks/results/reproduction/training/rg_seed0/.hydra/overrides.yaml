@@ -1,0 +1,4 @@
+- seed=0
+- +experiment=rg
+- resume=auto
+- logger.progress=False
