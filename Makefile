@@ -151,7 +151,7 @@ congested: $(STAMP)
 
 # Do issue 20's congested PPO settings hold? A 6-trial Optuna study on the validation seeds,
 # each trial trained on training seeds 0 and 1 and scored by their mean, 180 training
-# episodes a run (15-30 min each here, ~4 h in all): the first trial is the settings
+# episodes a run (10-30 min each here, ~4 h in all): the first trial is the settings
 # themselves, and they stayed its best. Resumable across sessions: the study and its archived
 # trial runs are committed in benchmarks/results/tuning/ppo_signal_2seeds/ (a rerun of the
 # finished study does nothing). Its one-seed predecessor, benchmarks/results/tuning/ppo_signal/,
