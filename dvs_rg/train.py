@@ -51,8 +51,8 @@ def run(cfg: DictConfig) -> dict:
     ``resume=PATH`` continues the checkpoint in PATH (a folder or its ``checkpoint.pt``) in
     its own folder; ``resume=auto`` continues the run folder's own checkpoint if there is
     one (a sweep re-run then finishes what a crash left and skips finished runs). A resume
-    checks the checkpoint, the run's identity and settings (:func:`~dvs_rg.resume_rules.check_resume`) and the
-    budget before it writes anything; a refusal is a :class:`ConfigError` or
+    checks the checkpoint, the run's identity and settings
+    (:func:`~dvs_rg.resume_rules.check_resume`) and the budget before it writes anything; a refusal is a :class:`ConfigError` or
     :class:`CheckpointError` that leaves the run folder as it was.
     """
     typed = to_dataclass(cfg)
@@ -79,8 +79,8 @@ def _resume(typed: TrainConfig) -> tuple[TrainConfig, dict, list[str]]:
     """The config moved to the checkpoint's folder, the checkpoint, and the settings it
     changes (``resume_with_changes=true``); a checkpoint that cannot be read, another run's,
     or an archived one with iterations left is refused before anything is written."""
-    from dvs_rg.archive import ARCHIVED  # torch loads to read the checkpoint
-    from dvs_rg.checkpoint import load_checkpoint
+    from dvs_rg.archive import ARCHIVED
+    from dvs_rg.checkpoint import load_checkpoint  # torch loads once a checkpoint file is there to read
 
     where = typed.resume
     folder = Path(where)
