@@ -1,0 +1,4 @@
+- seed=0
+- +experiment=ppo
+- resume=auto
+- logger.progress=False
