@@ -1,0 +1,4 @@
+- seed=0
+- +experiment=ddpg
+- resume=auto
+- logger.progress=False
