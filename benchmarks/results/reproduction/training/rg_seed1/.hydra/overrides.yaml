@@ -1,0 +1,4 @@
+- seed=1
+- +experiment=rg
+- resume=auto
+- logger.progress=False
