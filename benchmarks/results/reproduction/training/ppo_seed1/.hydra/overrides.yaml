@@ -1,0 +1,4 @@
+- seed=1
+- +experiment=ppo
+- resume=auto
+- logger.progress=False
