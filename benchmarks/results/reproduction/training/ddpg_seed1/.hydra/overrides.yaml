@@ -1,0 +1,4 @@
+- seed=1
+- +experiment=ddpg
+- resume=auto
+- logger.progress=False
