@@ -1,0 +1,4 @@
+- seed=1
+- +experiment=td3lvsl
+- resume=auto
+- logger.progress=False
