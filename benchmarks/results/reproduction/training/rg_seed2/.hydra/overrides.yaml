@@ -1,0 +1,4 @@
+- seed=2
+- +experiment=rg
+- resume=auto
+- logger.progress=False
