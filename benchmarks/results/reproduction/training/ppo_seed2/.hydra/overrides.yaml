@@ -1,0 +1,4 @@
+- seed=2
+- +experiment=ppo
+- resume=auto
+- logger.progress=False
