@@ -1,0 +1,4 @@
+- seed=2
+- +experiment=ddpg
+- resume=auto
+- logger.progress=False
