@@ -1,0 +1,4 @@
+- seed=2
+- +experiment=td3lvsl
+- resume=auto
+- logger.progress=False
