@@ -117,30 +117,6 @@ def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
     return _entry(paired_differences(pair, COLUMNS, baseline=baseline), method)
 
 
-def _across_runs(rows: list[dict], method: str, baseline: str, metric: str = "tts_system") -> dict | None:
-    """``method − baseline`` over training seeds: each run's mean over the test seeds, run k
-    of ``method`` against run k of ``baseline``, with a Student-t 95 % CI over the k."""
-    import numpy as np
-
-    from dvs_rg.paired import ci_half_width
-
-    def means(name: str) -> dict[str, float]:
-        runs: dict[str, list[float]] = {}
-        for r in rows:
-            if r["method"] == name:
-                runs.setdefault(r["run"].rsplit("_seed", 1)[-1], []).append(r[metric])
-        return {k: float(np.mean(v)) for k, v in runs.items()}
-
-    a, b = means(method), means(baseline)
-    common = sorted(set(a) & set(b))
-    if not common:
-        return None
-    diffs = np.array([a[k] - b[k] for k in common])
-    half = ci_half_width(diffs)
-    return {"training_seeds": common, "diff": float(diffs.mean()), "lo": float(diffs.mean() - half),
-            "hi": float(diffs.mean() + half)}  # fmt: skip
-
-
 def time_to_solution(runs: list[Path], share: float = 0.05) -> dict[str, dict]:
     """Per run: the first validation whose ``tts_system`` beats the run's own No-VSL
     validation by ``share``, with the episodes and the wall minutes (collection, updates,
@@ -171,12 +147,18 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
     (DVS-RG − DVS-PPO per test seed and over training seeds), DVS-RG against lane MTFC and
     the constant plan, and whether each target of issue 20 holds."""
-    from dvs_rg.paired import paired_differences, paired_markdown, read_episodes
+    from dvs_rg.paired import (
+        across_runs,
+        paired_differences,
+        paired_markdown,
+        per_run_differences,
+        read_episodes,
+    )
     from dvs_rg.tables import csv_text
 
     rows = read_episodes(folder / "episodes.csv")
     entries = paired_differences(rows, COLUMNS)
-    per_run = paired_differences([{**r, "method": r["run"]} for r in rows], COLUMNS)
+    per_run = per_run_differences(rows, COLUMNS)
     atomic_write_text(folder / "paired_per_run.csv", csv_text(per_run))
     atomic_write_text(folder / "paired_per_run.md", paired_markdown(per_run, COLUMNS))
     pair = [r for r in rows if r["method"] in ("rg_congested", "ppo_congested")]
@@ -209,7 +191,7 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
             f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |"
         )
     g = _entry(graph, "rg_congested")
-    across = _across_runs(rows, "rg_congested", "ppo_congested")
+    across = across_runs(rows, "rg_congested", "ppo_congested")
     lines += [
         "",
         f"DVS-RG − lane MTFC per test seed: tts_system {_cell(vs_mtfc, 'tts_system')}",

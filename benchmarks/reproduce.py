@@ -89,7 +89,43 @@ def comparison(folder: Path) -> str:
             mine = "-" if row is None else _change(row, m, float(base[m]))
             cells.append(mine if p is None else f"{'-' if theirs is None else f'{theirs[i]:+.1f} %'} / {mine}")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    if (folder / "episodes.csv").is_file():
+        lines += ["", *per_run(folder, rows, base)]
     return "\n".join(lines) + "\n"
+
+
+#: The columns of the per-run table: the paper's TST and AWT, and ``tts_system`` and trips.
+RUN_METRICS = ("tst_paper", "awt", "tts_system", "trips")
+
+
+def per_run(folder: Path, rows: list[tuple], base: dict) -> list[str]:
+    """Every training seed of each learned method on its own, paired against No-VSL on the
+    test seeds, then the method over its training seeds (each run's mean, Student-t CI)."""
+    from dvs_rg.metric_registry import COLUMNS
+    from dvs_rg.paired import across_runs, per_run_differences, read_episodes
+
+    episodes = read_episodes(folder / "episodes.csv")
+    runs = {e["method"]: e for e in per_run_differences(episodes, COLUMNS)}
+    lines = [
+        "Every training seed, paired against No-VSL on the test seeds (change in % of No-VSL's mean "
+        "[95 % CI]); then the method over its training seeds (each run's mean, Student-t CI over the runs):",
+        "",
+        "| run | " + " | ".join(RUN_METRICS) + " |",
+        "|" + "---|" * (len(RUN_METRICS) + 1),
+    ]
+    for key, label, _ in rows:
+        mine = sorted(name for name in runs if name.rsplit("_seed", 1)[0] == key and "_seed" in name)
+        for name in mine:
+            cells = [_change(runs[name], m, float(base[m])) for m in RUN_METRICS]
+            lines.append(f"| {label}, seed {name.rsplit('_seed', 1)[1]} | " + " | ".join(cells) + " |")
+        if len(mine) > 1:
+            cells = []
+            for m in RUN_METRICS:
+                over = across_runs(episodes, key, "no_vsl", metric=m)
+                pct = [100.0 * over[k] / float(base[m]) for k in ("diff", "lo", "hi")]
+                cells.append(f"{pct[0]:+.1f} % [{pct[1]:+.1f}, {pct[2]:+.1f}]")
+            lines.append(f"| {label}, over {len(mine)} training seeds | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _change(row: dict, metric: str, base: float) -> str:

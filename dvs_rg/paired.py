@@ -72,6 +72,36 @@ def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str
     return out
 
 
+def per_run_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str = "no_vsl") -> list[dict]:
+    """:func:`paired_differences` with each run on its own (``method`` is the run's name:
+    ``rg_seed0``, ...), so that every training seed is reported, not only their mean."""
+    return paired_differences([{**r, "method": r["run"]} for r in rows], metrics, baseline=baseline)
+
+
+def across_runs(rows: list[dict], method: str, baseline: str, metric: str = "tts_system") -> dict | None:
+    """``method − baseline`` over training seeds: each run's mean of ``metric`` over the test
+    seeds, run k of ``method`` against run k of ``baseline`` (or against the baseline's one
+    run, No-VSL's), with a Student-t 95 % CI over the k (None when they share no run)."""
+
+    def means(name: str) -> dict[str, float]:
+        runs: dict[str, list[float]] = defaultdict(list)
+        for r in rows:
+            if r["method"] == name:
+                runs[r["run"].rsplit("_seed", 1)[-1]].append(r[metric])
+        return {k: float(np.mean(v)) for k, v in runs.items()}
+
+    a, b = means(method), means(baseline)
+    if len(b) == 1 and len(a) > 1:  # a baseline without training seeds: the same for every run
+        b = dict.fromkeys(a, next(iter(b.values())))
+    common = sorted(set(a) & set(b))
+    if not common:
+        return None
+    diffs = np.array([a[k] - b[k] for k in common])
+    half = ci_half_width(diffs)
+    return {"training_seeds": common, "diff": float(diffs.mean()), "lo": float(diffs.mean() - half),
+            "hi": float(diffs.mean() + half)}  # fmt: skip
+
+
 def paired_markdown(entries: list[dict], metrics: tuple[str, ...], baseline: str = "no_vsl") -> str:
     """The paired table: ``diff [95 % CI] (change %; better on k/n seeds)`` per metric."""
     head = f"| method − {baseline} | seeds | " + " | ".join(metrics) + " |"

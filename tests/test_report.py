@@ -65,3 +65,15 @@ def test_the_reproduction_sets_our_changes_beside_the_papers(tmp_path):
     assert "-40.4 % / -9.9 % [-10.0, -9.8]" in rg and "-5.0 % [-5.1, -4.9]" in rg  # tst_paper; tts_system
     td3 = next(line for line in lines if line.startswith("| DVS-TD3"))
     assert "-35.8 % / -" in td3  # a method not evaluated is shown as missing
+    assert not any(line.startswith("| DVS-RG, seed") for line in lines)  # no episodes.csv: no run table
+
+    # every training seed on its own, then over the seeds: rg_seed1 saves 15 % where seed 0 saves 5 %
+    seed1 = [{**r, "run": "rg_seed1", "tts_system": 0.85 * b["tts_system"]}
+             for r, b in zip(rows[1::2], rows[0::2], strict=True)]  # fmt: skip
+    (tmp_path / "episodes.csv").write_text(csv_text(rows + seed1))
+    lines = comparison(tmp_path).splitlines()
+    runs = {line.split(" | ")[0]: line for line in lines if line.startswith("| DVS-RG, ")}
+    assert list(runs) == ["| DVS-RG, seed 0", "| DVS-RG, seed 1", "| DVS-RG, over 2 training seeds"]
+    assert "| -5.0 % [-5.1, -4.9] |" in runs["| DVS-RG, seed 0"]
+    assert "| -15.0 % [-15.3, -14.7] |" in runs["| DVS-RG, seed 1"]
+    assert "| -10.0 % [-73.5, +53.5] |" in runs["| DVS-RG, over 2 training seeds"]  # t with 1 df: 12.71
