@@ -1,0 +1,4 @@
+- seed=2
+- +experiment=rg_signal
+- resume=auto
+- logger.progress=False
