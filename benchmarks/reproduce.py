@@ -31,6 +31,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.common import load_record, run_command
+from benchmarks.congested import run_times
 from dvs_rg import provenance
 from dvs_rg.archive import archive_all
 from dvs_rg.files import atomic_write_text
@@ -180,6 +181,7 @@ def main(argv: list[str] | None = None) -> None:
             "experiments": args.experiments,
             "training_seeds": args.seeds,
             "test_demand_seeds": args.test_seeds,
+            "training_minutes": run_times(args.runs),  # collection + updates of each finished run
             "runs": {
                 p.parent.name: json.loads(p.read_text())
                 for p in sorted(Path(args.runs).glob("*/config.json"))
