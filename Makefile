@@ -65,7 +65,8 @@ scaling: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[ray]'
 	$(PY) -m benchmarks.scaling --force
 
-# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~70 min on 2 cores), then their
+# DVS-RG and DVS-PPO, 3 seeds each with the defaults (~35 min of training and ~15 min of
+# evaluation alone on 2 cores), then their
 # learning curves and a Table II with paired differences on 24 test seeds against no
 # control, DVS-Rule and the headroom study's best fixed plan on the paper's merge
 # (benchmarks/results/headroom/summary.md); results in benchmarks/results/learning/. The
@@ -85,7 +86,8 @@ learning: $(STAMP)
 		--fixed $(PAPER_PLAN)
 
 # Every learned method (rg, ppo, td3, ddpg, td3lvsl, and rg_signal: DVS-RG with issue 20's
-# settings) for seeds 0-2 (~3 h here), then every method on the 24 test seeds, paired against
+# settings) for seeds 0-2 (18 runs, ~2.2 h alone here), then every method on the 24 test seeds
+# (480 episodes, ~30 min alone; episodes already in its journal are reused), paired against
 # No-VSL: benchmarks/results/reproduction/ (comparison.md: the paper's Table II beside ours).
 # Re-running skips finished runs and continues stopped ones (resume=auto).
 reproduce: $(STAMP)
