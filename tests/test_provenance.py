@@ -25,7 +25,6 @@ CURRENT_COLUMNS = {"tst_paper", "tts_system", "trips"}
 #: Results made by older code, each with the command that regenerates it. Issue 24 is done
 #: when this is empty: a folder regenerated leaves it (the test below fails until it does).
 STALE = {
-    "robustness": "make robustness (policies of the old PPO; no tts_system, trips or tst_paper)",
 }
 
 
