@@ -98,7 +98,7 @@ reproduce: $(STAMP)
 # benchmarks/results/robustness_congested/). robustness: DVS-RG, DVS-PPO (the make-reproduce
 # runs), DVS-Rule and no control on the paper's merge under sensor faults: none, 10 % and 30 %
 # dropout, frozen detectors (benchmarks/results/robustness/); it stops with a message,
-# writing nothing, unless all six runs are there (a fresh clone has none).
+# writing nothing, unless all six runs are there (committed in $(REPRO_TRAINING)).
 ROBUSTNESS_RUNS := $(LEARNING_RUNS)
 robustness-congested: $(STAMP)
 	$(PY) -m dvs_rg.evaluate --policy policies/lanedrop_eidm/rg_seed0.pt policies/lanedrop_eidm/rg_seed1.pt \
@@ -174,9 +174,11 @@ state-dependent: $(STAMP)
 
 # Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
 # finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and
-# a rerun on current results changes no file. Here (2 cores, everything serial): reproduce
-# ~3 h (18 training runs), learning ~10 min after reproduce (its runs are reproduce's rg and ppo runs; alone ~70 min), robustness ~20 min (+40 min congested), congested ~2.5 h, headroom
-# ~4 h, paper-merge ~1 h, state-dependent ~40 min. What fans out on Ray: the training sweeps
+# a rerun on current results changes no file. Here (2 cores, everything serial; from the
+# runs of 2026-12-18 for the first three): reproduce ~2.7 h (18 training runs ~2.2 h, evaluation
+# ~30 min), learning ~15 min after reproduce (its runs are reproduce's rg and ppo runs),
+# robustness ~15 min (+40 min congested), congested ~2.5 h, headroom ~4 h, paper-merge
+# ~1 h, state-dependent ~40 min: about 12 h in all. What fans out on Ray: the training sweeps
 # (-m hydra/launcher=ray_jobs: one job per run) and every evaluation and headroom episode
 # (--ray), so on a cluster the wall time is about the longest single run.
 results: reproduce learning robustness robustness-congested congested headroom paper-merge state-dependent
