@@ -43,14 +43,14 @@ from dvs_rg import provenance
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.checkpoint import BEST, CheckpointError
-from dvs_rg.config import EnvConfig
+from dvs_rg.config import EnvConfig, FaultConfig
 from dvs_rg.errors import ConfigError, SumoNotFoundError
 from dvs_rg.gui import SCREEN, GuiView, ReplayError, gui_settings, virtual_display, write_gif
 from dvs_rg.methods import load_policy_method, load_run, variant_policy
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
 from dvs_rg.replay_cli import parse
-from dvs_rg.runner import episode_env
+from dvs_rg.runner import episode_env, seed_faults
 
 #: The controllers that do not learn, by name (the registry's variants).
 BASELINES = tuple(VARIANTS)
@@ -93,9 +93,10 @@ def replay(
     every: int = 1,
     delay: int = 0,
     progress: bool = True,
+    faults: FaultConfig | None = None,
 ) -> dict:
-    """One episode of ``method`` (:func:`resolve`) on demand ``seed``; prints a line per
-    interval. Returns ``{"rows": [...], "metrics": {...}, "frames": [...], "gif": path}``."""
+    """One episode of ``method`` (:func:`resolve`) on demand ``seed`` (under the sensor-fault
+    profile ``faults``, default none); prints a line per interval. Returns ``{"rows": [...], "metrics": {...}, "frames": [...], "gif": path}``."""
     name, experiment, policy, env_cfg = method
     sim = env_cfg.sim if window_end is None else replace(env_cfg.sim, window_end=window_end)
     env_cfg = replace(env_cfg, sim=sim)
@@ -111,7 +112,8 @@ def replay(
             raise ReplayError(
                 "--gui needs a display (DISPLAY is not set): use --snapshot DIR to run it under Xvfb"
             )
-        env = episode_env(env_cfg, [seed])
+        env = episode_env(env_cfg, [seed], faults)
+        seed_faults(env, faults, seed)
         stack.callback(env.close, raise_if_closed=False)
         session = env.base_env.session
         view: GuiView | None = None
@@ -140,7 +142,9 @@ def replay(
         tqdm.write(
             f"replay {name} ({experiment}) on scenario {sim.scenario!r}, demand seed {seed}: "
             f"{sim.window_begin}-{sim.window_end} s, {sim.steps_per_episode} intervals of "
-            f"{sim.control_interval} s; limits on {', '.join(lanes)}" + (" in sumo-gui" if gui else "")
+            f"{sim.control_interval} s; limits on {', '.join(lanes)}"
+            + (f"; sensor faults {faults.kind} at rate {faults.rate:g}" if faults is not None and faults.kind else "")
+            + (" in sumo-gui" if gui else "")
         )
         rows = []
         total = 0.0
@@ -191,9 +195,12 @@ def replay(
 
 
 def main(argv: list[str] | None = None) -> dict:
+    from dvs_rg.evaluate import fault_profile  # the profiles of evaluate --faults, read the same way
+
     parser, args = parse(argv, __doc__)
     try:
         method = resolve(args.target)
+        faults = None if args.faults is None else fault_profile(args.faults)
     except (ReplayError, CheckpointError, ConfigError) as exc:
         parser.error(str(exc))
     if args.window_end is not None:
@@ -205,7 +212,7 @@ def main(argv: list[str] | None = None) -> dict:
         # the bar only on a terminal: in a file its redraws would mix into the interval lines
         progress = not args.no_progress and sys.stderr.isatty()
         return replay(method, args.seed, args.window_end, args.gui, args.snapshot, args.every, args.delay,
-                      progress)  # fmt: skip
+                      progress, faults)  # fmt: skip
     except (ReplayError, ConfigError, SumoNotFoundError) as exc:
         parser.error(str(exc))
     except Exception as exc:  # a SUMO or TraCI failure mid-episode: one line, not a traceback

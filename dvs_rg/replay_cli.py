@@ -19,6 +19,9 @@ def parse(argv: list[str] | None, doc: str | None) -> tuple[argparse.ArgumentPar
     parser.add_argument("--seed", type=int, required=True, help="the demand seed of the episode")
     parser.add_argument("--window-end", type=int, default=None, metavar="T",
                         help="end the episode at T s (default: the config's window end)")  # fmt: skip
+    parser.add_argument("--faults", default=None, metavar="PROFILE",
+                        help="a sensor-fault profile (conf/faults/*.yaml, default none): the episode that "
+                             "python -m dvs_rg.evaluate --faults PROFILE runs on the same seed")  # fmt: skip
     parser.add_argument("--gui", action="store_true", help="watch the episode in sumo-gui")
     parser.add_argument("--snapshot", type=Path, default=None, metavar="DIR",
                         help="run sumo-gui headless under Xvfb; PNG frames and replay.gif into DIR")  # fmt: skip

@@ -52,10 +52,8 @@ def run_episodes(
             policy = no_control_policy(env)
         elif not isinstance(policy, torch.nn.Module):
             policy = policy(env)
-        corrupt = [t for t in env.transform if isinstance(t, LaneSensorFaults)]
         for seed in seeds:
-            for t in corrupt:  # each episode's faults depend on its seed only, not on the order
-                t.generator.manual_seed(fault_seed(faults.seed if faults else 0, seed))
+            seed_faults(env, faults, seed)
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
                 td = env.rollout(sim.steps_per_episode, policy=policy)
             if speeds is not None:
@@ -69,6 +67,14 @@ def run_episodes(
     finally:
         env.close()
     return rows
+
+
+def seed_faults(env: EnvBase, faults: FaultConfig | None, seed: int) -> None:
+    """Seed the sensor faults of ``env`` for the episode on demand ``seed``: each episode's
+    faults depend on its seed only, not on the episodes before it (evaluation, replay)."""
+    for t in env.transform:
+        if isinstance(t, LaneSensorFaults):
+            t.generator.manual_seed(fault_seed(faults.seed if faults else 0, seed))
 
 
 def fault_seed(profile_seed: int, demand_seed: int) -> int:

@@ -155,3 +155,37 @@ def test_bad_arguments_are_one_error_line(args, message, tmp_path, capsys):
     assert info.value.code == 2
     errors = [line for line in capsys.readouterr().err.splitlines() if "error:" in line]
     assert len(errors) == 1 and message in errors[0]
+
+
+def test_replay_under_a_fault_profile_is_evaluations_episode_under_it(monkeypatch, capsys):
+    """--faults PROFILE replays the episode that evaluate --faults PROFILE runs on the seed:
+    the profile's fault transform on the readings, seeded by the demand seed as evaluation
+    seeds it, and the same metrics."""
+    from dvs_rg import replay as replay_module
+    from dvs_rg.envs.faults import LaneSensorFaults
+    from dvs_rg.evaluate import fault_profile
+    from dvs_rg.runner import fault_seed, seed_faults
+
+    seen = []
+
+    def spy(env, faults, seed):
+        seed_faults(env, faults, seed)
+        seen.extend((t.rate, t.generator.initial_seed()) for t in env.transform if isinstance(t, LaneSensorFaults))
+
+    monkeypatch.setattr(replay_module, "seed_faults", spy)
+    profile = fault_profile("dropout30")
+    args = ["rule", "--seed", str(SEED), "--window-end", "3120", "--faults", "dropout30", "--no-progress"]
+    result = replay_module.main(args)
+    assert "sensor faults dropout at rate 0.3" in _lines(capsys.readouterr().out)[0]
+    assert seen == [(pytest.approx(0.3), fault_seed(0, SEED))]
+    rule = run_episodes(rule_policy, EnvConfig(sim=SHORT), [SEED], faults=profile)[0]
+    assert result["metrics"] == pytest.approx({k: rule[k] for k in result["metrics"]}, rel=1e-6)
+
+
+def test_an_unknown_fault_profile_is_one_error_line(capsys):
+    from dvs_rg.replay import main
+
+    with pytest.raises(SystemExit):
+        main(["no_vsl", "--seed", "1", "--faults", "nosuch"])
+    errors = [line for line in capsys.readouterr().err.splitlines() if "error:" in line]
+    assert len(errors) == 1 and "nosuch" in errors[0] and "dropout30" in errors[0]
