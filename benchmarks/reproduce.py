@@ -120,11 +120,9 @@ def per_run(folder: Path, rows: list[tuple], base: dict) -> list[str]:
             cells = [_change(runs[name], m, float(base[m])) for m in RUN_METRICS]
             lines.append(f"| {label}, seed {name.rsplit('_seed', 1)[1]} | " + " | ".join(cells) + " |")
         if len(mine) > 1:
-            cells = []
-            for m in RUN_METRICS:
-                over = across_runs(episodes, key, "no_vsl", metric=m)
-                pct = [100.0 * over[k] / float(base[m]) for k in ("diff", "lo", "hi")]
-                cells.append(f"{pct[0]:+.1f} % [{pct[1]:+.1f}, {pct[2]:+.1f}]")
+            over = {m: across_runs(episodes, key, "no_vsl", metric=m) for m in RUN_METRICS}
+            cells = [_change({f"{m}_{k}": over[m][k] for k in ("diff", "lo", "hi")}, m, float(base[m]))
+                     for m in RUN_METRICS]  # fmt: skip
             lines.append(f"| {label}, over {len(mine)} training seeds | " + " | ".join(cells) + " |")
     return lines
 

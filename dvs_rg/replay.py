@@ -96,7 +96,8 @@ def replay(
     faults: FaultConfig | None = None,
 ) -> dict:
     """One episode of ``method`` (:func:`resolve`) on demand ``seed`` (under the sensor-fault
-    profile ``faults``, default none); prints a line per interval. Returns ``{"rows": [...], "metrics": {...}, "frames": [...], "gif": path}``."""
+    profile ``faults``, default none); prints a line per interval. Returns
+    ``{"rows": [...], "metrics": {...}, "frames": [...], "gif": path}``."""
     name, experiment, policy, env_cfg = method
     sim = env_cfg.sim if window_end is None else replace(env_cfg.sim, window_end=window_end)
     env_cfg = replace(env_cfg, sim=sim)
