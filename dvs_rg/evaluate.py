@@ -29,6 +29,7 @@ if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_
 import numpy as np
 
 from dvs_rg import provenance
+from dvs_rg.action_path import ACTION_PATH
 from dvs_rg.algorithms.baselines import fixed_limits_policy
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.config import FaultConfig
@@ -125,6 +126,7 @@ def evaluate(
         "runs": [str(d) for d in run_dirs],
         "policies": [str(policy_file(d, checkpoint)) for d in run_dirs] + [str(p) for p in policies],
         "faults": asdict(faults or FaultConfig()),
+        "action_path": ACTION_PATH,
     }
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
     provenance.write(out, seeds=seeds)

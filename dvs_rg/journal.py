@@ -4,9 +4,11 @@ An evaluation of several methods on 24 seeds takes hours; a late failure or a Ct
 to lose all of it. :class:`EpisodeJournal` appends each finished episode to
 ``OUT/episodes.partial.jsonl`` (one JSON line; a torn last line is ignored), keyed by what
 the episode depends on: the method's name, its weights (a trained policy) or its settings,
-the environment config, the sensor-fault profile and the demand seed. Rerunning the same
+the environment config, the sensor-fault profile and the demand seed; a trained policy's
+key names the action path too (:data:`~dvs_rg.action_path.ACTION_PATH`). Rerunning the same
 command reads them back and runs only the rest; the journal is removed once the results are
-written.
+written. A journal that holds episodes of another action path is refused
+(:class:`~dvs_rg.errors.ConfigError`): its rows could not be compared with new ones.
 """
 
 from __future__ import annotations
@@ -19,12 +21,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from dvs_rg.action_path import ACTION_PATH, learned
+from dvs_rg.errors import ConfigError
+
 JOURNAL = "episodes.partial.jsonl"
 
 
 def policy_id(policy) -> str:
-    """What a policy is: no control, a trained module (a hash of its weights) or a
-    controller factory (its type and settings)."""
+    """What a policy is: no control, a trained module (a hash of its weights, and the action
+    path that posts its limits) or a controller factory (its type and settings)."""
     if policy is None:
         return "no_vsl"
     if isinstance(policy, torch.nn.Module):
@@ -32,7 +37,8 @@ def policy_id(policy) -> str:
         for name, tensor in policy.state_dict().items():
             digest.update(name.encode())
             digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
-        return f"module:{digest.hexdigest()[:20]}"
+        path = f"@{ACTION_PATH}" if learned(policy) else ""
+        return f"module:{digest.hexdigest()[:20]}{path}"
     settings = getattr(policy, "config", None) or getattr(policy, "limits", None)
     cached = getattr(policy, "cache_name", None)  # a factory's name where it was first defined
     if cached is None:
@@ -59,6 +65,12 @@ class EpisodeJournal:
                     record = json.loads(line)
                 except json.JSONDecodeError:  # a line torn by a crash
                     continue
+                made = record.get("action_path", ACTION_PATH)
+                if made != ACTION_PATH:
+                    raise ConfigError(
+                        f"{self.path} holds episodes made under action path {made!r}, not this code's "
+                        f"{ACTION_PATH!r}: remove it (or pick another --out) to evaluate afresh"
+                    )
                 speeds = record.get("speeds")
                 self.done[record["key"]] = (
                     record["row"], None if speeds is None else np.asarray(speeds, dtype=np.float32)
@@ -69,7 +81,7 @@ class EpisodeJournal:
 
     def add(self, key: str, row: dict, speeds: np.ndarray | None = None) -> None:
         self.done[key] = (row, speeds)
-        record = {"key": key, "row": row}
+        record = {"key": key, "action_path": ACTION_PATH, "row": row}
         if speeds is not None:
             record["speeds"] = np.asarray(speeds).tolist()
         self.path.parent.mkdir(parents=True, exist_ok=True)

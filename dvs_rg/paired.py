@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dvs_rg import jams
 from dvs_rg.metric_registry import COLUMNS, HIGHER_IS_BETTER
 
 
@@ -57,6 +58,10 @@ def paired_differences(rows: list[dict], metrics: tuple[str, ...], baseline: str
     out = []
     for method, seeds in per_seed.items():
         entry: dict = {"method": method, "seeds": len(seeds)}
+        # seeds on which the method or the baseline jammed: one of them can carry the mean
+        either = [[*group, *grouped[s]] for s, group in seeds.items()]
+        if any(jams.count(rows) is not None for rows in either):
+            entry["jammed"] = sum(bool(jams.count(rows)) for rows in either)
         for m in metrics:
             diffs = np.array([np.mean([r[m] for r in group]) - base[s][m] for s, group in seeds.items()])
             mean = float(diffs.mean())
@@ -113,7 +118,7 @@ def paired_markdown(entries: list[dict], metrics: tuple[str, ...], baseline: str
             f"({e[f'{m}_diff_%']:+.1f} %; {e[f'{m}_better']}/{n})"
             for m in metrics
         ]
-        lines.append(f"| {e['method']} | {n} | " + " | ".join(cells) + " |")
+        lines.append(f"| {e['method']} | {jams.shown(n, e.get('jammed'))} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -40,12 +40,14 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tqdm import tqdm
 
 from dvs_rg import provenance
+from dvs_rg.action_path import exact_actor
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.controllers import VARIANTS
 from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig, FaultConfig
 from dvs_rg.errors import ConfigError, SumoNotFoundError
 from dvs_rg.gui import SCREEN, GuiView, ReplayError, gui_settings, virtual_display, write_gif
+from dvs_rg.jams import JAM_MINUTES, NONE, jam_start
 from dvs_rg.methods import load_policy_method, load_run, variant_policy
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
@@ -137,7 +139,9 @@ def replay(
         session.on_post = post
         if policy is None:
             policy = no_control_policy(env)
-        elif not isinstance(policy, torch.nn.Module):
+        elif isinstance(policy, torch.nn.Module):
+            policy = exact_actor(policy, env)
+        else:
             policy = policy(env)
         lanes = session.controlled_lanes
         tqdm.write(
@@ -149,6 +153,7 @@ def replay(
         )
         rows = []
         total = 0.0
+        jam = NONE
         with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
             if gui:
                 with contextlib.redirect_stdout(io.StringIO()):  # TraCI's "Retrying" while sumo-gui loads
@@ -168,15 +173,23 @@ def replay(
                 total += reward
                 metrics = {k: float(v) for k, v in nxt["metrics"].items()}
                 row = {"start": start, "end": session.time, "limits": posted[-1].tolist(), "reward": reward,
-                       **{k: metrics[k] for k in RUNNING}}  # fmt: skip
+                       **{k: metrics[k] for k in (*RUNNING, "trips")}}  # fmt: skip
                 rows.append(row)
                 tqdm.write(_line(start, session.time, lanes, posted[-1], reward, metrics))
+                if jam == NONE:
+                    jam = jam_start([r["trips"] for r in rows], [r["tst"] for r in rows],
+                                    sim.control_interval, sim.window_begin)  # fmt: skip
+                    if jam != NONE:
+                        stopped = (rows[-1]["tst"] - rows[-2]["tst"]) / sim.control_interval if len(rows) > 1 else 0
+                        tqdm.write(f"!! jammed from {jam:.0f} s: no vehicle has arrived since, for {JAM_MINUTES} "
+                                   f"min, while about {stopped:.0f} stand still")  # fmt: skip
                 bar.update()
                 if bool(nxt["done"]):
                     break
                 td = step_mdp(td)
             final = {k: metrics[k] for k in COLUMNS if k != "return"}
             final["return"] = total
+            final.update(jammed=0.0 if jam == NONE else 1.0, jam_start=jam)
             if view is not None:
                 view.finish()
         env.close(raise_if_closed=False)  # waits for sumo-gui to quit: the frames are complete then

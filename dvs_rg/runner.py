@@ -15,12 +15,14 @@ import torch
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from dvs_rg.action_path import exact_actor
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.config import EnvConfig, FaultConfig
 from dvs_rg.distributed import TaskRunner
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import make_env
 from dvs_rg.envs.setup import configure
+from dvs_rg.jams import jam_fields
 from dvs_rg.journal import EpisodeJournal, episode_key
 from dvs_rg.metric_registry import COLUMNS
 
@@ -50,7 +52,9 @@ def run_episodes(
     try:
         if policy is None:
             policy = no_control_policy(env)
-        elif not isinstance(policy, torch.nn.Module):
+        elif isinstance(policy, torch.nn.Module):
+            policy = exact_actor(policy, env)
+        else:
             policy = policy(env)
         for seed in seeds:
             seed_faults(env, faults, seed)
@@ -61,6 +65,9 @@ def run_episodes(
             final = td["next", "metrics"][-1]
             row = {"seed": seed, "return": float(td["next", "reward"].sum())}
             row.update({k: float(final[k]) for k in COLUMNS if k != "return"})
+            metrics = td["next", "metrics"]
+            row.update(jam_fields(metrics["trips"].flatten().tolist(), metrics["tst"].flatten().tolist(),
+                                  sim.control_interval, sim.window_begin))  # fmt: skip
             rows.append(row)
             if on_episode is not None:
                 on_episode(row, td["next", "lane_speed"].numpy())

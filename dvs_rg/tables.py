@@ -9,6 +9,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from dvs_rg import jams
 from dvs_rg.metric_registry import COLUMNS
 
 
@@ -21,6 +22,8 @@ def table(rows: list[dict], baseline: str = "no_vsl") -> list[dict]:
     out = []
     for method, group in by_method.items():
         entry: dict = {"method": method, "episodes": len(group)}
+        if (n := jams.count(group)) is not None:
+            entry["jammed"] = n
         for k in COLUMNS:
             values = np.array([r[k] for r in group])
             entry[k] = float(values.mean())
@@ -40,7 +43,7 @@ def markdown(entries: list[dict]) -> str:
             change = e.get(f"{k}_change_%")
             suffix = f" ({change:+.1f} %)" if change is not None and e["method"] != "no_vsl" else ""
             cells.append(f"{e[k]:.2f} ± {e[f'{k}_std']:.2f}{suffix}")
-        lines.append(f"| {e['method']} | {e['episodes']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {e['method']} | {jams.shown(e['episodes'], e.get('jammed'))} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
