@@ -83,16 +83,18 @@ def robustness(
 
 def gain_kept(paired: dict[str, list[dict]], metric: str = "tts_system", reference: str = "none") -> str:
     """Each method's paired change against No-VSL (95 % CI) under each fault profile, and the
-    share of its gain under ``reference`` (no faults) that it keeps there."""
+    share of its gain under ``reference`` (no faults) that it keeps there: "–" where that
+    gain's CI includes zero (there is no gain to keep, and the share would be noise)."""
     lines = [f"| method | profile | {metric} − No-VSL [95 % CI] | gain kept |", "|---|---|---|---|"]
-    base = {e["method"]: e[f"{metric}_diff"] for e in paired.get(reference, [])}
+    base = {e["method"]: e[f"{metric}_diff"] for e in paired.get(reference, [])
+            if e[f"{metric}_lo"] > 0 or e[f"{metric}_hi"] < 0}  # fmt: skip
     for method in dict.fromkeys(e["method"] for entries in paired.values() for e in entries):
         for profile, entries in paired.items():
             e = next((x for x in entries if x["method"] == method), None)
             if e is None:
                 continue
             diff = e[f"{metric}_diff"]
-            kept = f"{100.0 * diff / base[method]:.0f} %" if base.get(method) else "-"
+            kept = f"{100.0 * diff / base[method]:.0f} %" if base.get(method) else "–"
             lines.append(f"| {method} | {profile} | {diff:+.2f} [{e[f'{metric}_lo']:+.2f}, {e[f'{metric}_hi']:+.2f}] "
                          f"| {kept} |")  # fmt: skip
     return "\n".join(lines) + "\n"

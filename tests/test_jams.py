@@ -80,3 +80,4 @@ def test_a_planted_closure_is_flagged_by_the_episode_shown_in_the_tables_and_mar
     result = replay(("closed", "closed", ClosedRoad(), WINDOW), 20001, progress=False)
     assert result["metrics"]["jam_start"] == closed["jam_start"]
     assert f"!! jammed from {closed['jam_start']:.0f} s" in capsys.readouterr().out
+

@@ -77,3 +77,17 @@ def test_the_reproduction_sets_our_changes_beside_the_papers(tmp_path):
     assert "| -5.0 % [-5.1, -4.9] |" in runs["| DVS-RG, seed 0"]
     assert "| -15.0 % [-15.3, -14.7] |" in runs["| DVS-RG, seed 1"]
     assert "| -10.0 % [-73.5, +53.5] |" in runs["| DVS-RG, over 2 training seeds"]  # t with 1 df: 12.71
+
+
+def test_gain_kept_is_a_dash_where_the_fault_free_gain_is_not_real():
+    from dvs_rg.tables import gain_kept
+
+    def entry(method, diff, lo, hi):
+        return {"method": method, "tts_system_diff": diff, "tts_system_lo": lo, "tts_system_hi": hi}
+
+    paired = {"none": [entry("real", -10.0, -14.0, -6.0), entry("noise", -1.0, -3.0, 1.0)],
+              "dropout30": [entry("real", -5.0, -9.0, -1.0), entry("noise", 20.0, 15.0, 25.0)]}  # fmt: skip
+    text = gain_kept(paired)
+    assert "| real | dropout30 | -5.00 [-9.00, -1.00] | 50 % |" in text
+    assert "| noise | dropout30 | +20.00 [+15.00, +25.00] | – |" in text
+    assert "| noise | none | -1.00 [-3.00, +1.00] | – |" in text
