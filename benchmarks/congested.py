@@ -228,6 +228,10 @@ def main(argv: list[str] | None = None) -> None:
                         help="shared policy files evaluated beside the runs (e.g. policies/lanedrop_eidm/td3_seed*.pt)")
     parser.add_argument("--keep-episodes", action="store_true",
                         help="keep the evaluation's episodes (OUT/eval/episodes.partial.jsonl) for a later one with more runs")  # fmt: skip
+    parser.add_argument("--from-policies", action="store_true",
+                        help="evaluate the shipped policies (--policies/<method>_seed<k>.pt) instead of the run "
+                             "folders, where the runs are not on this machine: the learning curves, training "
+                             "times and shipped files stay as recorded")  # fmt: skip
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for every training run")
     args = parser.parse_args(argv)
     for seed in args.seeds:
@@ -251,7 +255,14 @@ def main(argv: list[str] | None = None) -> None:
         # the chosen experiments' and seeds' finished runs only (a run still training is left out)
         folders = [args.runs / f"{exp}_seed{s}" for s in args.seeds for exp in args.experiments]
         runs = [str(f) for f in folders if finished(f)]
-        if not runs:
+        shipped = [args.policies / f"{exp.replace('_congested', '')}_seed{s}.pt"
+                   for s in args.seeds for exp in args.experiments]  # fmt: skip
+        if args.from_policies:
+            missing = [str(p) for p in shipped if not p.is_file()]
+            if missing:
+                sys.exit(f"error: --from-policies: no shipped policy {', '.join(missing)}")
+            runs, args.policy = [], [*shipped, *args.policy]
+        elif not runs:
             sys.exit(f"error: no finished runs of {args.experiments} under {args.runs}: run the train stage first")
         evaluate = [py, "-m", "dvs_rg.evaluate", *runs, "--out", str(args.out / "eval"),
                     "--jobs", str(args.jobs), "--mtfc-lanes", "--fixed", ",".join(f"{v:g}" for v in plan),
@@ -260,14 +271,16 @@ def main(argv: list[str] | None = None) -> None:
             evaluate += ["--policy", *map(str, args.policy)]
         if args.keep_episodes:
             evaluate.append("--keep-episodes")
-        record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", *runs, "--out", str(args.out),
-                                           "--metric", "tts_system"])  # fmt: skip
+        if runs:
+            record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", *runs, "--out", str(args.out),
+                                               "--metric", "tts_system"])  # fmt: skip
         record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
         record["targets"] = write_targets(args.out / "eval", plan)
-        record["time_to_solution"] = time_to_solution([Path(r) for r in runs])
-        record["policies"] = ship_policies([Path(r) for r in runs], args.policies)
-        record["evaluated_runs"] = runs
+        if runs:
+            record["time_to_solution"] = time_to_solution([Path(r) for r in runs])
+            record["policies"] = ship_policies([Path(r) for r in runs], args.policies)
+        record["evaluated_runs"] = runs or [str(p) for p in args.policy]
     record.update(
         {
             "scenario": SCENARIO,
@@ -275,13 +288,12 @@ def main(argv: list[str] | None = None) -> None:
             "training_seeds": args.seeds,
             "test_demand_seeds": args.test_seeds,
             "fitted_open_loop_plan": plan,
-            "training_minutes": run_times(args.runs),
-            "runs": {
-                p.parent.name: json.loads(p.read_text()) for p in sorted(args.runs.glob("*/config.json"))
-                if finished(p.parent)
-            },
         }
     )
+    if not args.from_policies:  # where the runs are not here, their times and configs stay as recorded
+        record["training_minutes"] = run_times(args.runs)
+        record["runs"] = {p.parent.name: json.loads(p.read_text()) for p in sorted(args.runs.glob("*/config.json"))
+                          if finished(p.parent)}  # fmt: skip
     atomic_write_text(record_file, json.dumps(record, indent=1, default=str))
     provenance.write(args.out, seeds=args.test_seeds, training_seeds=args.seeds)
     print(f"written: {args.out}")

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg import provenance
-from dvs_rg.errors import ConfigError
+from dvs_rg.errors import ConfigError, WorkerFailure
 from dvs_rg.files import atomic_write_text
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import paired_differences
@@ -246,6 +246,8 @@ def main(argv: list[str] | None = None) -> None:
                        test_seeds=tuple(args.test_seeds), extra={"mtfc_lanes": mtfc})  # fmt: skip
     except ConfigError as exc:
         sys.exit(f"error: {exc}")
+    except WorkerFailure as exc:  # one line: the finished episodes are in the headroom cache
+        sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")
     episodes.close()
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
     record = {"preset": args.preset, "command": " ".join(["python -m benchmarks.state_dependent", *sys.argv[1:]]),

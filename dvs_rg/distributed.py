@@ -11,13 +11,19 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.errors import ConfigError, WorkerFailure
 
 LOCAL = "local"
+
+
+class WorkerPoolLost(WorkerFailure):
+    """The episode pool's workers died more often than its restarts allow."""
 
 
 def ray_module(what: str = "--ray"):
@@ -54,10 +60,13 @@ class TaskRunner:
     idle (a run validating between iterations): at most ``jobs`` of them are in flight.
     """
 
-    def __init__(self, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0) -> None:
+    def __init__(self, jobs: int = 1, ray_address: str | None = None, cpus: float = 1.0, max_restarts: int = 2) -> None:
         self.jobs = jobs
         self.ray_address = ray_address
         self.cpus = cpus
+        #: Pool restarts allowed over this runner's life, and those used.
+        self.max_restarts = max_restarts
+        self.restarts = 0
         self._pool: ProcessPoolExecutor | None = None
 
     @property
@@ -87,11 +96,37 @@ class TaskRunner:
             for t in tasks:
                 yield fn(t)
             return
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(
-                self.jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_interrupt
-            )
-        yield from self._pool.map(fn, tasks)
+        yield from self._pool_imap(fn, tasks)
+
+    def _pool_imap(self, fn: Callable, tasks: list) -> Iterator:
+        """The process pool's ``imap``: a worker that dies (killed, out of memory) breaks the
+        pool; it is then started afresh and the tasks not yet yielded run again (each depends
+        only on itself), up to ``max_restarts`` times, then :class:`WorkerPoolLost`."""
+        done = 0
+        while done < len(tasks):
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(
+                    self.jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_interrupt
+                )
+            futures = [self._pool.submit(fn, t) for t in tasks[done:]]
+            try:
+                for future in futures:
+                    result = future.result()
+                    done += 1
+                    yield result
+            except BrokenProcessPool as exc:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+                left = len(tasks) - done
+                if self.restarts >= self.max_restarts:
+                    raise WorkerPoolLost(
+                        f"a worker process of the episode pool died ({self.restarts} restart(s) used of "
+                        f"max_restarts={self.max_restarts}); {left} of {len(tasks)} tasks were left"
+                    ) from exc
+                self.restarts += 1
+                print(f"[dvs_rg] a worker process of the episode pool died; restarting the pool "
+                      f"({self.restarts}/{self.max_restarts}) and repeating its {left} unfinished tasks",
+                      file=sys.stderr, flush=True)  # fmt: skip
 
     def terminate(self) -> None:
         """Stop soon (Ctrl-C, a failed task): the tasks not started are cancelled and the

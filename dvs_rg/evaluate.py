@@ -34,7 +34,7 @@ from dvs_rg.algorithms.baselines import fixed_limits_policy
 from dvs_rg.checkpoint import CheckpointError
 from dvs_rg.config import FaultConfig
 from dvs_rg.envs.setup import fault_transform
-from dvs_rg.errors import ConfigError
+from dvs_rg.errors import ConfigError, WorkerFailure
 from dvs_rg.evaluate_cli import TEST_SEEDS, check_plan, parse
 from dvs_rg.figures import box_plots, time_space
 from dvs_rg.files import atomic_write_text
@@ -82,17 +82,8 @@ def evaluate(
     ``policies``: policy files (``policy.pt``), evaluated like runs (:func:`load_policy_method`).
     Finished episodes are kept in ``out/episodes.partial.jsonl`` as they finish and reused by
     a rerun; the file goes once the results are written, unless ``keep_episodes``."""
-    sources = [*run_dirs, *policies]
-    loaded = [load_run(d, checkpoint) for d in run_dirs] + [load_policy_method(p) for p in policies]
-    runs = unique_names(loaded, sources)
-    base = baseline_env(runs)
-    trained = {r.experiment for r in runs}
-    methods = [Method(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
-    for limits in fixed:
-        name = "fixed[" + ",".join(f"{v:g}" for v in limits) + "]"
-        methods.append(Method(name, name, fixed_limits_policy(limits), base))
-    methods += [Method(name, name, factory, base) for name, factory in controllers if name not in trained]
-    methods += runs
+    methods = evaluated_methods(run_dirs, checkpoint, fixed, controllers, policies)
+    base = baseline_env(methods)
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
     try:  # before any episode: a folder that cannot be made fails now, not after hours
@@ -127,6 +118,10 @@ def evaluate(
         "policies": [str(policy_file(d, checkpoint)) for d in run_dirs] + [str(p) for p in policies],
         "faults": asdict(faults or FaultConfig()),
         "action_path": ACTION_PATH,
+        "checkpoint": checkpoint,
+        "fixed": [list(plan) for plan in fixed],
+        "controllers": [name for name, _ in controllers],
+        "grouped": group,
     }
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
     provenance.write(out, seeds=seeds)
@@ -138,6 +133,29 @@ def evaluate(
     if not keep_episodes:
         journal.remove()  # every result is written: a rerun evaluates afresh
     return entries
+
+
+def evaluated_methods(
+    run_dirs: list[Path],
+    checkpoint: str = "best",
+    fixed: list[list[float]] = (),
+    controllers: list[tuple[str, object]] = (),
+    policies: list[Path] = (),
+) -> list[Method]:
+    """The methods that :func:`evaluate` runs, in its order: No-VSL and DVS-Rule (unless a
+    run is of that experiment), the fixed plans, the other controllers, then the runs and
+    policy files (named by their folders where two share a name)."""
+    sources = [*run_dirs, *policies]
+    loaded = [load_run(d, checkpoint) for d in run_dirs] + [load_policy_method(p) for p in policies]
+    runs = unique_names(loaded, sources)
+    base = baseline_env(runs)
+    trained = {r.experiment for r in runs}
+    methods = [Method(m, m, p, base) for m, p in (("no_vsl", None), ("rule", rule_policy)) if m not in trained]
+    for limits in fixed:
+        name = "fixed[" + ",".join(f"{v:g}" for v in limits) + "]"
+        methods.append(Method(name, name, fixed_limits_policy(limits), base))
+    methods += [Method(name, name, factory, base) for name, factory in controllers if name not in trained]
+    return methods + runs
 
 
 def _progress(total: int, done: int):
@@ -194,6 +212,11 @@ def main(argv: list[str] | None = None) -> None:
         except (CheckpointError, ConfigError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(2)
+        except WorkerFailure as exc:
+            kept = EpisodeJournal(folder / JOURNAL).resumed
+            print(f"error: {exc}; {kept} finished episodes are kept in {folder / JOURNAL}: "
+                  "run the same command again to go on from there", file=sys.stderr)  # fmt: skip
+            sys.exit(3)
         except KeyboardInterrupt:
             kept = EpisodeJournal(folder / JOURNAL).resumed
             print(f"\ninterrupted: {kept} finished episodes are kept in {folder / JOURNAL}; "

@@ -47,7 +47,7 @@ import numpy as np
 from dvs_rg.algorithms.baselines import PiecewisePlan
 from dvs_rg.config import EnvConfig
 from dvs_rg.episode_cache import Episodes, describe
-from dvs_rg.errors import ConfigError
+from dvs_rg.errors import ConfigError, WorkerFailure
 from dvs_rg.files import atomic_write_text
 from dvs_rg.headroom_cli import KINDS, OBJECTIVES, TEST_SEEDS, VAL_SEEDS, Budget, corner_groups, parse
 from dvs_rg.headroom_summary import meets_bar, row_id, row_order, summary_markdown, write_summary
@@ -368,11 +368,15 @@ def main(argv: list[str] | None = None) -> None:
             study = Study(label, EnvConfig(sim=sim), values, args.out, budget, args.val_seeds, args.test_seeds,
                           tuple(args.objectives), tuple(args.kinds), args.jobs, not args.no_progress,
                           args.ray)  # fmt: skip
-            if args.baseline_only:
-                study.baseline()
-                study.episodes.close()
-            else:
-                study.run()
+            try:
+                if args.baseline_only:
+                    study.baseline()
+                    study.episodes.close()
+                else:
+                    study.run()
+            except WorkerFailure as exc:  # one line: the finished episodes are in the cache
+                sys.exit(f"error: {exc}; the finished episodes are kept in {study.folder / 'episodes.jsonl'}: "
+                         "run the same command again to go on from there")  # fmt: skip
     rows = write_summary(args.out, [*args.val_seeds, *args.test_seeds])
     print(summary_markdown(rows))
     for row in rows:

@@ -18,8 +18,9 @@ from dvs_rg.algorithms.registry import build_learner
 from dvs_rg.checkpoint import BEST, save_checkpoint
 from dvs_rg.collection import Collection, spec_env
 from dvs_rg.config import TrainConfig
+from dvs_rg.distributed import WorkerPoolLost
 from dvs_rg.envs.merge_env import lane_adjacency
-from dvs_rg.errors import CheckpointError
+from dvs_rg.errors import CheckpointError, WorkerFailure
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
 from dvs_rg.metric_registry import EPISODE
@@ -169,8 +170,11 @@ class Run:
             record = self._record(batch, stats, collect_s, update_s)
             if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
                 start = time.perf_counter()
-                with torch.no_grad():
-                    record["eval"] = validate(self.actor, cfg, self.validation)
+                try:
+                    with torch.no_grad():
+                        record["eval"] = validate(self.actor, cfg, self.validation)
+                except WorkerPoolLost as exc:  # one line with the resume command, not a traceback
+                    raise WorkerFailure(self._failure_message(f"validation: {exc}", i, self.validation.restarts)) from None
                 record["timing"]["validation_s"] = time.perf_counter() - start
                 self._log("timing", {"validation_s": record["timing"]["validation_s"]}, self.iteration)
                 self._log("eval", record["eval"], self.iteration)
