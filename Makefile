@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
+.PHONY: install train test test-fast verify-results results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -38,6 +38,13 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check .
 	DVS_RG_NO_SUMO=1 $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder -m "not sumo"
+
+# Do the committed results reproduce at today's code? One row of every method of every
+# evaluation folder in benchmarks/results, drawn at random (the draw's seed is printed), is
+# rerun and compared with its committed row (python -m dvs_rg.verify; --per-method K for more).
+# Its fast slice is in make test (tests/test_verify.py).
+verify-results: $(STAMP)
+	$(PY) -m dvs_rg.verify --jobs 2
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

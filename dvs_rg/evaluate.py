@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 if __name__ == "__main__":  # a typo is refused before torch and SUMO load (dvs_rg.evaluate_cli)
@@ -73,6 +73,7 @@ def evaluate(
     policies: list[Path] = (),
     ray: str | None = None,
     keep_episodes: bool = False,
+    time_to_teleport: int | None = None,
 ) -> list[dict]:
     """Evaluate no control, DVS-Rule and every run on ``seeds``, under the sensor-fault
     profile ``faults`` (default none), in ``jobs`` processes (or as Ray tasks on ``ray``); write the episodes, the table
@@ -81,8 +82,9 @@ def evaluate(
     ``controllers``: more ``(name, policy factory)`` methods (``mtfc_policy()``);
     ``policies``: policy files (``policy.pt``), evaluated like runs (:func:`load_policy_method`).
     Finished episodes are kept in ``out/episodes.partial.jsonl`` as they finish and reused by
-    a rerun; the file goes once the results are written, unless ``keep_episodes``."""
-    methods = evaluated_methods(run_dirs, checkpoint, fixed, controllers, policies)
+    a rerun; the file goes once the results are written, unless ``keep_episodes``.
+    ``time_to_teleport``: every method's SUMO ``--time-to-teleport`` (None: as saved)."""
+    methods = with_teleport(evaluated_methods(run_dirs, checkpoint, fixed, controllers, policies), time_to_teleport)
     base = baseline_env(methods)
     rows: list[dict] = []
     first_speeds: dict[str, np.ndarray] = {}
@@ -122,6 +124,7 @@ def evaluate(
         "fixed": [list(plan) for plan in fixed],
         "controllers": [name for name, _ in controllers],
         "grouped": group,
+        "time_to_teleport": time_to_teleport,
     }
     atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
     provenance.write(out, seeds=seeds)
@@ -156,6 +159,14 @@ def evaluated_methods(
         methods.append(Method(name, name, fixed_limits_policy(limits), base))
     methods += [Method(name, name, factory, base) for name, factory in controllers if name not in trained]
     return methods + runs
+
+
+def with_teleport(methods: list[Method], time_to_teleport: int | None) -> list[Method]:
+    """``methods`` with SUMO's ``--time-to-teleport`` set to ``time_to_teleport`` (None: as they are)."""
+    if time_to_teleport is None:
+        return methods
+    return [m._replace(env_cfg=replace(m.env_cfg, sim=replace(m.env_cfg.sim, time_to_teleport=time_to_teleport)))
+            for m in methods]  # fmt: skip
 
 
 def _progress(total: int, done: int):
@@ -208,7 +219,8 @@ def main(argv: list[str] | None = None) -> None:
     def table_for(folder: Path, profile: FaultConfig | None) -> list[dict]:
         try:
             return evaluate(run_dirs, seeds, folder, not args.per_run, fixed, profile, args.jobs,
-                            args.checkpoint, controllers, args.policy, args.ray, args.keep_episodes)  # fmt: skip
+                            args.checkpoint, controllers, args.policy, args.ray, args.keep_episodes,
+                            args.time_to_teleport)  # fmt: skip
         except (CheckpointError, ConfigError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(2)

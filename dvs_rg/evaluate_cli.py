@@ -43,6 +43,9 @@ def parse(argv: list[str] | None = None, description: str | None = None):
     parser.add_argument("--mtfc", action="store_true", help="also evaluate MTFC (one PI loop, default gains)")
     parser.add_argument("--mtfc-lanes", action="store_true",
                         help="also evaluate lane-differentiated MTFC (a PI loop per lane)")  # fmt: skip
+    parser.add_argument("--time-to-teleport", type=int, default=None, metavar="SECONDS",
+                        help="every method's SUMO --time-to-teleport instead of its saved one (-1: never, "
+                             "the project's default; SUMO's own default is 300)")  # fmt: skip
     parser.add_argument("--keep-episodes", action="store_true",
                         help="keep OUT/episodes.partial.jsonl when done, so that a later evaluation into OUT "
                              "with more methods runs only the new ones")  # fmt: skip
@@ -53,6 +56,8 @@ def parse(argv: list[str] | None = None, description: str | None = None):
     for seed in args.seeds or []:
         if not 0 <= seed < 2**31:
             parser.error(f"--seeds {seed} is not allowed: demand seeds in [0, 2**31)")
+    if args.time_to_teleport is not None and not (args.time_to_teleport == -1 or args.time_to_teleport > 0):
+        parser.error(f"--time-to-teleport={args.time_to_teleport} is not allowed: -1 (never) or seconds > 0")
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes={args.episodes} is not allowed: a number >= 1")
     try:

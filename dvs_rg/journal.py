@@ -48,7 +48,13 @@ def policy_id(policy) -> str:
 
 
 def episode_key(name: str, policy, env_cfg, seed: int, faults) -> str:
-    text = f"{name}|{policy_id(policy)}|{env_cfg!r}|{faults!r}|{seed}"
+    """What an episode depends on, hashed: the policy, the environment, the sensor faults
+    (none, however given) and the demand seed. ``name`` is not in it: the same policy under
+    another name (a run folder and its shipped policy file) runs the same episode, so one
+    evaluation's journal serves another's."""
+    del name
+    no_faults = faults is None or getattr(faults, "kind", None) in (None, "none")
+    text = f"{policy_id(policy)}|{env_cfg!r}|{'none' if no_faults else repr(faults)}|{seed}"
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

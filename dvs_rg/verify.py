@@ -1,6 +1,6 @@
 """Do the committed results still come out the same? Rerun a sample of their episodes.
 
-``python -m dvs_rg.verify [FOLDER ...] [--per-method K] [--seed S] [--jobs N]``
+``python -m dvs_rg.verify [FOLDER ...] [--per-method K] [--seed S] [--jobs N] [--runs RUN ...]``
 
 For every evaluation folder under the given ones (default ``benchmarks/results``: each
 folder with an ``episodes.csv`` and the ``evaluation.json`` that ``dvs_rg.evaluate`` wrote
@@ -64,7 +64,7 @@ def _fixed(record: dict, names: set[str]) -> list[list[float]]:
 
 def methods_of(record: dict, rows: list[dict]):
     """The methods of an evaluation record, as ``dvs_rg.evaluate`` built them, by run name."""
-    from dvs_rg.evaluate import evaluated_methods
+    from dvs_rg.evaluate import evaluated_methods, with_teleport
 
     runs = [Path(r) for r in record["runs"]]
     files = [Path(p) for p in record["policies"][len(runs) :]]
@@ -77,6 +77,7 @@ def methods_of(record: dict, rows: list[dict]):
         )
     names = {r["run"] for r in rows}
     methods = evaluated_methods(runs, checkpoint, _fixed(record, names), _controllers(record, names), files)
+    methods = with_teleport(methods, record.get("time_to_teleport"))
     return {m.name: m for m in methods}
 
 
@@ -100,8 +101,11 @@ def _refused(problem: str) -> list[str]:
     return [problem]
 
 
-def check_folder(folder: Path, per_method: int, rng: random.Random, jobs: int = 1) -> list[str]:
-    """The problems of one folder (empty: every sampled row reproduces); prints a line a row."""
+def check_folder(
+    folder: Path, per_method: int, rng: random.Random, jobs: int = 1, runs: list[str] | None = None
+) -> list[str]:
+    """The problems of one folder (empty: every sampled row reproduces); prints a line a row.
+    ``runs``: only the rows of these runs (``rg_seed1``, ``no_vsl``, ...)."""
     from dvs_rg import provenance
     from dvs_rg.distributed import TaskRunner
     from dvs_rg.paired import read_episodes
@@ -113,7 +117,9 @@ def check_folder(folder: Path, per_method: int, rng: random.Random, jobs: int = 
     missing = [p for p in record["policies"] if not Path(p).is_file()]
     if missing:
         return _refused(f"{where}: cannot be checked: {', '.join(missing)} missing")
-    rows = read_episodes(folder / "episodes.csv")
+    rows = [r for r in read_episodes(folder / "episodes.csv") if runs is None or r["run"] in runs]
+    if not rows:
+        return _refused(f"{where}: no rows of the runs {runs}")
     methods = methods_of(record, rows)
     path = record.get("action_path")
     if path != ACTION_PATH and any(learned(m.policy) for m in methods.values()):
@@ -157,6 +163,8 @@ def main(argv: list[str] | None = None) -> int:
         "--seed", type=int, default=None, help="the draw's seed (default: a fresh one, printed)"
     )
     parser.add_argument("--jobs", type=int, default=1, help="parallel episode processes")
+    parser.add_argument("--runs", nargs="+", default=None, metavar="RUN",
+                        help="only the rows of these runs (rg_seed1, no_vsl, ...): a quick check of one folder")  # fmt: skip
     args = parser.parse_args(argv)
     if args.per_method < 1:
         parser.error(f"--per-method={args.per_method} is not allowed: at least 1 row per method")
@@ -174,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     problems = []
     for folder in found:
         print(f"{folder}:", flush=True)
-        problems += check_folder(folder, args.per_method, rng, args.jobs)
+        problems += check_folder(folder, args.per_method, rng, args.jobs, args.runs)
     if problems:
         print(f"[verify] {len(problems)} problem(s):", *problems, sep="\n", file=sys.stderr)
         return 1

@@ -129,3 +129,14 @@ def test_ctrl_c_on_two_jobs_keeps_the_finished_episodes_and_says_so(tmp_path):
     assert "finished episodes are kept" in err
     assert len(err.splitlines()) < 10
     assert EpisodeJournal(journal).resumed >= 2
+
+
+def test_the_same_episode_under_another_name_or_a_no_fault_profile_has_one_key():
+    from dvs_rg.config import FaultConfig
+    from dvs_rg.journal import episode_key
+
+    env = EnvConfig(sim=SHORT)
+    key = episode_key("rule", rule_policy, env, 20001, None)
+    assert episode_key("rule_from_another_folder", rule_policy, env, 20001, FaultConfig(kind="none")) == key
+    assert episode_key("rule", rule_policy, env, 20001, FaultConfig(kind="dropout", rate=0.1)) != key
+    assert episode_key("rule", rule_policy, env, 20002, None) != key
