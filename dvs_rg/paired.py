@@ -131,6 +131,7 @@ def read_episodes(path: Path) -> list[dict]:
                 {
                     k: v if k in ("method", "run") else (int(v) if k == "seed" else float(v))
                     for k, v in row.items()
+                    if v != ""  # a field that this row's episode did not record
                 }
             )
     return rows

@@ -65,6 +65,7 @@ def run_episodes(
             final = td["next", "metrics"][-1]
             row = {"seed": seed, "return": float(td["next", "reward"].sum())}
             row.update({k: float(final[k]) for k in COLUMNS if k != "return"})
+            row["teleports"] = float(final["teleports"])  # 0 unless time_to_teleport > 0
             metrics = td["next", "metrics"]
             row.update(jam_fields(metrics["trips"].flatten().tolist(), metrics["tst"].flatten().tolist(),
                                   sim.control_interval, sim.window_begin))  # fmt: skip

@@ -48,8 +48,10 @@ def markdown(entries: list[dict]) -> str:
 
 
 def csv_text(rows: list[dict]) -> str:
+    """``rows`` as CSV; the columns are every key in the order first seen (a row read back
+    from an older journal may lack a newer field: its cell stays empty)."""
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+    writer = csv.DictWriter(buffer, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
     writer.writeheader()
     writer.writerows(rows)
     return buffer.getvalue()

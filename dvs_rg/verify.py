@@ -91,7 +91,7 @@ def sample(rows: list[dict], per_method: int, rng: random.Random) -> list[dict]:
 
 def differences(committed: dict, rerun: dict) -> dict[str, tuple[float, float]]:
     """``{metric: (committed, rerun)}`` where the two rows differ."""
-    keys = [k for k in (*COLUMNS, "jammed", "jam_start") if k in committed]
+    keys = [k for k in (*COLUMNS, "jammed", "jam_start", "teleports") if k in committed]
     return {k: (committed[k], rerun[k]) for k in keys
             if not math.isclose(committed[k], rerun[k], rel_tol=RTOL, abs_tol=1e-12)}  # fmt: skip
 

@@ -91,3 +91,13 @@ def test_gain_kept_is_a_dash_where_the_fault_free_gain_is_not_real():
     assert "| real | dropout30 | -5.00 [-9.00, -1.00] | 50 % |" in text
     assert "| noise | dropout30 | +20.00 [+15.00, +25.00] | – |" in text
     assert "| noise | none | -1.00 [-3.00, +1.00] | – |" in text
+
+
+def test_rows_of_older_journals_without_a_newer_field_write_and_read_back(tmp_path):
+    from dvs_rg.paired import read_episodes
+    from dvs_rg.tables import csv_text
+
+    rows = [{"method": "no_vsl", "run": "no_vsl", "seed": 1, "tts_system": 2.5},
+            {"method": "rg", "run": "rg_seed0", "seed": 1, "tts_system": 2.0, "jammed": 1.0}]  # fmt: skip
+    (tmp_path / "episodes.csv").write_text(csv_text(rows))
+    assert read_episodes(tmp_path / "episodes.csv") == rows
