@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast verify-results results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
+.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -174,6 +174,11 @@ tune-signal: $(STAMP)
 # here), then the 24 test seeds (benchmarks/results/paper_merge/)
 paper-merge: $(STAMP)
 	$(PY) -m benchmarks.paper_merge
+
+# Teleporting, measured: Table II and the congested preset's DVS-RG under SUMO's default
+# time_to_teleport (300 s) beside the committed tables (-1); benchmarks/results/teleport/
+teleport: $(STAMP)
+	$(PY) -m benchmarks.teleport
 
 # Does the best plan depend on the traffic? (benchmarks/results/state_dependent/, ~40 min)
 state-dependent: $(STAMP)
