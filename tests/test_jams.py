@@ -79,5 +79,8 @@ def test_a_planted_closure_is_flagged_by_the_episode_shown_in_the_tables_and_mar
     assert "| closed | 1 (1 jammed) |" in paired_markdown(paired_differences(rows, ("tts_system",)), ("tts_system",))
     result = replay(("closed", "closed", ClosedRoad(), WINDOW), 20001, progress=False)
     assert result["metrics"]["jam_start"] == closed["jam_start"]
-    assert f"!! jammed from {closed['jam_start']:.0f} s" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert f"!! jammed from {closed['jam_start']:.0f} s" in out
+    # no control posts v_max throughout: the replay shows limits that never move
+    assert set(result["limit_range"]) == {0.0} and "limits over the episode (min-max m/s): " in out
 
