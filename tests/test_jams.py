@@ -84,3 +84,22 @@ def test_a_planted_closure_is_flagged_by_the_episode_shown_in_the_tables_and_mar
     # no control posts v_max throughout: the replay shows limits that never move
     assert set(result["limit_range"]) == {0.0} and "limits over the episode (min-max m/s): " in out
 
+
+
+@pytest.mark.sumo
+def test_with_teleporting_on_the_closed_road_teleports_its_vehicles_and_the_row_counts_them():
+    from dvs_rg.evaluate import with_teleport
+    from dvs_rg.methods import Method
+
+    (method,) = with_teleport([Method("closed", "closed", ClosedRoad(), WINDOW)], 60)
+    assert method.env_cfg.sim.time_to_teleport == 60 and WINDOW.sim.time_to_teleport == -1
+    (row,) = run_episodes(method.policy, method.env_cfg, [20001])
+    assert row["teleports"] > 0
+
+
+def test_evaluate_refuses_a_time_to_teleport_that_sumo_would_misread(capsys):
+    from dvs_rg.evaluate_cli import parse
+
+    with pytest.raises(SystemExit):
+        parse(["--out", "eval/", "--time-to-teleport", "0"])
+    assert "--time-to-teleport=0 is not allowed: -1 (never) or seconds > 0" in capsys.readouterr().err
