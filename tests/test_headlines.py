@@ -1,0 +1,64 @@
+"""Every headline figure in the README and the results page comes from a committed file:
+its tables are copies of result files (:mod:`dvs_rg.doc_blocks`), and every figure with a
+confidence interval in the prose is found in a committed result table."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from dvs_rg import doc_blocks
+
+ROOT = Path(__file__).resolve().parents[1]
+NUMBER = r"[+\-−]?\d+(?:\.\d+)?"
+#: A figure with its CI: ``−14.28 veh·h [−15.97, −12.59]``, ``+3.7 % [+0.4, +7.0]``.
+FIGURE = re.compile(rf"({NUMBER})(?: %| veh·h)? \[({NUMBER})(?: %)?, ({NUMBER})(?: %)?\]")
+#: The pages whose prose figures are checked, and the sections of each that are.
+PAGES = {"README.md": "## Results", "docs/RESULTS.md": "## Results that hold twice"}
+
+
+def _norm(text: str) -> str:
+    return text.replace("−", "-")
+
+
+def _triples(text: str) -> set[tuple[str, str, str]]:
+    return {tuple(_norm(g) for g in m.groups()) for m in FIGURE.finditer(text)}
+
+
+def _committed() -> set[tuple[str, str, str]]:
+    """Every figure with a CI in a committed result table (Markdown) of benchmarks/results."""
+    found: set[tuple[str, str, str]] = set()
+    for path in (ROOT / "benchmarks/results").rglob("*.md"):
+        found |= _triples(path.read_text())
+    return found
+
+
+def _section(page: str, heading: str) -> str:
+    text = (ROOT / page).read_text()
+    start = text.index(heading)
+    level = heading.split(" ")[0]
+    rest = text[start + len(heading):]
+    end = re.search(rf"^{level} ", rest, re.M)
+    return heading + (rest if end is None else rest[: end.start()])
+
+
+def test_every_table_copied_into_the_docs_equals_its_committed_file():
+    assert doc_blocks.stale() == []
+
+
+@pytest.mark.parametrize("page", list(PAGES))
+def test_every_figure_with_a_ci_in_the_headlines_is_a_committed_one(page):
+    section = _section(page, PAGES[page])
+    figures = _triples(section)
+    assert figures, f"{page}: no figure with a CI under {PAGES[page]!r}"
+    missing = sorted(figures - _committed())
+    assert not missing, f"{page}: figures in no committed result table: {missing}"
+
+
+def test_a_figure_typed_by_hand_is_caught():
+    assert ("-14.27", "-15.97", "-12.59") not in _committed()
+    assert _triples("saves −14.27 veh·h [−15.97, −12.59] a seed") == {("-14.27", "-15.97", "-12.59")}
+    synced = doc_blocks.synced("<!-- from README.md -->\nold\n<!-- end -->\n")
+    assert synced.startswith("<!-- from README.md -->\n# dvs-rg")
