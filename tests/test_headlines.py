@@ -15,8 +15,13 @@ ROOT = Path(__file__).resolve().parents[1]
 NUMBER = r"[+\-−]?\d+(?:\.\d+)?"
 #: A figure with its CI: ``−14.28 veh·h [−15.97, −12.59]``, ``+3.7 % [+0.4, +7.0]``.
 FIGURE = re.compile(rf"({NUMBER})(?: %| veh·h)? \[({NUMBER})(?: %)?, ({NUMBER})(?: %)?\]")
-#: The pages whose prose figures are checked, and the sections of each that are.
-PAGES = {"README.md": "## Results", "docs/RESULTS.md": "## Results that hold twice"}
+#: The sections whose prose figures are checked: the README's results, and the results
+#: page's sections of the studies regenerated on the exact action path.
+SECTIONS = [
+    ("README.md", "## Results"),
+    ("docs/RESULTS.md", "## Results that hold twice"),
+    ("docs/RESULTS.md", "## Reproducing Table II"),
+]
 
 
 def _norm(text: str) -> str:
@@ -37,7 +42,7 @@ def _committed() -> set[tuple[str, str, str]]:
 
 def _section(page: str, heading: str) -> str:
     text = (ROOT / page).read_text()
-    start = text.index(heading)
+    start = text.index("\n" + heading) + 1
     level = heading.split(" ")[0]
     rest = text[start + len(heading):]
     end = re.search(rf"^{level} ", rest, re.M)
@@ -48,13 +53,12 @@ def test_every_table_copied_into_the_docs_equals_its_committed_file():
     assert doc_blocks.stale() == []
 
 
-@pytest.mark.parametrize("page", list(PAGES))
-def test_every_figure_with_a_ci_in_the_headlines_is_a_committed_one(page):
-    section = _section(page, PAGES[page])
-    figures = _triples(section)
-    assert figures, f"{page}: no figure with a CI under {PAGES[page]!r}"
+@pytest.mark.parametrize("page, heading", SECTIONS)
+def test_every_figure_with_a_ci_in_the_headlines_is_a_committed_one(page, heading):
+    figures = _triples(_section(page, heading))
+    assert figures, f"{page}: no figure with a CI under {heading!r}"
     missing = sorted(figures - _committed())
-    assert not missing, f"{page}: figures in no committed result table: {missing}"
+    assert not missing, f"{page}, {heading!r}: figures in no committed result table: {missing}"
 
 
 def test_a_figure_typed_by_hand_is_caught():
