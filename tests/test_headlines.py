@@ -21,6 +21,7 @@ SECTIONS = [
     ("README.md", "## Results"),
     ("docs/RESULTS.md", "## Results that hold twice"),
     ("docs/RESULTS.md", "## Reproducing Table II"),
+    ("docs/RESULTS.md", "## Learning with the defaults"),
 ]
 
 
