@@ -6,10 +6,10 @@ The project runs SUMO with teleporting off (``time_to_teleport: -1``, docs/METRI
 "Jams and teleporting"). This study evaluates the same methods on the same 24 test seeds
 with SUMO's default instead (``dvs_rg.evaluate --time-to-teleport 300``):
 
-- the paper's Table II: every run of ``benchmarks/results/reproduction/training``, No-VSL
-  and DVS-Rule, into ``OUT/reproduction``;
-- the congested preset: the shipped DVS-RG policies, No-VSL, DVS-Rule, lane MTFC and the
-  best constant plan, into ``OUT/congested``.
+- the paper's Table II: the DVS-RG and TD3LVSL runs of ``make reproduce`` (seeds 0-2),
+  No-VSL and DVS-Rule, into ``OUT/reproduction``;
+- the congested preset: the shipped DVS-RG policies, No-VSL, DVS-Rule and the best constant
+  plan, into ``OUT/congested``.
 
 ``compare`` pairs each of those rows with the committed one made with teleporting off
 (``reproduction/episodes.csv``, ``congested/eval/episodes.csv``), per method:
@@ -38,10 +38,12 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks/results"
 TELEPORT = 300
 #: Each table: its committed folder (teleporting off) and what the evaluate command reads.
+#: DVS-RG (the paper's method) and TD3LVSL (which holds traffic at the entrance, where
+#: vehicles wait longest) of Table II; the shipped DVS-RG policies of the congested preset.
 TABLES = {
-    "reproduction": (RESULTS / "reproduction", ["benchmarks/results/reproduction/training"]),
-    "congested": (RESULTS / "congested/eval", ["--policy", *(f"policies/lanedrop_eidm/rg_seed{k}.pt" for k in range(3)),
-                                               "--mtfc-lanes"]),
+    "reproduction": (RESULTS / "reproduction", [f"benchmarks/results/reproduction/training/{m}_seed{k}"
+                                                for m in ("rg", "td3lvsl") for k in range(3)]),
+    "congested": (RESULTS / "congested/eval", ["--policy", *(f"policies/lanedrop_eidm/rg_seed{k}.pt" for k in range(3))]),
 }  # fmt: skip
 
 
