@@ -170,10 +170,11 @@ tune-signal: $(STAMP)
 	$(PY) -m dvs_rg.tune conf/tune/ppo_signal.yaml +experiment=rg_congested --out $(TUNE_SIGNAL) \
 		--trials 6 --episodes 180 --training-seeds 0 1
 
-# DVS-RG with the congested settings on the paper's merge: 3 training runs (~15 min each
-# here), then the 24 test seeds (benchmarks/results/paper_merge/)
+# DVS-RG with the congested settings on the paper's merge: make reproduce's three rg_signal
+# runs (trained there if missing, ~15 min each here; committed in $(REPRO_TRAINING)), then
+# the 24 test seeds with No-VSL, DVS-Rule and lane MTFC (benchmarks/results/paper_merge/)
 paper-merge: $(STAMP)
-	$(PY) -m benchmarks.paper_merge
+	$(PY) -m benchmarks.paper_merge --runs $(REPRO_TRAINING)
 
 # Teleporting, measured: Table II and the congested preset's DVS-RG under SUMO's default
 # time_to_teleport (300 s) beside the committed tables (-1); benchmarks/results/teleport/
