@@ -22,6 +22,7 @@ SECTIONS = [
     ("docs/RESULTS.md", "## Results that hold twice"),
     ("docs/RESULTS.md", "## Reproducing Table II"),
     ("docs/RESULTS.md", "## Learning with the defaults"),
+    ("docs/RESULTS.md", "### Robustness to sensor faults (`make robustness`)"),
 ]
 
 
