@@ -23,6 +23,7 @@ SECTIONS = [
     ("docs/RESULTS.md", "## Reproducing Table II"),
     ("docs/RESULTS.md", "## Learning with the defaults"),
     ("docs/RESULTS.md", "### Robustness to sensor faults (`make robustness`)"),
+    ("docs/RESULTS.md", "### Results on the 24 test seeds"),
 ]
 
 
