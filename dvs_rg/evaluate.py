@@ -55,7 +55,7 @@ from dvs_rg.methods import (
 )
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.paired import paired_differences, paired_markdown, read_episodes
-from dvs_rg.runner import run_all
+from dvs_rg.runner import run_all, task_keys
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.tables import csv_text, gain_kept, markdown, robustness, table
 
@@ -94,11 +94,12 @@ def evaluate(
         raise ConfigError(f"--out={str(out)!r} is not allowed: it cannot be made ({exc.strerror})") from None
     journal = EpisodeJournal(out / JOURNAL)
     total = len(methods) * len(seeds)
-    kept = f"; {journal.resumed} finished episodes kept from an earlier run" if journal.resumed else ""
+    found = sum(k in journal.done for k in task_keys(methods, seeds, faults))  # a journal may hold others too
+    kept = f"; {found} finished episodes kept from an earlier run" if found else ""
     replaces = "; it replaces the results already there" if (out / "episodes.csv").exists() else ""
     print(f"[evaluate] {len(methods)} methods x {len(seeds)} seeds = {total} episodes into {out}{kept}{replaces}",
           file=sys.stderr, flush=True)  # fmt: skip
-    journal.on_add = _progress(total, journal.resumed)
+    journal.on_add = _progress(total, found)
     results = iter(run_all(methods, seeds, faults, jobs, ray, journal=journal))
     for name, method, _, _ in methods:
         label = method if group else name

@@ -98,6 +98,11 @@ def run_episode(task: tuple) -> tuple[dict, np.ndarray]:
     return row, speeds[0]
 
 
+def task_keys(methods: list, seeds: list[int], faults: FaultConfig | None) -> list[str]:
+    """The journal key of every method's episode on every seed, in :func:`run_all`'s order."""
+    return [episode_key(name, policy, env_cfg, seed, faults) for name, _, policy, env_cfg in methods for seed in seeds]
+
+
 def run_all(
     methods: list,
     seeds: list[int],
@@ -115,7 +120,7 @@ def run_all(
     own = runner is None
     runner = TaskRunner(jobs, ray) if own else runner
     tasks = [(name, policy, env_cfg, seed) for name, _, policy, env_cfg in methods for seed in seeds]
-    keys = [episode_key(name, policy, env_cfg, seed, faults) for name, policy, env_cfg, seed in tasks]
+    keys = task_keys(methods, seeds, faults)
     results: list = [journal.done.get(k) if journal else None for k in keys]
     todo = [i for i, r in enumerate(results) if r is None]
 

@@ -70,8 +70,8 @@ def test_kept_episodes_serve_a_later_evaluation_with_more_methods(tmp_path, capf
     evaluate([], SEEDS, out, controllers=[], keep_episodes=True)
     assert EpisodeJournal(out / JOURNAL).resumed == 2 * len(SEEDS)  # no_vsl and rule, kept
     capfd.readouterr()
-    _evaluate(out)  # adds the plan and one controller: only they run
-    assert f"{2 * len(SEEDS)} finished episodes kept" in capfd.readouterr().err
+    _evaluate(out)  # adds the plan and "late", DVS-Rule under another name: only the plan runs
+    assert f"{3 * len(SEEDS)} finished episodes kept" in capfd.readouterr().err
     fresh = tmp_path / "fresh"
     _evaluate(fresh)
     assert (out / "episodes.csv").read_text() == (fresh / "episodes.csv").read_text()
