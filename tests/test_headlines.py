@@ -24,6 +24,7 @@ SECTIONS = [
     ("docs/RESULTS.md", "## Learning with the defaults"),
     ("docs/RESULTS.md", "### Robustness to sensor faults (`make robustness`)"),
     ("docs/RESULTS.md", "### Results on the 24 test seeds"),
+    ("docs/RESULTS.md", "### Tuning (`python -m dvs_rg.tune`)"),
 ]
 
 
@@ -46,9 +47,9 @@ def _committed() -> set[tuple[str, str, str]]:
 def _section(page: str, heading: str) -> str:
     text = (ROOT / page).read_text()
     start = text.index("\n" + heading) + 1
-    level = heading.split(" ")[0]
+    level = len(heading.split(" ")[0])
     rest = text[start + len(heading):]
-    end = re.search(rf"^{level} ", rest, re.M)
+    end = re.search(rf"^#{{1,{level}}} ", rest, re.M)  # the next heading of this level or above
     return heading + (rest if end is None else rest[: end.start()])
 
 
