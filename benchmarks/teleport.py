@@ -4,7 +4,8 @@
 
 The project runs SUMO with teleporting off (``time_to_teleport: -1``, docs/METRICS.md
 "Jams and teleporting"). This study evaluates the same methods on the same 24 test seeds
-with SUMO's default instead (``dvs_rg.evaluate --time-to-teleport 300``):
+with SUMO's default instead (``dvs_rg.evaluate --time-to-teleport 300``), on the first 12
+of the 24 test seeds (``--seeds`` for others):
 
 - the paper's Table II: the DVS-RG and TD3LVSL runs of ``make reproduce`` (seeds 0-2),
   No-VSL and DVS-Rule, into ``OUT/reproduction``;
@@ -37,6 +38,9 @@ from dvs_rg.seeds import STUDY_TEST
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks/results"
 TELEPORT = 300
+#: The first 12 of the 24 test seeds: the study's 336 episodes on 24 did not fit the session
+#: that made it beside the regeneration of every learned table (about 14 min here on 12).
+SEEDS = STUDY_TEST[:12]
 #: Each table: its committed folder (teleporting off) and what the evaluate command reads.
 #: DVS-RG (the paper's method) and TD3LVSL (which holds traffic at the entrance, where
 #: vehicles wait longest) of Table II; the shipped DVS-RG policies of the congested preset.
@@ -96,7 +100,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--stage", choices=("all", "evaluate", "compare"), default="all")
     parser.add_argument("--out", type=Path, default=RESULTS / "teleport")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--seeds", type=int, nargs="+", default=list(STUDY_TEST))
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS),
+                        help="test demand seeds (default: the first 12 of the 24, as committed)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs={args.jobs} is not allowed: a number >= 1")
