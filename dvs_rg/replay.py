@@ -198,15 +198,15 @@ def replay(
             result["frames"] = [p for p in view.written if p.is_file() and p.stat().st_size]
             result["gif"] = write_gif(result["frames"], snapshot / "replay.gif")
             provenance.write(snapshot, seeds=[seed])
+        tqdm.write(
+            "episode: "
+            + "  ".join(f"{k} {v:.4f}" if k == "return" else f"{k} {v:.2f}" for k, v in final.items())
+        )
         if rows:  # what the policy did: a plan whose limits never move ignores its state
             posted_all = np.array([r["limits"] for r in rows])
             result["limit_range"] = (posted_all.max(0) - posted_all.min(0)).tolist()
             tqdm.write("limits over the episode (min-max m/s): " + "  ".join(
                 f"{lane}={lo:.2f}-{hi:.2f}" for lane, lo, hi in zip(lanes, posted_all.min(0), posted_all.max(0), strict=True)))  # fmt: skip
-        tqdm.write(
-            "episode: "
-            + "  ".join(f"{k} {v:.4f}" if k == "return" else f"{k} {v:.2f}" for k, v in final.items())
-        )
         if snapshot is not None:
             gif = f" and {result['gif']}" if result["gif"] else " (no GIF: Pillow is not installed)"
             tqdm.write(f"wrote {len(result['frames'])} frames to {snapshot}{gif}")

@@ -52,7 +52,8 @@ def test_replay_of_no_control_prints_each_interval_and_the_episodes_metrics(no_c
         for key in ("reward", "tts_system", "tst", "npc"):
             assert f"  {key} " in line
     assert lines[5].startswith("episode: tts_system") and "return" in lines[5]
-    assert len(lines) == 6
+    assert lines[6] == "limits over the episode (min-max m/s): " + "  ".join(f"m5_{i}=30.76-30.76" for i in range(5))
+    assert len(lines) == 7
     assert [row["limits"] for row in result["rows"]] == [[30.76] * 5] * 4
     # the evaluation episode, number for number
     assert result["metrics"] == pytest.approx({k: no_control[k] for k in result["metrics"]}, rel=1e-6)
@@ -69,7 +70,7 @@ def test_replay_of_a_shared_rule_policy_file(tmp_path, capsys):
     result = main([str(path), "--seed", str(SEED), "--no-progress"])
     lines = _lines(capsys.readouterr().out)
     assert lines[0].startswith("replay rule_seed0 (rule) on scenario 'merge'")
-    assert len(result["rows"]) == 4 and len(lines) == 6
+    assert len(result["rows"]) == 4 and len(lines) == 7  # the intervals, the episode, the limits' range
     rule = run_episodes(rule_policy, EnvConfig(sim=SHORT), [SEED])[0]
     assert result["metrics"] == pytest.approx({k: rule[k] for k in result["metrics"]}, rel=1e-6)
 
