@@ -26,6 +26,7 @@ SECTIONS = [
     ("docs/RESULTS.md", "### Results on the 24 test seeds"),
     ("docs/RESULTS.md", "### Tuning (`python -m dvs_rg.tune`)"),
     ("docs/RESULTS.md", "### Robustness to sensor faults on the congested preset"),
+    ("docs/RESULTS.md", "## The congested settings on the paper's merge"),
 ]
 
 
