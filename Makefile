@@ -42,7 +42,8 @@ test-fast: $(STAMP)
 # Do the committed results reproduce at today's code? One row of every method of every
 # evaluation folder in benchmarks/results, drawn at random (the draw's seed is printed), is
 # rerun and compared with its committed row (python -m dvs_rg.verify; --per-method K for more).
-# Its fast slice is in make test (tests/test_verify.py).
+# Its fast slice is in make test (tests/test_verify.py). On 2026-12-18 all 14 folders passed:
+# 117 episodes, 22 min here in three parts beside other work (about 10 min alone).
 verify-results: $(STAMP)
 	$(PY) -m dvs_rg.verify --jobs 2
 
