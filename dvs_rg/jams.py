@@ -20,8 +20,6 @@ import numpy as np
 
 #: Minutes without an arrival, with vehicles stopped, that make a jam.
 JAM_MINUTES = 5
-#: The episode row's fields: 1.0 or 0.0, and the jam's first second (:data:`NONE`: none).
-FIELDS = ("jammed", "jam_start")
 #: ``jam_start`` of an episode that did not jam (a number, so rows compare and parse as floats).
 NONE = -1.0
 
@@ -40,10 +38,14 @@ def jam_start(trips: Sequence[float], tst: Sequence[float], interval: int, begin
     return NONE
 
 
-def jam_fields(trips: Sequence[float], tst: Sequence[float], interval: int, begin: int) -> dict[str, float]:
-    """``{"jammed": 1.0 or 0.0, "jam_start": second or -1}`` of one episode (:func:`jam_start`)."""
-    start = jam_start(trips, tst, interval, begin)
+def as_fields(start: float) -> dict[str, float]:
+    """An episode row's ``{"jammed": 1.0 or 0.0, "jam_start": second or -1}`` for a jam's start."""
     return {"jammed": 0.0 if start == NONE else 1.0, "jam_start": start}
+
+
+def jam_fields(trips: Sequence[float], tst: Sequence[float], interval: int, begin: int) -> dict[str, float]:
+    """The row fields of one episode (:func:`jam_start`, :func:`as_fields`)."""
+    return as_fields(jam_start(trips, tst, interval, begin))
 
 
 def count(rows: Sequence[dict]) -> int | None:

@@ -47,7 +47,7 @@ from dvs_rg.checkpoint import BEST, CheckpointError
 from dvs_rg.config import EnvConfig, FaultConfig
 from dvs_rg.errors import ConfigError, SumoNotFoundError
 from dvs_rg.gui import SCREEN, GuiView, ReplayError, gui_settings, virtual_display, write_gif
-from dvs_rg.jams import JAM_MINUTES, NONE, jam_start
+from dvs_rg.jams import JAM_MINUTES, NONE, as_fields, jam_start
 from dvs_rg.methods import load_policy_method, load_run, variant_policy
 from dvs_rg.metric_registry import COLUMNS
 from dvs_rg.policy import POLICY
@@ -189,7 +189,7 @@ def replay(
                 td = step_mdp(td)
             final = {k: metrics[k] for k in COLUMNS if k != "return"}
             final["return"] = total
-            final.update(jammed=0.0 if jam == NONE else 1.0, jam_start=jam)
+            final.update(as_fields(jam))
             if view is not None:
                 view.finish()
         env.close(raise_if_closed=False)  # waits for sumo-gui to quit: the frames are complete then

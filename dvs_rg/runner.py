@@ -62,11 +62,11 @@ def run_episodes(
                 td = env.rollout(sim.steps_per_episode, policy=policy)
             if speeds is not None:
                 speeds.append(td["next", "lane_speed"].numpy())
-            final = td["next", "metrics"][-1]
+            metrics = td["next", "metrics"]
+            final = metrics[-1]
             row = {"seed": seed, "return": float(td["next", "reward"].sum())}
             row.update({k: float(final[k]) for k in COLUMNS if k != "return"})
-            row["teleports"] = float(final["teleports"])  # 0 unless time_to_teleport > 0
-            metrics = td["next", "metrics"]
+            row["teleports"] = float(final["teleports"])  # for waiting (time_to_teleport > 0) or other causes
             row.update(jam_fields(metrics["trips"].flatten().tolist(), metrics["tst"].flatten().tolist(),
                                   sim.control_interval, sim.window_begin))  # fmt: skip
             rows.append(row)
