@@ -18,7 +18,12 @@ or "calm", or the third of the demand range its level falls in. This study
    test seeds, paired per seed.
 
 Oracle − constant is the headroom that only feedback can reach: what knowing the traffic
-is worth to a plan. Episodes are cached in the headroom study's cache for the preset
+is worth to a plan. On a preset whose peak comes and goes (``peak_level``:
+``lanedrop_eidm_peak``) the study is :mod:`benchmarks.peak_study` instead: the constant
+plan, a time-of-day plan, a switching feedback reference and an oracle that knows each
+seed's peak, fitted on ``--validation`` seeds, with a figure of one test seed's limits.
+
+Episodes are cached in the headroom study's cache for the preset
 (``benchmarks/results/headroom/PRESET/episodes.jsonl``), so a rerun evaluates nothing
 twice and is safe to stop. Writes ``--out/PRESET/summary.json`` and ``summary.md``.
 """
@@ -224,6 +229,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.state_dependent", description=__doc__.split("\n\n")[0])
     parser.add_argument("preset", help="a preset with varying traffic (conf/scenario/)")
     parser.add_argument("--per-condition", type=int, default=6, help="validation seeds per condition")
+    parser.add_argument("--validation", type=int, default=6, help="a peak preset: validation seeds (the first N)")
+    parser.add_argument("--min-hold", type=int, default=4, help="a peak preset: the switch's hold (intervals)")
     parser.add_argument("--sobol", type=int, default=8)
     parser.add_argument("--cmaes", type=int, default=8)
     parser.add_argument("--corners", type=int, choices=(0, 1), default=1, help="every corner of the box first (1)")
@@ -235,12 +242,14 @@ def main(argv: list[str] | None = None) -> None:
                         help="the headroom study's results folder, whose PRESET/episodes.jsonl caches the episodes")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/state_dependent")
     args = parser.parse_args(argv)
-    for flag in ("per_condition", "jobs"):
+    for flag in ("per_condition", "jobs", "validation", "min_hold"):
         if getattr(args, flag) < 1:
             parser.error(f"--{flag.replace('_', '-')} {getattr(args, flag)} is not allowed: a number >= 1")
     try:
         run, mtfc, sim, lanes, episodes = sumo_runner(args.preset, args.jobs, args.cache, args.overrides)
         started = time.perf_counter()
+        if sim.peak_level is not None:
+            return peak_main(args, sim, lanes, episodes, started)
         record = study(run, lambda s: condition_of(sim, s), low=sim.v_min, high=sim.v_max, lanes=lanes,
                        per_condition=args.per_condition, sobol=args.sobol, cmaes=args.cmaes, corners=bool(args.corners),
                        test_seeds=tuple(args.test_seeds), extra={"mtfc_lanes": mtfc})  # fmt: skip
@@ -261,6 +270,50 @@ def main(argv: list[str] | None = None) -> None:
     validation = record["validation_seeds"]  # by condition
     provenance.write(folder, command=record["command"].split(),
                      seeds=[*(s for seeds in validation.values() for s in seeds), *record["test_seeds"]])  # fmt: skip
+    print(text)
+
+
+def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> None:
+    """The feedback study on a peak preset (:mod:`benchmarks.peak_study`): its summary,
+    table, figure and provenance in ``--out/PRESET``."""
+    from benchmarks import peak_study
+    from dvs_rg.algorithms.mtfc import MtfcConfig
+    from dvs_rg.config import EnvConfig
+    from dvs_rg.methods import mtfc_policy
+
+    env_cfg = EnvConfig(sim=sim)
+
+    def run(factory, seeds):
+        return episodes.run(factory, env_cfg, list(seeds))
+
+    validation = list(first_validation(args.validation))
+    try:
+        record = peak_study.peak_study(run, sim, lanes, validation=validation, test_seeds=list(args.test_seeds),
+                                       sobol=args.sobol, cmaes=args.cmaes, min_hold=args.min_hold,
+                                       extra={"mtfc_lanes": mtfc_policy(MtfcConfig(variant="lanes"))})  # fmt: skip
+    except WorkerFailure as exc:
+        sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")
+    finally:
+        episodes.close()
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    record = {"preset": args.preset, "command": " ".join(["python -m benchmarks.state_dependent", *sys.argv[1:]]),
+              "commit": commit, "date": time.strftime("%Y-%m-%d"), "wall_s": round(time.perf_counter() - started, 1),
+              "episodes_computed": episodes.computed, **record}  # fmt: skip
+    folder = args.out / args.preset
+    folder.mkdir(parents=True, exist_ok=True)
+    seed = record["test_seeds"][0]
+    fams = peak_study.families(sim, lanes, args.min_hold)
+    traces = {"no_vsl": peak_study.trace(None, env_cfg, seed)}
+    for name in ("constant", "clock", "switch"):
+        traces[name] = peak_study.trace(fams[name].build(np.array(record["fitted"][name]["point"])), env_cfg, seed)
+    base = sim.spec().origins[0].hourly_volumes[sim.window_begin // 3600] * sim.demand_scale
+    peak_study.figure(traces, sim, seed, base, folder / f"limits_seed{seed}.png")
+    record["figure"] = {"seed": seed, "file": f"limits_seed{seed}.png",
+                        "tts_system": {n: tr["metrics"]["tts_system"] for n, tr in traces.items()}}  # fmt: skip
+    atomic_write_text(folder / "summary.json", json.dumps(record, indent=1))
+    text = peak_study.markdown(args.preset, record)
+    atomic_write_text(folder / "summary.md", text)
+    provenance.write(folder, command=record["command"].split(), seeds=[*validation, *record["test_seeds"]])
     print(text)
 
 

@@ -86,9 +86,11 @@ def box_search(
     corner_groups: Sequence[Sequence[int]] | None = None,
     seed: int = 0,
     use_corners: bool = True,
+    starts: Sequence[Sequence[float]] = (),
 ) -> SearchResult:
-    """Minimise ``objective`` over the box ``[low, high]``: the corners, ``sobol``
-    space-filling points, then ``cmaes`` CMA-ES evaluations from the best point so far."""
+    """Minimise ``objective`` over the box ``[low, high]``: the ``starts`` (points known to
+    be good, such as a simpler controller's fit), the corners, ``sobol`` space-filling points,
+    then ``cmaes`` CMA-ES evaluations from the best point so far."""
     low = np.asarray(low, dtype=float)
     high = np.asarray(high, dtype=float)
     check(low.shape == high.shape and low.ndim == 1 and len(low) >= 1, "box", (low.tolist(), high.tolist()),
@@ -103,6 +105,9 @@ def box_search(
         history.append((x, value, stage))
         return value
 
+    for x in starts:
+        check(len(x) == len(low), "starts", list(x), f"points of {len(low)} values")
+        evaluate(np.asarray(x, dtype=float), "start")
     start = corners(low, high, corner_groups) if use_corners else []
     for x in start:
         evaluate(x, "corner")

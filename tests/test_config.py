@@ -38,6 +38,7 @@ EXPERIMENTS = {
     "mtfc": (None, False, "mtfc"),
     "mtfc_lanes": (None, False, "mtfc"),
     "mtfc_lanedrop": (None, False, "mtfc"),
+    "switch": (None, False, "switch"),
     "rg_congested": ("graph", False, "ppo"),
     "rg_signal": ("graph", False, "ppo"),
     "ppo_congested": ("flat", False, "ppo"),

@@ -73,3 +73,48 @@ class PiecewisePlan:
             return td
 
         return policy
+
+
+@dataclass(frozen=True)
+class ClockPlan:
+    """A time-of-day plan: ``limits`` (m/s, one per controlled lane) over ``[on, off)`` s of
+    simulation time, v_max on every lane before and after. It knows the clock, not the
+    traffic. Called with the environment, returns its policy (which reads ``time``)."""
+
+    limits: tuple[float, ...]
+    on: int
+    off: int
+
+    def window(self, seed: int) -> tuple[int, int]:
+        """The times the plan is on over, on demand seed ``seed`` (the same on every seed)."""
+        return self.on, self.off
+
+    def __call__(self, env):
+        spec = env.full_action_spec_unbatched["action"]
+        check(len(self.limits) == spec.shape[-1], "plan", self.limits,
+              f"{spec.shape[-1]} limits, one per controlled lane")  # fmt: skip
+        on = torch.tensor(self.limits, dtype=spec.dtype)
+        off = spec.space.high.to(spec.dtype).expand(on.shape)
+        window = self.window
+
+        def policy(td: TensorDictBase) -> TensorDictBase:
+            t = int(td["time"].reshape(-1)[0])
+            begin, end = window(int(td["demand_seed"].reshape(-1)[0]))
+            table = on if begin <= t < end else off
+            td["action"] = table.expand(*td.batch_size, table.shape[-1]).clone()
+            return td
+
+        return policy
+
+
+@dataclass(frozen=True)
+class OnsetPlan(ClockPlan):
+    """An oracle: the clock plan ``limits`` over each demand seed's own peak, known in advance
+    (``sim.peak(seed)``): on from ``on`` s after the seed's ramp up begins to ``off`` s after
+    its ramp down ends (either may be negative). An upper bound no controller can reach."""
+
+    sim: object = None
+
+    def window(self, seed: int) -> tuple[int, int]:
+        peak = self.sim.peak(seed)
+        return peak.onset - peak.ramp + self.on, peak.end + peak.ramp + self.off

@@ -101,3 +101,62 @@ class MtfcSchema(MtfcConfig, ControllerConfig):
     def __post_init__(self) -> None:
         ControllerConfig.__post_init__(self)
         MtfcConfig.__post_init__(self)
+
+
+SWITCH_READINGS = ("occupancy", "speed")
+
+
+@dataclass
+class SwitchConfig:
+    """A switching feedback reference (:mod:`dvs_rg.algorithms.switch`): it posts ``plan``
+    while a lane reading says the bottleneck is loaded and v_max otherwise, with hysteresis
+    and a minimum hold. Occupancy (a fraction) switches on at ``on`` or above and off at
+    ``off`` or below (``off < on``); speed (m/s) switches on at ``on`` or below and off at
+    ``off`` or above (``off > on``)."""
+
+    #: The reading: the mean "occupancy" or "speed" of the watched lanes over the interval.
+    reading: str = "occupancy"
+    on: float = 0.05
+    off: float = 0.035
+    #: Intervals a switch holds before the next one may come (>= 1).
+    min_hold: int = 4
+    #: The limits (m/s, one per controlled lane) while on; None: v_min on every lane.
+    plan: list[float] | None = None
+    #: The state areas whose lanes are watched; None: every state lane (all lie upstream
+    #: of the bottleneck's end).
+    areas: list[str] | None = None
+
+    def __post_init__(self) -> None:
+        check(self.reading in SWITCH_READINGS, "reading", self.reading, f"one of {SWITCH_READINGS}")
+        if self.reading == "occupancy":
+            check(0 < self.on <= 1, "on", self.on, "an occupancy fraction in (0, 1]")
+            check(0 <= self.off < self.on, "off", self.off, f"an occupancy in [0, on={self.on}) (hysteresis)")
+        else:
+            check(self.on > 0, "on", self.on, "a speed > 0 m/s")
+            check(self.off > self.on, "off", self.off, f"a speed above on={self.on} m/s (hysteresis)")
+        check(isinstance(self.min_hold, int) and self.min_hold >= 1, "min_hold", self.min_hold,
+              "a whole number of intervals >= 1")  # fmt: skip
+        if self.plan is not None:
+            check(isinstance(self.plan, list | tuple) and len(self.plan) > 0
+                  and all(isinstance(v, int | float) and v > 0 for v in self.plan), "plan", self.plan,
+                  "null (v_min on every lane) or a list of limits > 0 m/s, one per controlled lane")  # fmt: skip
+            self.plan = [float(v) for v in self.plan]
+        if self.areas is not None:
+            check(isinstance(self.areas, list | tuple) and len(self.areas) > 0
+                  and all(isinstance(a, str) for a in self.areas), "areas", self.areas,
+                  "null (every state lane) or a non-empty list of area names")  # fmt: skip
+            self.areas = list(self.areas)
+
+
+@dataclass
+class SwitchSchema(SwitchConfig, ControllerConfig):
+    """``algo`` for the switching reference (``conf/algo/switch.yaml``): its reading,
+    thresholds, hold and plan beside the run settings of a controller (``algo.on=0.08``)."""
+
+    NAMES: ClassVar[tuple[str, ...]] = ("switch",)
+    SCHEMA: ClassVar[str] = "switch_schema"
+    name: str = "switch"
+
+    def __post_init__(self) -> None:
+        ControllerConfig.__post_init__(self)
+        SwitchConfig.__post_init__(self)

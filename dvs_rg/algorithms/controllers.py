@@ -16,7 +16,14 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from dvs_rg.algo_configs import AlgoConfig, ControllerConfig
-from dvs_rg.algorithms.controller_settings import MtfcConfig, MtfcSchema, RuleConfig, RuleSchema
+from dvs_rg.algorithms.controller_settings import (
+    MtfcConfig,
+    MtfcSchema,
+    RuleConfig,
+    RuleSchema,
+    SwitchConfig,
+    SwitchSchema,
+)
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,12 @@ def _mtfc(*args: Any) -> Any:
     return MtfcController(*args)
 
 
+def _switch(*args: Any) -> Any:
+    from dvs_rg.algorithms.switch import SwitchController
+
+    return SwitchController(*args)
+
+
 CONTROLLERS: dict[str, ControllerSpec] = {
     "no_vsl": ControllerSpec("no_vsl", "No-VSL", variants={"no_vsl": lambda: None}),
     "rule": ControllerSpec("rule", "DVS-Rule", RuleSchema, RuleConfig, _rule, {"rule": RuleConfig}),
@@ -55,6 +68,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         "mtfc", "MTFC", MtfcSchema, MtfcConfig, _mtfc,
         {"mtfc": MtfcConfig, "mtfc_uniform": MtfcConfig, "mtfc_lanes": lambda: MtfcConfig(variant="lanes")},
     ),  # fmt: skip
+    "switch": ControllerSpec("switch", "Switch", SwitchSchema, SwitchConfig, _switch, {"switch": SwitchConfig}),
 }
 #: Every named variant: ``{variant: (controller, config factory)}``.
 VARIANTS: dict[str, tuple[str, Callable[[], Any]]] = {

@@ -28,15 +28,17 @@ def sample_departures(spec: ScenarioSpec, seed: int, end: float | None = None) -
 
     For each origin and hour the count is Poisson with the hourly volume as mean, the times
     are uniform within the hour and each vehicle's route is drawn with the routes' shares.
+    An origin with ``grid_volumes`` draws the same way per cell of its grid: a Poisson count
+    with mean ``volume · grid_step / 3600``, uniform times within the cell.
     """
     rng = np.random.default_rng(seed)
     departures: list[Departure] = []
     for origin in spec.origins:
         names = [r.name for r in origin.routes]
         shares = np.array([r.share for r in origin.routes], dtype=float)
-        for hour, volume in enumerate(origin.hourly_volumes):
-            count = int(rng.poisson(volume))
-            times = np.round(hour * 3600.0 + rng.uniform(0.0, 3600.0, size=count), 2)
+        for begin, length, volume in _cells(origin):
+            count = int(rng.poisson(volume if length == 3600.0 else volume * length / 3600.0))
+            times = np.round(begin + rng.uniform(0.0, length, size=count), 2)
             routes = rng.choice(len(names), size=count, p=shares / shares.sum())
             departures += [
                 Departure(float(t), origin.name, names[r]) for t, r in zip(times, routes, strict=True)
@@ -45,6 +47,24 @@ def sample_departures(spec: ScenarioSpec, seed: int, end: float | None = None) -
     if end is not None:
         departures = [d for d in departures if d.time < end]
     return departures
+
+
+def _cells(origin) -> list[tuple[float, float, float]]:
+    """``(begin s, length s, volume veh/h)`` of each cell of ``origin``'s demand."""
+    if origin.grid_volumes is None:
+        return [(hour * 3600.0, 3600.0, v) for hour, v in enumerate(origin.hourly_volumes)]
+    step = float(origin.grid_step)
+    return [(i * step, step, v) for i, v in enumerate(origin.grid_volumes)]
+
+
+def expected_departures(spec: ScenarioSpec, begin: float, end: float) -> float:
+    """The mean number of departures of ``spec``'s demand in ``[begin, end)`` s (all origins)."""
+    total = 0.0
+    for origin in spec.origins:
+        for start, length, volume in _cells(origin):
+            overlap = max(0.0, min(end, start + length) - max(begin, start))
+            total += volume * overlap / 3600.0
+    return total
 
 
 def vehicle_types(spec: ScenarioSpec) -> ET.Element:

@@ -26,11 +26,23 @@ class Route:
 
 @dataclass(frozen=True)
 class Origin:
-    """Vehicles entering at one place: hourly mean volumes and the routes they take."""
+    """Vehicles entering at one place: hourly mean volumes and the routes they take; or,
+    where ``grid_volumes`` is set, mean volumes (veh/h) on a grid of ``grid_step`` s from
+    time 0 instead of the hourly ones (a demand that changes within the hour)."""
 
     name: str
     hourly_volumes: tuple[float, ...]
     routes: tuple[Route, ...]
+    grid_volumes: tuple[float, ...] | None = None
+    grid_step: int = 300
+
+    def __repr__(self) -> str:
+        """The dataclass repr, without the grid while there is none: the repr keys the demand
+        cache, and the route files cached before the grid existed keep their keys."""
+        text = f"Origin(name={self.name!r}, hourly_volumes={self.hourly_volumes!r}, routes={self.routes!r}"
+        if self.grid_volumes is not None:
+            text += f", grid_volumes={self.grid_volumes!r}, grid_step={self.grid_step!r}"
+        return text + ")"
 
 
 @dataclass(frozen=True)

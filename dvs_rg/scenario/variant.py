@@ -33,10 +33,14 @@ def scenario_variant(
     offramp_share: float | None = None,
     heavy_share: float | None = None,
     driver: str = "paper",
+    profile: tuple[int, tuple[float, ...], int] | None = None,
 ) -> ScenarioSpec:
     """``spec`` with every volume × ``demand_scale``, its on-ramp's × ``onramp_scale``, its
     off-ramp route's share set to ``offramp_share``, the heavy types' total probability set
-    to ``heavy_share`` and the driver model ``driver`` (a key of :data:`DRIVERS`)."""
+    to ``heavy_share`` and the driver model ``driver`` (a key of :data:`DRIVERS`).
+
+    ``profile`` ``(step, scales, hour)``: each origin's volumes become a grid of ``step`` s,
+    cell i at its (scaled) volume of hour ``hour`` × ``scales[i]`` (a peak within the hour)."""
     if onramp_scale != 1.0 and spec.onramp_origin is None:
         raise ConfigError(
             f"onramp_scale={onramp_scale!r} is not allowed: scenario {spec.name!r} has no on-ramp (use 1.0)"
@@ -52,6 +56,19 @@ def scenario_variant(
     if driver not in DRIVERS:
         raise ConfigError(f"driver={driver!r} is not allowed: one of {sorted(DRIVERS)}")
     origins = tuple(_origin(o, spec, demand_scale, onramp_scale, offramp_share) for o in spec.origins)
+    if profile is not None:
+        step, scales, hour = profile
+        if not 0 <= hour < spec.hours:
+            raise ConfigError(f"a profile on hour {hour} is not allowed: scenario {spec.name!r} has hours "
+                              f"0-{spec.hours - 1}")  # fmt: skip
+        origins = tuple(
+            replace(
+                o,
+                grid_volumes=tuple(round(o.hourly_volumes[hour] * s, 4) for s in scales),
+                grid_step=int(step),
+            )
+            for o in origins
+        )
     return replace(spec, origins=origins, heavy_share=heavy_share, driver=driver)
 
 

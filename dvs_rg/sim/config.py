@@ -11,9 +11,13 @@ from dvs_rg.errors import ConfigError, check
 
 REWARD_FORMS = ("gated", "dense")
 #: Fields for traffic that differs by seed (added after caches keyed by the repr existed).
-_VARYING = ("demand_scale_range", "incident_probability", "incident_edge", "incident_duration", "incident_speed")
+_VARYING = (
+    "demand_scale_range", "incident_probability", "incident_edge", "incident_duration", "incident_speed",
+    "peak_level", "peak_shoulder", "peak_onset", "peak_duration", "peak_ramp", "demand_step",
+)  # fmt: skip
 #: List-valued fields, checked on their own.
-_LISTS = ("controlled_areas", "demand_scale_range", "incident_duration")
+_LISTS = ("controlled_areas", "demand_scale_range", "incident_duration", "peak_level", "peak_shoulder",
+          "peak_onset", "peak_duration")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,21 @@ class SimConfig:
     incident_edge: str | None = None
     incident_duration: list[int] = field(default_factory=lambda: [600, 1200])
     incident_speed: float = 1.0
+    #: A demand peak that comes and goes at a time drawn per demand seed
+    #: (:mod:`dvs_rg.scenario.peak`): the volumes of the hour the window begins in, held flat
+    #: and × a trapezoid scale, given on a ``demand_step`` grid. ``peak_level``: the peak's
+    #: scale, drawn in [low, high]; None: no peak (the hourly volumes).
+    peak_level: list[float] | None = None
+    #: The scale off the peak (before and after it), drawn in [low, high].
+    peak_shoulder: list[float] = field(default_factory=lambda: [0.5, 0.6])
+    #: When the full level starts, drawn in [low, high] whole seconds after window_begin.
+    peak_onset: list[int] = field(default_factory=lambda: [600, 3000])
+    #: How long the full level lasts, drawn in [low, high] whole seconds.
+    peak_duration: list[int] = field(default_factory=lambda: [1800, 3600])
+    #: The length (s) of each ramp, up before the onset and down after the full level.
+    peak_ramp: int = 300
+    #: The demand grid's step (s) under a peak.
+    demand_step: int = 300
 
     def __post_init__(self) -> None:
         from dvs_rg.scenario.spec import get_scenario
@@ -174,11 +193,33 @@ class SimConfig:
         self.incident_duration = [int(v) for v in d]
         check(math.isfinite(self.incident_speed) and self.incident_speed > 0, "incident_speed",
               self.incident_speed, "a crawling speed > 0 m/s")  # fmt: skip
+        self._check_peak(window)
         self.spec()  # the variant exists for this scenario (an on-ramp to scale, a known driver)
         if self.incident_edge is not None:
             edges = {e for route in (r for o in self.spec().origins for r in o.routes) for e in route.edges}
             check(self.incident_edge in edges, "incident_edge", self.incident_edge,
                   f"null or an edge that traffic uses: {sorted(edges)}")  # fmt: skip
+
+    def _check_peak(self, window: int) -> None:
+        def pair(key: str, kind: type, low: float, high: float, allowed: str) -> None:
+            r = getattr(self, key)
+            check(isinstance(r, list | tuple) and len(r) == 2
+                  and all(isinstance(v, kind) and not isinstance(v, bool) for v in r)
+                  and low <= r[0] <= r[1] <= high, key, r, allowed)  # fmt: skip
+            setattr(self, key, [int(v) for v in r] if kind is int else [float(v) for v in r])
+
+        number = int | float
+        if self.peak_level is not None:
+            pair("peak_level", number, 1e-9, 5, "null or [low, high] with 0 < low <= high <= 5")
+        pair("peak_shoulder", number, 1e-9, 5, "[low, high] with 0 < low <= high <= 5")
+        latest = window - 1 if self.peak_level is not None else 10**9  # no peak: any window
+        pair("peak_onset", int, 0, latest, f"[low, high] whole seconds after window_begin, in [0, {window - 1}]")
+        pair("peak_duration", int, 1, 10**9, "[shortest, longest] whole seconds >= 1")
+        check(self.peak_ramp >= 0, "peak_ramp", self.peak_ramp, "a ramp length >= 0 s")
+        check(self.demand_step >= 1, "demand_step", self.demand_step, "a grid step >= 1 s")
+        if self.peak_level is not None:
+            check(self.demand_scale_range is None, "peak_level", self.peak_level,
+                  "null while demand_scale_range is set (a seed draws a level or a peak, not both)")  # fmt: skip
 
     def __repr__(self) -> str:
         """The dataclass repr, without the seed-varying traffic fields while they are at their
@@ -200,10 +241,33 @@ class SimConfig:
         from dvs_rg.scenario.variant import scenario_variant
 
         scale = self.demand_scale if seed is None else self.demand_level(seed)
+        profile = None
+        if seed is not None and self.peak_level is not None:
+            from dvs_rg.scenario.peak import grid_scales
+
+            hours = get_scenario(self.scenario).hours
+            profile = (self.demand_step, grid_scales(self.peak(seed), self.demand_step, hours * 3600),
+                       self.window_begin // 3600)  # fmt: skip
         return scenario_variant(
             get_scenario(self.scenario), scale, self.onramp_scale,
-            self.offramp_share, self.heavy_share, self.driver,
+            self.offramp_share, self.heavy_share, self.driver, profile,
         )  # fmt: skip
+
+    @property
+    def seeded_demand(self) -> bool:
+        """Whether each demand seed has its own volumes (a drawn level or a drawn peak)."""
+        return self.demand_scale_range is not None or self.peak_level is not None
+
+    def peak(self, seed: int):
+        """Demand seed ``seed``'s :class:`~dvs_rg.scenario.peak.Peak` (drawn from the seed
+        alone, times in simulation seconds), or None without ``peak_level``."""
+        if self.peak_level is None:
+            return None
+        from dvs_rg.scenario.peak import draw_peak
+
+        onset = (self.window_begin + self.peak_onset[0], self.window_begin + self.peak_onset[1])
+        return draw_peak(self._draws(seed, 0x9EA4, 4), tuple(self.peak_shoulder), tuple(self.peak_level),
+                         onset, tuple(self.peak_duration), self.peak_ramp)  # fmt: skip
 
     def _draws(self, seed: int, stream: int, n: int) -> np.ndarray:
         return np.random.default_rng(np.random.SeedSequence([int(seed), stream])).random(n)

@@ -142,8 +142,8 @@ class SumoSession:
 
         Builds the demand and the warm-up state first if they are not cached.
         """
-        spec = self.spec if self.config.demand_scale_range is None else self.config.spec(seed)
-        route_file = build_demand(spec, seed)  # at the seed's own level with demand_scale_range
+        spec = self.config.spec(seed) if self.config.seeded_demand else self.spec
+        route_file = build_demand(spec, seed)  # at the seed's own level or peak
         state_file = self._warm_state(seed, route_file)
         return self._command(route_file, seed) + ["--load-state", str(state_file)]
 

@@ -1,0 +1,78 @@
+"""The feedback study on a peak preset finds planted answers: a switch threshold far from
+where its search starts, a clock window, and the gaps between the fitted controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from benchmarks.peak_study import families, markdown, peak_study
+from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
+from dvs_rg.presets import scenario_preset
+
+#: The planted optimum of the switch: on at 0.2 (its search starts at 0.02), off at 0.6 × on.
+ON, SHARE = 0.2, 0.6
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return scenario_preset("lanedrop_eidm_peak")[1]
+
+
+def runner(sim):
+    def run(factory, seeds):
+        rows = []
+        for s in seeds:
+            level = 100.0 + 5 * (s % 4)  # the seed's own level: cancels in the pairing
+            if factory is None:
+                share = 1.0
+            elif isinstance(factory, OnsetPlan):
+                share = 0.7
+            elif isinstance(factory, ClockPlan):  # best on over 20-80 min of the window
+                on, off = (factory.on - sim.window_begin) / 60, (factory.off - sim.window_begin) / 60
+                share = 0.9 + 1e-4 * ((on - 20) ** 2 + (off - 80) ** 2)
+            elif isinstance(factory, PiecewisePlan):
+                share = 0.92 + 1e-4 * float(np.sum((np.array(factory.limits[0]) - 20.0) ** 2))
+            elif type(factory.config).__name__ == "SwitchConfig":
+                c = factory.config
+                share = 0.8 + 2 * (c.on - ON) ** 2 + 0.2 * (c.off / c.on - SHARE) ** 2
+            else:  # MTFC
+                share = 0.95
+            tts = level * share
+            rows.append({"tts_system": tts, "trips": 1000.0, "tst": 3600 * tts, "awt": 10 * share})
+        return rows
+
+    return run
+
+
+def test_the_study_finds_the_planted_threshold_and_the_gaps(sim):
+    from dvs_rg.methods import mtfc_policy
+
+    record = peak_study(runner(sim), sim, 4, validation=[1, 2, 3, 4], test_seeds=list(range(100, 124)),
+                        sobol=16, cmaes=40, extra={"mtfc_lanes": mtfc_policy()})  # fmt: skip
+    switch = record["fitted"]["switch"]
+    assert switch["search"]["start"] == 1 and abs(switch["on"] - ON) < 0.03  # far from its start at 0.02
+    assert abs(switch["off"] / switch["on"] - SHARE) < 0.15
+    clock = record["fitted"]["clock"]
+    assert abs(clock["on_s"] - sim.window_begin - 1200) <= 900 and abs(clock["off_s"] - sim.window_begin - 4800) <= 900
+    gaps = {k: record[k]["tts_system_diff_%"] for k in record if k.endswith("_minus_constant")}
+    assert set(gaps) == {"clock_minus_constant", "switch_minus_constant", "oracle_minus_constant",
+                         "mtfc_lanes_minus_constant"}  # fmt: skip
+    assert gaps["oracle_minus_constant"] < gaps["switch_minus_constant"] < gaps["clock_minus_constant"] < 0
+    assert gaps["mtfc_lanes_minus_constant"] > 0
+    assert record["switch_minus_clock"]["tts_system_hi"] < 0
+    assert record["switch_minus_clock"]["tts_system_better"] == 24
+    text = markdown("planted", record)
+    assert "switch_minus_clock" in text and "on at occupancy" in text
+
+
+def test_the_fitted_points_build_their_controllers(sim):
+    fams = families(sim, 4)
+    clock = fams["clock"].build(np.array([20.0] * 4 + [10.0, 50.0]))
+    assert (clock.on, clock.off) == (sim.window_begin + 600, sim.window_begin + 3000)
+    switch = fams["switch"].build(np.array([20.0] * 4 + [0.1, 0.5]))
+    assert (switch.config.on, switch.config.off, switch.config.plan) == (0.1, 0.05, [20.0] * 4)
+    oracle = fams["oracle"].build(np.array([20.0] * 4 + [-5.0, 10.0]))
+    peak = sim.peak(7)
+    assert oracle.window(7) == (peak.onset - peak.ramp - 300, peak.end + peak.ramp + 600)
+    assert oracle.window(7) != oracle.window(8)  # each seed its own peak
