@@ -130,7 +130,7 @@ def test_an_unknown_policy_or_run_is_one_error_line_without_a_traceback(tmp_path
     errors = [line for line in proc.stderr.splitlines() if "error:" in line]
     assert errors == [
         f"python -m dvs_rg.replay: error: POLICY_OR_RUN '{tmp_path / 'nowhere'}' is neither a policy file, "
-        "a run folder nor one of no_vsl, rule, mtfc, mtfc_uniform, mtfc_lanes"
+        "a run folder nor one of no_vsl, rule, mtfc, mtfc_uniform, mtfc_lanes, switch"
     ]
 
 
