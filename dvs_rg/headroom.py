@@ -10,7 +10,9 @@ its simulation values. For that scenario the study
   best point): ``fixed`` (one limit per controlled lane all window long) and ``piecewise``
   (``--segments`` equal time segments, one limit per lane each);
 - tunes the feedback controllers that do not learn on the validation seeds: MTFC
-  (uniform and lane-differentiated) by CMA-ES on their gains and target; DVS-Rule as it is;
+  (uniform and lane-differentiated) by CMA-ES on their gains and target, the switching
+  reference (:mod:`dvs_rg.algorithms.switch`) on its thresholds and its plan; DVS-Rule as
+  it is;
 - scores each fitted controller on the test seeds, paired against No-VSL on every seed,
   for both objectives: ``efficiency`` (the system's total time ``tts_system``) and
   ``safety`` (NPC, with ``tts_system`` not allowed to grow: the search minimises
@@ -248,7 +250,30 @@ class Study:
                                            self.budget.feedback, objective)  # fmt: skip
             rows.append(self._score("feedback", objective, build(params), done, started,
                                     {"method": f"mtfc_{variant}", "gains": params}))  # fmt: skip
+        rows.append(self._switch(objective))
         return rows
+
+    def _switch(self, objective: str) -> dict:
+        """The switching reference, its thresholds and plan searched like MTFC's gains."""
+        from dvs_rg.methods import variant_policy
+
+        started = time.perf_counter()
+        sim = self.env_cfg.sim
+        lanes = [f"lane{j}" for j in range(self.lanes)]
+        space = {"on": (0.02, 0.3), "off_share": (0.3, 0.95), **{k: (sim.v_min, sim.v_max) for k in lanes}}
+        x0 = {"on": 0.05, "off_share": 0.7, **{k: sim.v_min for k in lanes}}
+
+        def settings(p: dict) -> dict:
+            on = round(p["on"], 4)
+            return {"on": on, "off": round(on * p["off_share"], 4), "plan": [round(p[k], 4) for k in lanes]}
+
+        def build(p: dict):
+            return variant_policy("switch", **settings(p))
+
+        params, _, done = self._search(f"switch-{objective}", space, x0, build, self.val_seeds, self.budget.feedback,
+                                       objective)  # fmt: skip
+        return self._score("feedback", objective, build(params), done, started,
+                           {"method": "switch", "gains": settings(params)})  # fmt: skip
 
     def per_seed(self, objective: str, scored: list[dict] = ()) -> dict:
         """Each of the first test seeds: a piecewise plan fitted on that very seed; the
@@ -298,7 +323,7 @@ class Study:
         per_objective = (
             ("fixed" in self.kinds) * b.open_loop("fixed", self.lane_ids)
             + ("piecewise" in self.kinds) * b.open_loop("piecewise", self.lane_ids)
-            + ("feedback" in self.kinds) * 2 * b.feedback
+            + ("feedback" in self.kinds) * 3 * b.feedback
             + ("per_seed" in self.kinds) * b.per_seed_seeds * b.per_seed_evals
         )  # fmt: skip
         return per_objective * len(self.objectives)

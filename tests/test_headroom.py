@@ -85,12 +85,15 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     first = study()
     rows = first.run()
     kinds = [r["kind"] for r in rows]
-    assert kinds == ["fixed", "piecewise", "feedback", "feedback", "feedback", "per_seed"]
+    assert kinds == ["fixed", "piecewise", "feedback", "feedback", "feedback", "feedback", "per_seed"]
     assert [r.get("method") for r in rows if r["kind"] == "feedback"] == [
         "rule",
         "mtfc_uniform",
         "mtfc_lanes",
+        "switch",
     ]
+    switch = next(r for r in rows if r.get("method") == "switch")  # tuned like MTFC: thresholds and plan
+    assert set(switch["gains"]) == {"on", "off", "plan"} and len(switch["gains"]["plan"]) == 5
     fixed = rows[0]
     assert len(fixed["plan"]) == 1 and len(fixed["plan"][0]) == 5 and fixed["evaluations"] == 3
     assert fixed["search"] == {"sobol": 1, "cmaes": 2}
@@ -99,7 +102,7 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     assert first.episodes.computed > 0
     # the per-seed best also weighs every controller the study scored (their runs are
     # open-loop sequences too), each rebuilt from its row
-    assert rows[-1]["candidates"] == 1 + 5
+    assert rows[-1]["candidates"] == 1 + 6
     from dvs_rg.episode_cache import describe
 
     assert [describe(first.factory_of(r)) for r in rows[:-1]] == [r["controller"] for r in rows[:-1]]

@@ -35,7 +35,10 @@ class SwitchController:
             c.plan,
             f"{controlled} limits, one per lane of {layout.controlled_area}",
         )
-        check(all(v_min <= v <= v_max for v in plan), "plan", c.plan, f"limits in [{v_min:g}, {v_max:g}] m/s")
+        # the bounds come as the action spec's float32: a plan at 12.88 is at v_min
+        check(all(v_min - 1e-4 <= v <= v_max + 1e-4 for v in plan), "plan", c.plan,
+              f"limits in [{v_min:g}, {v_max:g}] m/s")  # fmt: skip
+        plan = [min(max(v, v_min), v_max) for v in plan]
         known = list(layout.areas)
         areas = c.areas or known
         check(all(a in known for a in areas), "areas", c.areas, f"areas of the layout: {known}")
