@@ -18,7 +18,8 @@ only, each with the headroom study's box search (:func:`dvs_rg.search.box_search
 
 The clock, switch and oracle searches start from the constant plan (on all episode; for
 the switch, at its lowest threshold), so each is at least as good as it on validation
-seeds; then Sobol points and CMA-ES over their whole box. All are scored with No-VSL and
+seeds, and from the constant plan over a coarse grid of their own dimensions
+(:data:`GRIDS`); then Sobol points and CMA-ES over their whole box. All are scored with No-VSL and
 lane MTFC (default gains) on the test seeds, paired per seed; ``NAME_minus_constant`` and
 ``switch_minus_clock`` are the paired gaps. Episodes are cached like the other studies'.
 """
@@ -114,15 +115,25 @@ def switch_policy(config: SwitchConfig):
     return controller_policy("switch", config)
 
 
+#: Each family's first points beside the constant plan (their plan: the constant one): a
+#: coarse grid over the dimensions that the constant plan lacks, so that the search's first
+#: look covers them before Sobol points and CMA-ES spread over the whole box.
+GRIDS: dict[str, tuple[tuple[float, float], ...]] = {
+    "clock": ((10.0, 70.0), (10.0, 90.0), (20.0, 80.0), (30.0, 90.0)),  # on, off (min into the window)
+    "switch": ((0.05, 0.7), (0.08, 0.7), (0.11, 0.7), (0.15, 0.7)),  # on (occupancy), off as its share
+    "oracle": ((0.0, 0.0), (-5.0, 20.0), (5.0, 5.0), (0.0, 30.0)),  # lead, lag (min)
+}
+
+
 def starts(family: Family, constant_plan: list[float]) -> list[list[float]]:
-    """Where a family's search starts: the constant plan, on all episode long."""
-    if family.name == "clock":
-        return [[*constant_plan, family.low[-2], family.high[-1]]]
-    if family.name == "switch":  # on at the lowest threshold: on almost all episode
-        return [[*constant_plan, family.low[-2], family.high[-1]]]
-    if family.name == "oracle":  # the whole peak, with its ramps, and 10 min after
-        return [[*constant_plan, 0.0, 10.0]]
-    return []
+    """Where a family's search starts: the constant plan on all episode long (for the switch:
+    at its lowest threshold; for the oracle: the whole peak and 10 min after), then the
+    constant plan over :data:`GRIDS`."""
+    if family.name == "constant":
+        return []
+    first = {"clock": (family.low[-2], family.high[-1]), "switch": (family.low[-2], family.high[-1]),
+             "oracle": (0.0, 10.0)}[family.name]  # fmt: skip
+    return [[*constant_plan, *point] for point in (first, *GRIDS[family.name])]
 
 
 def _objective(rows: list[dict], base: list[dict]) -> float:
@@ -217,10 +228,11 @@ def _cell(e: dict, m: str) -> str:
     return f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] ({e[f'{m}_diff_%']:+.1f} %)"
 
 
-def markdown(name: str, record: dict) -> str:
-    """The study's tables: the fitted controllers, the paired changes and the gaps."""
-    lines = [f"# Does reading the traffic pay? `{name}`", "",
-             f"Fitted on {len(record['validation_seeds'])} validation seeds "
+def markdown(name: str, record: dict, title: bool = True) -> str:
+    """The study's tables: the fitted controllers, the paired changes and the gaps (under a
+    title, or without one: ``table.md``, which the docs hold as a block)."""
+    lines = [f"# Does reading the traffic pay? `{name}`", ""] if title else []
+    lines += [f"Fitted on {len(record['validation_seeds'])} validation seeds "
              f"({record['validation_seeds'][0]}-{record['validation_seeds'][-1]}), scored on "
              f"{len(record['test_seeds'])} test seeds, paired.", "",
              "| controller | fitted | plan (m/s) | validation tts_system | evaluations |", "|---|---|---|---|---|"]  # fmt: skip

@@ -313,6 +313,7 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
     atomic_write_text(folder / "summary.json", json.dumps(record, indent=1))
     text = peak_study.markdown(args.preset, record)
     atomic_write_text(folder / "summary.md", text)
+    atomic_write_text(folder / "table.md", peak_study.markdown(args.preset, record, title=False))
     provenance.write(folder, command=record["command"].split(), seeds=[*validation, *record["test_seeds"]])
     print(text)
 

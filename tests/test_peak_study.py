@@ -10,8 +10,9 @@ from benchmarks.peak_study import families, markdown, peak_study
 from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
 from dvs_rg.presets import scenario_preset
 
-#: The planted optimum of the switch: on at 0.2 (its search starts at 0.02), off at 0.6 × on.
-ON, SHARE = 0.2, 0.6
+#: The planted optimum of the switch: on at 0.25 (its search starts at 0.02 and a grid up
+#: to 0.15), off at 0.6 × on.
+ON, SHARE = 0.25, 0.6
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +52,7 @@ def test_the_study_finds_the_planted_threshold_and_the_gaps(sim):
     record = peak_study(runner(sim), sim, 4, validation=[1, 2, 3, 4], test_seeds=list(range(100, 124)),
                         sobol=16, cmaes=40, extra={"mtfc_lanes": mtfc_policy()})  # fmt: skip
     switch = record["fitted"]["switch"]
-    assert switch["search"]["start"] == 1 and abs(switch["on"] - ON) < 0.03  # far from its start at 0.02
+    assert switch["search"]["start"] == 5 and abs(switch["on"] - ON) < 0.03  # beyond its starts
     assert abs(switch["off"] / switch["on"] - SHARE) < 0.15
     clock = record["fitted"]["clock"]
     assert abs(clock["on_s"] - sim.window_begin - 1200) <= 900 and abs(clock["off_s"] - sim.window_begin - 4800) <= 900
