@@ -83,6 +83,18 @@ def test_the_presets_without_a_peak_keep_their_reprs_and_demand_keys():
     assert not base.seeded_demand and scenario_preset("lanedrop_eidm_peak")[1].seeded_demand
 
 
+@pytest.mark.parametrize(("preset", "seed", "digest"), [("lanedrop_eidm", 3, "0e29fa8af2092e7c"),
+                                                       ("paper", 20001, "ec1f30063c9f5124")])  # fmt: skip
+def test_the_route_files_without_a_peak_stay_byte_identical(preset, seed, digest, tmp_path):
+    import hashlib
+
+    from dvs_rg.scenario.demand import build_demand
+
+    spec = scenario_preset(preset)[1].spec()
+    path = build_demand(spec, seed, tmp_path / "routes.rou.xml")  # written afresh, not read from the cache
+    assert hashlib.sha256(path.read_bytes()).hexdigest()[:16] == digest  # as before the demand grid
+
+
 @pytest.mark.parametrize(
     ("values", "named"),
     [
