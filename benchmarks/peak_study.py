@@ -19,7 +19,9 @@ only, each with the headroom study's box search (:func:`dvs_rg.search.box_search
 The clock, switch and oracle searches start from the constant plan (on all episode; for
 the switch, at its lowest threshold), so each is at least as good as it on validation
 seeds, and from the constant plan over a coarse grid of their own dimensions
-(:data:`GRIDS`); then Sobol points and CMA-ES over their whole box. All are scored with No-VSL and
+(:data:`GRIDS`); then Sobol points and CMA-ES over their whole box. With ``--refine-plans``
+a second stage (:func:`refine_plan`) searches their plan again, every corner and CMA-ES, with their own
+dimensions held: the plan that pays while a controller is on is not the one held all day. All are scored with No-VSL and
 lane MTFC (default gains) on the test seeds, paired per seed; ``NAME_minus_constant`` and
 ``switch_minus_clock`` are the paired gaps. Episodes are cached like the other studies'.
 """
@@ -58,6 +60,13 @@ class Family:
     low: tuple[float, ...]
     high: tuple[float, ...]
     build: Callable[[np.ndarray], object]
+
+
+def onset_half(sim: SimConfig, seed: int) -> str:
+    """Whether seed ``seed``'s peak starts in the "early" or the "late" half of ``peak_onset``:
+    the validation seeds are drawn from both halves in equal numbers."""
+    low, high = sim.peak_onset
+    return "early" if sim.peak(seed).onset - sim.window_begin < (low + high) / 2 else "late"
 
 
 def _interval(sim: SimConfig, minutes: float) -> int:
@@ -151,6 +160,30 @@ def fit(run: Runner, family: Family, seeds: list[int], base: list[dict], sobol: 
             "evaluations": result.evaluations, "search": result.stage_counts()}  # fmt: skip
 
 
+def refine_plan(run: Runner, family: Family, seeds: list[int], base: list[dict], first: dict, lanes: int,
+                cmaes: int) -> dict:  # fmt: skip
+    """The second stage of a family's fit: its plan searched again over the whole box (every
+    corner, then CMA-ES from the best), its own dimensions held at the first stage's best,
+    since the plan that pays while a controller is on differs from the one held all day.
+    Returns the better stage's point, with both stages' evaluations."""
+    point = np.array(first["point"])
+    own = point[lanes:]
+
+    def score(x: np.ndarray) -> float:
+        return _objective(run(family.build(np.concatenate([x, own])), seeds), base)
+
+    result = box_search(score, family.low[:lanes], family.high[:lanes], sobol=0, cmaes=cmaes, seed=0,
+                        starts=[point[:lanes]])  # fmt: skip
+    search = dict(first["search"])
+    for stage, n in result.stage_counts().items():
+        search[f"plan_{stage}"] = n
+    better = 100 * result.value < first["validation_change_pct"]
+    best = np.concatenate([result.best, own]) if better else point
+    return {"point": [round(float(v), 4) for v in best],
+            "validation_change_pct": 100 * result.value if better else first["validation_change_pct"],
+            "evaluations": first["evaluations"] + result.evaluations, "search": search}  # fmt: skip
+
+
 def describe(family: str, point: list[float], lanes: int, sim: SimConfig) -> dict:
     """A fitted point in words: its plan, and its window, thresholds or offsets."""
     plan = point[:lanes]
@@ -179,17 +212,20 @@ def peak_study(
     sobol: int = 8,
     cmaes: int = 8,
     min_hold: int = 4,
+    refine: bool = False,
     extra: dict[str, object] | None = None,
     fams: dict[str, Family] | None = None,
 ) -> dict:
-    """Fit the four controllers of :data:`FITTED` on ``validation``, then score them, No-VSL
-    and ``extra`` (factories by name) on ``test_seeds``, paired. Returns the study's record."""
+    """Fit the four controllers of :data:`FITTED` on ``validation`` (``refine``: with the
+    second stage of :func:`refine_plan`), then score them, No-VSL and ``extra`` (factories by
+    name) on ``test_seeds``, paired. Returns the study's record."""
     fams = fams or families(sim, lanes, min_hold)
     base = run(None, validation)
     fitted = {"constant": fit(run, fams["constant"], validation, base, sobol, cmaes)}
     plan = fitted["constant"]["point"][:lanes]
     for name in FITTED[1:]:
-        fitted[name] = fit(run, fams[name], validation, base, sobol, cmaes, starts(fams[name], plan))
+        first = fit(run, fams[name], validation, base, sobol, cmaes, starts(fams[name], plan))
+        fitted[name] = refine_plan(run, fams[name], validation, base, first, lanes, cmaes) if refine else first
     for name, f in fitted.items():
         f.update(describe(name, f["point"], lanes, sim))
     rows: list[dict] = []
@@ -205,6 +241,7 @@ def peak_study(
         ]
     metrics = tuple(m for m in COLUMNS if all(m in r for r in rows))
     record = {"validation_seeds": list(validation), "test_seeds": list(test_seeds), "min_hold": min_hold,
+              "refine_plans": refine,
               "fitted": fitted, "constant": fitted["constant"], "paired": paired_differences(rows, metrics)}  # fmt: skip
     for name in (*FITTED[1:], *(extra or {})):
         record[f"{name}_minus_constant"] = gap(rows, metrics, name, "constant")

@@ -229,8 +229,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.state_dependent", description=__doc__.split("\n\n")[0])
     parser.add_argument("preset", help="a preset with varying traffic (conf/scenario/)")
     parser.add_argument("--per-condition", type=int, default=6, help="validation seeds per condition")
-    parser.add_argument("--validation", type=int, default=6, help="a peak preset: validation seeds (the first N)")
+    parser.add_argument("--validation", type=int, default=4,
+                        help="a peak preset: validation seeds, half with an onset in the early half of its range")  # fmt: skip
     parser.add_argument("--min-hold", type=int, default=4, help="a peak preset: the switch's hold (intervals)")
+    parser.add_argument("--refine-plans", action="store_true",
+                        help="a peak preset: search the clock's, switch's and oracle's plans again (a second stage)")  # fmt: skip
     parser.add_argument("--sobol", type=int, default=8)
     parser.add_argument("--cmaes", type=int, default=8)
     parser.add_argument("--corners", type=int, choices=(0, 1), default=1, help="every corner of the box first (1)")
@@ -286,10 +289,15 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
     def run(factory, seeds):
         return episodes.run(factory, env_cfg, list(seeds))
 
-    validation = list(first_validation(args.validation))
+    # as many early as late peaks: validation seeds drawn in order would be the luck of the draw
+    if args.validation % 2:
+        sys.exit(f"error: --validation {args.validation} is not allowed: an even number (half early, half late peaks)")
+    halves = split_seeds(lambda s: peak_study.onset_half(sim, s), first_validation(POOL), args.validation // 2)
+    validation = sorted(s for seeds in halves.values() for s in seeds)
     try:
         record = peak_study.peak_study(run, sim, lanes, validation=validation, test_seeds=list(args.test_seeds),
                                        sobol=args.sobol, cmaes=args.cmaes, min_hold=args.min_hold,
+                                       refine=args.refine_plans,
                                        extra={"mtfc_lanes": mtfc_policy(MtfcConfig(variant="lanes"))})  # fmt: skip
     except WorkerFailure as exc:
         sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")

@@ -13,6 +13,8 @@ from dvs_rg.presets import scenario_preset
 #: The planted optimum of the switch: on at 0.25 (its search starts at 0.02 and a grid up
 #: to 0.15), off at 0.6 × on.
 ON, SHARE = 0.25, 0.6
+#: The switch's planted on-plan: a corner, far from the constant plan's optimum (20 m/s).
+SWITCH_PLAN = [30.76, 12.88, 12.88, 12.88]
 
 
 @pytest.fixture(scope="module")
@@ -37,6 +39,7 @@ def runner(sim):
             elif type(factory.config).__name__ == "SwitchConfig":
                 c = factory.config
                 share = 0.8 + 2 * (c.on - ON) ** 2 + 0.2 * (c.off / c.on - SHARE) ** 2
+                share += 1e-4 * float(np.sum((np.array(c.plan) - SWITCH_PLAN) ** 2))
             else:  # MTFC
                 share = 0.95
             tts = level * share
@@ -50,10 +53,11 @@ def test_the_study_finds_the_planted_threshold_and_the_gaps(sim):
     from dvs_rg.methods import mtfc_policy
 
     record = peak_study(runner(sim), sim, 4, validation=[1, 2, 3, 4], test_seeds=list(range(100, 124)),
-                        sobol=16, cmaes=40, extra={"mtfc_lanes": mtfc_policy()})  # fmt: skip
+                        sobol=16, cmaes=40, refine=True, extra={"mtfc_lanes": mtfc_policy()})  # fmt: skip
     switch = record["fitted"]["switch"]
     assert switch["search"]["start"] == 5 and abs(switch["on"] - ON) < 0.03  # beyond its starts
     assert abs(switch["off"] / switch["on"] - SHARE) < 0.15
+    assert switch["plan"] == SWITCH_PLAN and switch["search"]["plan_corner"] == 16  # the second stage's find
     clock = record["fitted"]["clock"]
     assert abs(clock["on_s"] - sim.window_begin - 1200) <= 900 and abs(clock["off_s"] - sim.window_begin - 4800) <= 900
     gaps = {k: record[k]["tts_system_diff_%"] for k in record if k.endswith("_minus_constant")}
