@@ -232,6 +232,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--validation", type=int, default=4,
                         help="a peak preset: validation seeds, half with an onset in the early half of its range")  # fmt: skip
     parser.add_argument("--min-hold", type=int, default=4, help="a peak preset: the switch's hold (intervals)")
+    parser.add_argument("--first-validation", action="store_true",
+                        help="a peak preset: the first --validation seeds, whatever their peaks (the first run's)")
     parser.add_argument("--refine-plans", action="store_true",
                         help="a peak preset: search the clock's, switch's and oracle's plans again (a second stage)")  # fmt: skip
     parser.add_argument("--sobol", type=int, default=8)
@@ -289,11 +291,13 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
     def run(factory, seeds):
         return episodes.run(factory, env_cfg, list(seeds))
 
-    # as many early as late peaks: validation seeds drawn in order would be the luck of the draw
-    if args.validation % 2:
-        sys.exit(f"error: --validation {args.validation} is not allowed: an even number (half early, half late peaks)")
-    halves = split_seeds(lambda s: peak_study.onset_half(sim, s), first_validation(POOL), args.validation // 2)
-    validation = sorted(s for seeds in halves.values() for s in seeds)
+    if args.first_validation:
+        validation = list(first_validation(args.validation))
+    else:  # as many early as late peaks: validation seeds drawn in order are the luck of the draw
+        if args.validation % 2:
+            sys.exit(f"error: --validation {args.validation} is not allowed: an even number (half early, half late)")
+        halves = split_seeds(lambda s: peak_study.onset_half(sim, s), first_validation(POOL), args.validation // 2)
+        validation = sorted(s for seeds in halves.values() for s in seeds)
     try:
         record = peak_study.peak_study(run, sim, lanes, validation=validation, test_seeds=list(args.test_seeds),
                                        sobol=args.sobol, cmaes=args.cmaes, min_hold=args.min_hold,

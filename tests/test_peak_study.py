@@ -81,3 +81,15 @@ def test_the_fitted_points_build_their_controllers(sim):
     peak = sim.peak(7)
     assert oracle.window(7) == (peak.onset - peak.ramp - 300, peak.end + peak.ramp + 600)
     assert oracle.window(7) != oracle.window(8)  # each seed its own peak
+
+
+def test_the_validation_seeds_hold_early_and_late_peaks_in_equal_numbers(sim):
+    from benchmarks.peak_study import onset_half
+    from benchmarks.state_dependent import POOL, split_seeds
+    from dvs_rg.seeds import first_validation
+
+    halves = split_seeds(lambda s: onset_half(sim, s), first_validation(POOL), 2)
+    middle = sim.window_begin + sum(sim.peak_onset) / 2
+    assert [sim.peak(s).onset < middle for s in halves["early"]] == [True, True]
+    assert [sim.peak(s).onset >= middle for s in halves["late"]] == [True, True]
+    assert all(onset_half(sim, s) == "late" for s in (10001, 10003, 10004))  # the first four: three late
