@@ -20,6 +20,7 @@ FIGURE = re.compile(rf"({NUMBER})(?: %| veh·h)? \[({NUMBER})(?: %)?, ({NUMBER})
 SECTIONS = [
     ("README.md", "## Results"),
     ("docs/RESULTS.md", "## Results that hold twice"),
+    ("docs/RESULTS.md", "## Does reading the traffic pay? A peak that comes and goes (`make state-dependent-peak`)"),
     ("docs/RESULTS.md", "## Reproducing Table II"),
     ("docs/RESULTS.md", "## Learning with the defaults"),
     ("docs/RESULTS.md", "### Robustness to sensor faults (`make robustness`)"),
