@@ -11,8 +11,7 @@ its simulation values. For that scenario the study
   (``--segments`` equal time segments, one limit per lane each);
 - tunes the feedback controllers that do not learn on the validation seeds: MTFC
   (uniform and lane-differentiated) by CMA-ES on their gains and target, the switching
-  reference (:mod:`dvs_rg.algorithms.switch`) on its thresholds and its plan; DVS-Rule as
-  it is;
+  reference on its thresholds and plan; DVS-Rule as it is;
 - scores each fitted controller on the test seeds, paired against No-VSL on every seed,
   for both objectives: ``efficiency`` (the system's total time ``tts_system``) and
   ``safety`` (NPC, with ``tts_system`` not allowed to grow: the search minimises
@@ -235,12 +234,7 @@ class Study:
         for variant in ("uniform", "lanes"):
             started = time.perf_counter()
             default = MtfcConfig(variant=variant)
-            space = {
-                "occupancy_target": (0.05, 0.5),
-                "k_p": (0.0, 10.0),
-                "k_i": (0.01, 5.0),
-                "b_min": (0.0, 0.9),
-            }
+            space = {"occupancy_target": (0.05, 0.5), "k_p": (0.0, 10.0), "k_i": (0.01, 5.0), "b_min": (0.0, 0.9)}
             x0 = {k: float(min(max(getattr(default, k), lo), hi)) for k, (lo, hi) in space.items()}
 
             def build(p, variant=variant):
@@ -255,25 +249,17 @@ class Study:
 
     def _switch(self, objective: str) -> dict:
         """The switching reference, its thresholds and plan searched like MTFC's gains."""
+        from dvs_rg.algorithms.controller_settings import switch_search_space, switch_settings
         from dvs_rg.methods import variant_policy
 
-        started = time.perf_counter()
-        sim = self.env_cfg.sim
-        lanes = [f"lane{j}" for j in range(self.lanes)]
-        space = {"on": (0.02, 0.3), "off_share": (0.3, 0.95), **{k: (sim.v_min, sim.v_max) for k in lanes}}
-        x0 = {"on": 0.05, "off_share": 0.7, **{k: sim.v_min for k in lanes}}
-
-        def settings(p: dict) -> dict:
-            on = round(p["on"], 4)
-            return {"on": on, "off": round(on * p["off_share"], 4), "plan": [round(p[k], 4) for k in lanes]}
-
-        def build(p: dict):
-            return variant_policy("switch", **settings(p))
-
-        params, _, done = self._search(f"switch-{objective}", space, x0, build, self.val_seeds, self.budget.feedback,
-                                       objective)  # fmt: skip
-        return self._score("feedback", objective, build(params), done, started,
-                           {"method": "switch", "gains": settings(params)})  # fmt: skip
+        started, sim = time.perf_counter(), self.env_cfg.sim
+        space, x0 = switch_search_space(sim.v_min, sim.v_max, self.lanes)
+        params, _, done = self._search(f"switch-{objective}", space, x0,
+                                       lambda p: variant_policy("switch", **switch_settings(p, self.lanes)),
+                                       self.val_seeds, self.budget.feedback, objective)  # fmt: skip
+        gains = switch_settings(params, self.lanes)
+        return self._score("feedback", objective, variant_policy("switch", **gains), done, started,
+                           {"method": "switch", "gains": gains})  # fmt: skip
 
     def per_seed(self, objective: str, scored: list[dict] = ()) -> dict:
         """Each of the first test seeds: a piecewise plan fitted on that very seed; the

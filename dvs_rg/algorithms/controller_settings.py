@@ -148,6 +148,20 @@ class SwitchConfig:
             self.areas = list(self.areas)
 
 
+def switch_search_space(v_min: float, v_max: float, lanes: int) -> tuple[dict, dict]:
+    """A tuner's box and start for the switching reference: ``on``, ``off_share`` (``off``
+    as a share of ``on``) and each lane of its plan (``lane0``, ...)."""
+    names = [f"lane{j}" for j in range(lanes)]
+    space = {"on": (0.02, 0.3), "off_share": (0.3, 0.95), **{k: (v_min, v_max) for k in names}}
+    return space, {"on": 0.05, "off_share": 0.7, **{k: v_min for k in names}}
+
+
+def switch_settings(params: dict, lanes: int) -> dict:
+    """The :class:`SwitchConfig` values of a point of :func:`switch_search_space`."""
+    on = round(params["on"], 4)
+    return {"on": on, "off": round(on * params["off_share"], 4), "plan": [round(params[f"lane{j}"], 4) for j in range(lanes)]}
+
+
 @dataclass
 class SwitchSchema(SwitchConfig, ControllerConfig):
     """``algo`` for the switching reference (``conf/algo/switch.yaml``): its reading,
