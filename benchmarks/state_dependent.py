@@ -263,10 +263,7 @@ def main(argv: list[str] | None = None) -> None:
     except WorkerFailure as exc:  # one line: the finished episodes are in the headroom cache
         sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")
     episodes.close()
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    record = {"preset": args.preset, "command": " ".join(["python -m benchmarks.state_dependent", *sys.argv[1:]]),
-              "commit": commit, "date": time.strftime("%Y-%m-%d"), "wall_s": round(time.perf_counter() - started, 1),
-              "episodes_computed": episodes.computed, **record}  # fmt: skip
+    record = {**_head(args, started, episodes), **record}
     folder = args.out / args.preset
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder / "summary.json", json.dumps(record, indent=1))
@@ -276,6 +273,15 @@ def main(argv: list[str] | None = None) -> None:
     provenance.write(folder, command=record["command"].split(),
                      seeds=[*(s for seeds in validation.values() for s in seeds), *record["test_seeds"]])  # fmt: skip
     print(text)
+
+
+def _head(args, started: float, episodes) -> dict:
+    """What a study's record opens with: the preset, the command, the commit, the date, the
+    wall time and the episodes it computed."""
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    return {"preset": args.preset, "command": " ".join(["python -m benchmarks.state_dependent", *sys.argv[1:]]),
+            "commit": commit, "date": time.strftime("%Y-%m-%d"), "wall_s": round(time.perf_counter() - started, 1),
+            "episodes_computed": episodes.computed}  # fmt: skip
 
 
 def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> None:
@@ -307,10 +313,7 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
         sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")
     finally:
         episodes.close()
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-    record = {"preset": args.preset, "command": " ".join(["python -m benchmarks.state_dependent", *sys.argv[1:]]),
-              "commit": commit, "date": time.strftime("%Y-%m-%d"), "wall_s": round(time.perf_counter() - started, 1),
-              "episodes_computed": episodes.computed, **record}  # fmt: skip
+    record = {**_head(args, started, episodes), **record}
     folder = args.out / args.preset
     folder.mkdir(parents=True, exist_ok=True)
     seed = record["test_seeds"][0]

@@ -44,6 +44,8 @@ class SwitchController:
         check(all(a in known for a in areas), "areas", c.areas, f"areas of the layout: {known}")
         self.watched = [i for a in areas for i in layout.area_indices(a)]
         self.on_limits = torch.tensor(plan, dtype=torch.float32)
+        # the thresholds as the readings are compared: float32, like the readings themselves
+        self.thresholds = torch.tensor([c.on, c.off], dtype=torch.float32)
         self.off_limits = torch.full((controlled,), float(v_max), dtype=torch.float32)
         self.reset()
 
@@ -68,7 +70,7 @@ class SwitchController:
             new = time <= self.last_time
             self.on = torch.where(new, False, self.on)
             self.held = torch.where(new, c.min_hold, self.held)
-        on, off = (torch.tensor(v, dtype=reading.dtype) for v in (c.on, c.off))  # compared as read
+        on, off = self.thresholds
         if c.reading == "occupancy":
             turn_on, turn_off = reading >= on, reading <= off
         else:
