@@ -128,7 +128,7 @@ def switch_policy(config: SwitchConfig):
 #: coarse grid over the dimensions that the constant plan lacks, so that the search's first
 #: look covers them before Sobol points and CMA-ES spread over the whole box.
 GRIDS: dict[str, tuple[tuple[float, float], ...]] = {
-    "clock": ((10.0, 70.0), (10.0, 90.0), (20.0, 80.0), (30.0, 90.0)),  # on, off (min into the window)
+    "clock": ((0.1, 0.7), (0.1, 0.9), (0.2, 0.8), (0.3, 0.9)),  # on, off (shares of the window)
     "switch": ((0.05, 0.7), (0.08, 0.7), (0.11, 0.7), (0.15, 0.7)),  # on (occupancy), off as its share
     "oracle": ((0.0, 0.0), (-5.0, 20.0), (5.0, 5.0), (0.0, 30.0)),  # lead, lag (min)
 }
@@ -137,12 +137,15 @@ GRIDS: dict[str, tuple[tuple[float, float], ...]] = {
 def starts(family: Family, constant_plan: list[float]) -> list[list[float]]:
     """Where a family's search starts: the constant plan on all episode long (for the switch:
     at its lowest threshold; for the oracle: the whole peak and 10 min after), then the
-    constant plan over :data:`GRIDS`."""
+    constant plan over :data:`GRIDS` (the clock's shares scaled to its window in minutes)."""
     if family.name == "constant":
         return []
     first = {"clock": (family.low[-2], family.high[-1]), "switch": (family.low[-2], family.high[-1]),
              "oracle": (0.0, 10.0)}[family.name]  # fmt: skip
-    return [[*constant_plan, *point] for point in (first, *GRIDS[family.name])]
+    grid = GRIDS[family.name]
+    if family.name == "clock":  # its box's upper ends are the window's length in minutes
+        grid = tuple((round(on * family.high[-2], 4), round(off * family.high[-1], 4)) for on, off in grid)
+    return [[*constant_plan, *point] for point in (first, *grid)]
 
 
 def _objective(rows: list[dict], base: list[dict]) -> float:
