@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from dvs_rg.errors import check
+from dvs_rg.errors import ConfigError, check
 
 #: How PPO standardises advantages: over each minibatch, or per demand seed of the batch.
 ADVANTAGE_NORMS = ("batch", "seed")
@@ -109,9 +109,23 @@ class PPOConfig(LearnerConfig):
     #: difference with the partner worker of the same demand seed (workers 2k, 2k+1),
     #: divided by a running std of these differences (not by this batch's).
     advantage: str = "gae"
+    #: [start, end]: the policy's std (model.init_std's units, one per lane, needs
+    #: model.state_independent_scale) follows this line over the iterations instead of
+    #: being learnt. Needed where σ's gradient is zero by construction (antithetic with
+    #: advantage=paired and episode or ar1 noise: ±ε give the same (ε² - 1) and advantages ±D).
+    sigma_schedule: list[float] | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check(self.sigma_schedule is None or (len(self.sigma_schedule) == 2 and min(self.sigma_schedule) > 0),
+              "algo.sigma_schedule", self.sigma_schedule, "null or [start, end], two stds > 0")  # fmt: skip
+        if sigma_blind(self) and self.sigma_schedule is None:
+            raise ConfigError(
+                f"algo.sigma_schedule=null is not allowed with antithetic=true, advantage=paired and "
+                f"exploration={self.exploration}: the pair's gradient of the policy's std is zero by "
+                "construction, so it never learns; set algo.sigma_schedule=[start, end] (e.g. [1.0, 0.2]) "
+                "or algo.antithetic=false"
+            )
         for key in ("epochs", "minibatch_size"):
             check(getattr(self, key) >= 1, f"algo.{key}", getattr(self, key), "a number >= 1")
         check(0 < self.gae_lambda <= 1, "algo.gae_lambda", self.gae_lambda, "a number in (0, 1]")
@@ -124,6 +138,12 @@ class PPOConfig(LearnerConfig):
         check(self.advantage in ADVANTAGES, "algo.advantage", self.advantage, f"one of {ADVANTAGES}")
         check(self.kl_stop is None or self.kl_stop > 0, "algo.kl_stop", self.kl_stop,
               "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
+
+
+def sigma_blind(config: PPOConfig) -> bool:
+    """Whether ``config``'s batches carry no gradient for the policy's std: mirrored noise
+    held over steps (``episode``, ``ar1``) with the paired advantage."""
+    return config.antithetic and config.advantage == "paired" and config.exploration != "step"
 
 
 @dataclass

@@ -141,7 +141,9 @@ class ModelConfig:
     critic_hidden: list[int] | None = None
     #: Hidden activation: "tanh" or "relu".
     activation: str = "tanh"
-    #: TD3/DDPG actor output: "tanh" or "sigmoid", mapped onto [v_min, v_max].
+    #: The actor's output onto [v_min, v_max]: "tanh" or "sigmoid" for TD3/DDPG; for PPO
+    #: "tanh" (a TanhNormal, the paper's) or "clip" (a Gaussian in m/s clipped by the env,
+    #: as Stable-Baselines3 does: no flat ends; dvs_rg/models/policy.py).
     squash: str = "tanh"
     #: Actor and critic read one graph encoder (else each has its own).
     share_encoder: bool = False
@@ -153,7 +155,7 @@ class ModelConfig:
     #: seeds) that PPO started there hardly left in 100 episodes.
     init_limit: float | None = None
     #: The initial policy's standard deviation in the pre-tanh space (1.0 at the middle: ±1 std
-    #: covers about 14-29 m/s).
+    #: covers about 14-29 m/s); with squash "clip", in half ranges of the limits (1.0: 8.9 m/s).
     init_std: float = 1.0
     #: PPO: one learnt log-std per lane, independent of the state (starts at ``init_std``);
     #: else the actor's last layer outputs the scale beside the mean.
@@ -165,7 +167,8 @@ class ModelConfig:
         check(self.state in ("graph", "flat", "density"), "model.state", self.state,
               "one of ('graph', 'flat', 'density')")  # fmt: skip
         check(self.activation in ("tanh", "relu"), "model.activation", self.activation, "'tanh' or 'relu'")
-        check(self.squash in ("tanh", "sigmoid"), "model.squash", self.squash, "'tanh' or 'sigmoid'")
+        check(self.squash in ("tanh", "sigmoid", "clip"), "model.squash", self.squash,
+              "'tanh' or 'sigmoid' (TD3/DDPG), 'tanh' or 'clip' (PPO)")  # fmt: skip
         check(self.embed_dim >= 1, "model.embed_dim", self.embed_dim, "a number >= 1")
         check(self.init_std > 0, "model.init_std", self.init_std, "a number > 0")
 

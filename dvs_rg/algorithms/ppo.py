@@ -8,13 +8,15 @@ from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDictBase
+from tensordict.nn import AddStateIndependentNormalScale
 from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.objectives.value import GAE
 
 from dvs_rg.config import ModelConfig, PPOConfig
-from dvs_rg.errors import check
+from dvs_rg.errors import ConfigError, check
 from dvs_rg.models.deterministic import ACTIVATIONS
+from dvs_rg.models.diagnostics import saturation
 from dvs_rg.models.exploration import CorrelatedExploration
 from dvs_rg.models.graph import GraphStateEncoder
 from dvs_rg.models.heads import GraphMLP, WithEpisodeTime, mlp
@@ -71,11 +73,12 @@ def build_actor_critic(
             critic_net = _with_time(mlp(features + 1, 1, critic_hidden, activation), window)
         else:
             critic_net = mlp(features, 1, critic_hidden, activation)
-    _init_mean(actor_net, action_spec, model.init_limit, scale_rows=not model.state_independent_scale)
+    _init_mean(actor_net, action_spec, model.init_limit, scale_rows=not model.state_independent_scale,
+               squash=model.squash)  # fmt: skip
     return make_actor_critic(
         actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}",
         state_independent_scale=model.state_independent_scale, init_scale=model.init_std,
-        critic_keys=("time",) if model.critic_time else (),
+        critic_keys=("time",) if model.critic_time else (), squash=model.squash,
     )  # fmt: skip
 
 
@@ -84,10 +87,12 @@ def _with_time(head: nn.Module, window, encoder: nn.Module | None = None) -> Wit
     return WithEpisodeTime(head, begin, end - begin, encoder)
 
 
-def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None, scale_rows: bool = True) -> None:
+def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None, scale_rows: bool = True,
+               squash: str = "tanh") -> None:  # fmt: skip
     """Start the policy's mean at ``init_limit`` on every lane, nearly independent of the
-    state; with ``scale_rows`` the scale rows of the last layer shrink alike, so the start's
-    std is ``init_std`` on every state and Adam's first steps do not go to the scale."""
+    state (``squash``: through tanh, or linear in half ranges for "clip"); with ``scale_rows``
+    the scale rows of the last layer shrink alike, so the start's std is ``init_std`` on every
+    state and Adam's first steps do not go to the scale."""
     if init_limit is None:
         return
     low, high = float(action_spec.space.low.min()), float(action_spec.space.high.max())
@@ -97,7 +102,8 @@ def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None, scal
     u = (init_limit - low) / (high - low)
     with torch.no_grad():
         last.weight[:act_dim].mul_(0.01)
-        last.bias[:act_dim].fill_(float(torch.atanh(torch.tensor(2 * u - 1))))
+        unit = 2 * u - 1
+        last.bias[:act_dim].fill_(unit if squash == "clip" else float(torch.atanh(torch.tensor(unit))))
         if scale_rows and last.out_features > act_dim:
             last.weight[act_dim:].mul_(0.01)
             last.bias[act_dim:].zero_()  # biased_softplus_{init_std}(0) = init_std
@@ -145,6 +151,8 @@ class PPO:
         policy = actor
         if config.exploration != "step":
             policy = CorrelatedExploration(actor, config.exploration, config.exploration_rho, config.antithetic)
+        if config.sigma_schedule is not None:
+            scale_parameter(actor).requires_grad_(False)  # set by set_progress, not by Adam
         return cls(loss, advantage, optimizer, config, actor, policy)
 
     def epochs(
@@ -213,20 +221,26 @@ class PPO:
         self.paired_scale_sq = float(state.get("paired_scale_sq", 0.0))
 
     def set_progress(self, iteration: int) -> None:
-        """Learning rates for ``iteration`` (0-based): linear decay to 0 with ``anneal_lr``."""
+        """Learning rates for ``iteration`` (0-based): linear decay to 0 with ``anneal_lr``;
+        the policy's std on ``sigma_schedule``'s line, from its start to its end at the last."""
         c = self.config
         frac = 1.0 - iteration / c.iterations if c.anneal_lr else 1.0
         for group, lr in zip(self.optimizer.param_groups, (c.lr, c.critic_lr), strict=True):
             group["lr"] = frac * lr
+        if c.sigma_schedule is not None:
+            start, end = c.sigma_schedule
+            sigma = start + (end - start) * iteration / max(1, c.iterations - 1)
+            with torch.no_grad():
+                scale_parameter(self.actor).fill_(math.log(sigma))
 
     def _explained_variance(self, flat: TensorDictBase) -> float:
         with torch.no_grad():
             value = self.loss.critic_network(flat.copy()).get("state_value")
         return float(explained_variance(value, flat["value_target"]))
 
-    def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
-        """Minibatch epochs on one iteration's batch; λ adapts once from the final KL. The
-        actor's epochs stop early once a minibatch's KL passes ``kl_stop`` × ``kl_target``."""
+    def prepare(self, batch: TensorDictBase) -> tuple[TensorDictBase, dict[str, float]]:
+        """A copy of an iteration's batch ``[workers, time]`` with its value targets and
+        advantages (GAE, or paired), flattened for the minibatches; and what it logs."""
         c = self.config
         batch = batch.clone()
         batch["next", "reward"] = (batch["next", "reward"] - c.reward_loc) / c.reward_scale
@@ -241,7 +255,13 @@ class PPO:
             extra["paired_advantage_std"] = math.sqrt(self.paired_scale_sq)
         elif c.advantage_norm == "seed":
             batch["advantage"] = normalize_per_seed(batch["advantage"], batch["demand_seed"])
-        flat = batch.reshape(-1)
+        return batch.reshape(-1), extra
+
+    def update(self, batch: TensorDictBase, generator: torch.Generator) -> dict[str, float]:
+        """Minibatch epochs on one iteration's batch; λ adapts once from the final KL. The
+        actor's epochs stop early once a minibatch's KL passes ``kl_stop`` × ``kl_target``."""
+        c = self.config
+        flat, extra = self.prepare(batch)
         before = self._explained_variance(flat)
         stats = self.epochs(flat, generator)
         with torch.no_grad():
@@ -253,7 +273,21 @@ class PPO:
         stats["explained_variance_before"] = before
         stats["explained_variance_after"] = float(final["explained_variance"])
         stats["scale_mean"] = float(flat["scale"].mean())
+        for lane, value in enumerate(flat["scale"].reshape(-1, flat["scale"].shape[-1]).mean(0)):
+            stats[f"scale_lane{lane}"] = float(value)
+        stats.update(saturation(self.actor.module[0], flat))  # loc, scale: no sample drawn
         return {**stats, **extra}
+
+
+def scale_parameter(actor: nn.Module) -> nn.Parameter:
+    """The log-std parameter of an actor with a state-independent scale (algo.sigma_schedule)."""
+    for module in actor.modules():
+        if isinstance(module, AddStateIndependentNormalScale):
+            return module.state_independent_scale
+    raise ConfigError(
+        "algo.sigma_schedule is set but the actor's std depends on the state: "
+        "set model.state_independent_scale=true (one std per lane) or algo.sigma_schedule=null"
+    )
 
 
 def paired_advantage(

@@ -85,13 +85,14 @@ class CorrelatedExploration(TensorDictModuleBase):
             dist = self.actor.build_dist_from_params(tensordict)
             loc, scale = tensordict.get("loc"), tensordict.get("scale")
             z = loc + scale * self._step_noise(tensordict.get("time"), loc.shape)
-            action = z
-            for transform in dist.transforms:
-                action = transform(action)
-            # stay strictly inside the bounds, as torchrl's sampled TanhNormal does
-            low, high = dist.low, dist.high
-            eps = torch.finfo(action.dtype).eps * (high - low)
-            action = torch.minimum(torch.maximum(action, low + eps), high - eps)
+            action = z  # a Gaussian in m/s (model.squash=clip) is posted as drawn: the env clips
+            if isinstance(dist, torch.distributions.TransformedDistribution):  # a TanhNormal
+                for transform in dist.transforms:
+                    action = transform(action)
+                # stay strictly inside the bounds, as torchrl's sampled TanhNormal does
+                low, high = dist.low, dist.high
+                eps = torch.finfo(action.dtype).eps * (high - low)
+                action = torch.minimum(torch.maximum(action, low + eps), high - eps)
             tensordict.set("action", action)
             tensordict.set("action_log_prob", dist.log_prob(action))
         return tensordict

@@ -1,9 +1,21 @@
-"""Actor/critic builder: a TanhNormal policy bounded to the speed-limit range and a state-value critic."""
+"""Actor/critic builder: a bounded Gaussian policy on the speed-limit range and a state-value critic.
+
+Two action paths (``model.squash``):
+
+- ``tanh`` (the paper's): a :class:`~torchrl.modules.TanhNormal` squashed onto
+  ``[v_min, v_max]``. Near the ends of tanh a unit of noise moves a limit by a few cm/s, so
+  a mean that drifts there cannot feel its gradient (issue 35: lanes at pre-tanh -2.5 to -3.4);
+- ``clip``: a Gaussian in m/s, its mean ``center + half·u`` and std ``half·σ`` in half
+  ranges of the limits, sampled unbounded and clipped to ``[v_min, v_max]`` by the env (which
+  counts the clipped limits), as Stable-Baselines3 does for Box actions. Its gradient is the
+  same everywhere; evaluation posts ``clip(loc)``.
+"""
 
 from __future__ import annotations
 
 import math
 
+import torch
 from tensordict.nn import (
     AddStateIndependentNormalScale,
     InteractionType,
@@ -12,13 +24,29 @@ from tensordict.nn import (
 )
 from torch import nn
 from torchrl.data import Bounded
-from torchrl.modules import ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import IndependentNormal, ProbabilisticActor, TanhNormal, ValueOperator
 
 from dvs_rg.errors import check
 
 #: Keys the actor writes beside ``"action"``: the pre-tanh Normal parameters, kept in the batch
 #: so that the loss can compute KL(π_old ‖ π) analytically.
 DIST_KEYS = ("loc", "scale")
+#: PPO's action paths (``model.squash``; see the module docstring).
+PPO_SQUASHES = ("tanh", "clip")
+
+
+class InLimits(nn.Module):
+    """``(u, σ)`` in half ranges of ``[low, high]`` → ``(center + span·u, span·σ)`` in m/s
+    (``span``: the half range)."""
+
+    def __init__(self, low: torch.Tensor, high: torch.Tensor) -> None:
+        super().__init__()
+        self.register_buffer("center", (torch.as_tensor(high) + torch.as_tensor(low)) / 2)
+        self.register_buffer("span", (torch.as_tensor(high) - torch.as_tensor(low)) / 2)
+
+    def forward(self, params: tuple[torch.Tensor, ...]) -> tuple[torch.Tensor, ...]:
+        loc, scale, *others = params
+        return (self.center + self.span * loc, self.span * scale, *others)
 
 
 def make_actor_critic(
@@ -32,6 +60,7 @@ def make_actor_critic(
     scale_lb: float = 1e-4,
     init_scale: float = 1.0,
     critic_keys: tuple[str, ...] = (),
+    squash: str = "tanh",
 ) -> tuple[ProbabilisticActor, ValueOperator]:
     """Build the PPO policy and critic on ``in_key`` (``"lane_nodes"`` [.., N, F] or ``"observation"`` [.., 44]).
 
@@ -44,7 +73,9 @@ def make_actor_critic(
     mapped by ``scale_mapping``), or ``action_dim`` with ``state_independent_scale`` (one learnt
     scale per action dimension, mapped by ``exp``, starting at ``init_scale``). ``backbone_critic``
     reads ``in_key`` and then ``critic_keys`` and must output one feature, written as ``state_value``.
+    ``squash="clip"``: a Gaussian in m/s instead (:class:`InLimits`; the module docstring).
     """
+    check(squash in PPO_SQUASHES, "model.squash", squash, f"one of {PPO_SQUASHES} for PPO")
     check(
         isinstance(action_spec, Bounded), "action_spec", type(action_spec).__name__, "a torchrl Bounded spec"
     )
@@ -57,12 +88,18 @@ def make_actor_critic(
         )
     else:
         params = nn.Sequential(backbone_actor, NormalParamExtractor(scale_mapping, scale_lb=scale_lb))
+    if squash == "clip":
+        params.append(InLimits(action_spec.space.low, action_spec.space.high))
+        distribution, kwargs = IndependentNormal, {}
+    else:
+        distribution = TanhNormal
+        kwargs = {"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False}
     actor = ProbabilisticActor(
         TensorDictModule(params, in_keys=[in_key], out_keys=list(DIST_KEYS)),
         in_keys=list(DIST_KEYS),
         spec=action_spec,
-        distribution_class=TanhNormal,
-        distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False},
+        distribution_class=distribution,
+        distribution_kwargs=kwargs,
         return_log_prob=True,
         default_interaction_type=InteractionType.RANDOM,
     )

@@ -15,4 +15,5 @@ algo:
   exploration: episode
   antithetic: true
   advantage: paired
+  sigma_schedule: [1.0, 0.2]   # antithetic pairs give the std no gradient (issue 35): it follows this line
   lr: 1.0e-3   # the KL stop bounds each iteration's step; 3e-4 moved the mean too little
