@@ -189,6 +189,11 @@ class LoggerConfig:
     #: The validation score that picks ``best.pt``: "return" (the paper's reward, higher
     #: is better) or "tts_system" (the system's total time, lower is better).
     select: str = "return"
+    #: The initial policy is a candidate for ``best.pt``: validated before the first update.
+    select_initial: bool = True
+    #: A later policy replaces the best only if its paired gain on the validation seeds
+    #: exceeds this many standard errors of the paired differences (0: any gain).
+    select_margin: float = 0.0
 
     def __post_init__(self) -> None:
         from dvs_rg.logger import check_backend
@@ -198,6 +203,7 @@ class LoggerConfig:
         check(self.eval_jobs >= 1, "logger.eval_jobs", self.eval_jobs, "a number >= 1")
         check(self.checkpoint_every >= 1, "logger.checkpoint_every", self.checkpoint_every, "a number >= 1")
         check(self.select in SELECT, "logger.select", self.select, f"one of {tuple(SELECT)}")
+        check(self.select_margin >= 0, "logger.select_margin", self.select_margin, "a number of standard errors >= 0")
 
 
 @dataclass

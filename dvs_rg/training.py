@@ -23,14 +23,21 @@ from dvs_rg.envs.merge_env import lane_adjacency
 from dvs_rg.errors import CheckpointError, WorkerFailure
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
-from dvs_rg.metric_registry import EPISODE
+from dvs_rg.metric_registry import EPISODE, SELECT
 from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.resume_rules import hparams, task_overrides
 from dvs_rg.run_folders import iterations, say
 from dvs_rg.seeding import IterationSeeds
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.timing import iteration_timing
-from dvs_rg.validation import validate, validation_runner, validation_score
+from dvs_rg.validation import (
+    beats,
+    mean_scores,
+    validate,
+    validation_rows,
+    validation_runner,
+    validation_score,
+)
 
 
 class Run:
@@ -110,6 +117,24 @@ class Run:
         """The best validation score of the evaluations so far (``-inf`` before the first)."""
         return max((self._score(r["eval"]) for r in self.history if "eval" in r), default=float("-inf"))
 
+    def _evaluate(self, record: dict) -> None:
+        """Validate the actor into ``record`` (``eval``: the means; ``eval_seeds``: the
+        selection score per validation seed) and keep it in ``best.pt`` if it beats the best
+        (:func:`~dvs_rg.validation.beats`, by ``logger.select_margin`` standard errors)."""
+        with torch.no_grad():
+            rows = validation_rows(self.actor, self.cfg, self.validation)
+        record["eval"] = mean_scores(rows)
+        sign = SELECT[self.cfg.logger.select]
+        record["eval_seeds"] = [sign * r[self.cfg.logger.select] for r in rows]
+        best = next((r for r in reversed(self.history) if r.get("selected")), None)
+        if best is None or "eval_seeds" not in best:  # a history from before per-seed selection
+            better = self._score(record["eval"]) > self._best_score()
+        else:
+            better = beats(record["eval_seeds"], best["eval_seeds"], self.cfg.logger.select_margin)
+        if better:
+            record["selected"] = True
+            self.save_best(record["eval"])
+
     def save_best(self, scores: dict) -> None:
         """Keep the policy of the best validation score so far in ``best.pt`` (model
         selection on the validation seeds; the test seeds stay unseen)."""
@@ -147,8 +172,15 @@ class Run:
         cfg = self.cfg
         if self.iteration == 0:
             baseline = validate(None, cfg, self.validation)
-            self.history.append({"iteration": 0, "eval_no_control": baseline})
+            first = {"iteration": 0, "eval_no_control": baseline}
             self._log("eval_no_control", baseline, 0)
+            if cfg.logger.select_initial:  # the initial policy is a candidate for best.pt
+                try:
+                    self._evaluate(first)
+                except WorkerPoolLost as exc:
+                    raise WorkerFailure(self._failure_message(f"validation: {exc}", 0, self.validation.restarts)) from None
+                self._log("eval", first["eval"], 0)
+            self.history.append(first)
         bar = tqdm(
             range(self.iteration, cfg.algo.iterations),
             initial=self.iteration,
@@ -171,15 +203,12 @@ class Run:
             if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
                 start = time.perf_counter()
                 try:
-                    with torch.no_grad():
-                        record["eval"] = validate(self.actor, cfg, self.validation)
+                    self._evaluate(record)
                 except WorkerPoolLost as exc:  # one line with the resume command, not a traceback
                     raise WorkerFailure(self._failure_message(f"validation: {exc}", i, self.validation.restarts)) from None
                 record["timing"]["validation_s"] = time.perf_counter() - start
                 self._log("timing", {"validation_s": record["timing"]["validation_s"]}, self.iteration)
                 self._log("eval", record["eval"], self.iteration)
-                if self._score(record["eval"]) > self._best_score():
-                    self.save_best(record["eval"])
             self.history.append(record)
             bar.set_postfix(ret=f"{record['train']['return']:.2f}", awt=f"{record['train']['awt']:.1f}")
             if self.iteration % cfg.logger.checkpoint_every == 0 or self.iteration == cfg.algo.iterations:

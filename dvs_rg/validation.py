@@ -15,9 +15,31 @@ def validate(policy, cfg: TrainConfig, runner: TaskRunner) -> dict[str, float]:
     """Mean return and metrics of the deterministic ``policy`` (None: no control) on the
     validation seeds, through the run's action path and without sensor faults, on
     ``runner`` (:func:`validation_runner`)."""
+    return mean_scores(validation_rows(policy, cfg, runner))
+
+
+def validation_rows(policy, cfg: TrainConfig, runner: TaskRunner) -> list[dict]:
+    """:func:`validate`'s episode rows, one per validation seed in order."""
     methods = [("eval", "eval", policy, cfg.env)]
-    rows = [row for row, _ in run_all(methods, cfg.env.eval_demand_seeds, None, runner=runner)]
+    return [row for row, _ in run_all(methods, cfg.env.eval_demand_seeds, None, runner=runner)]
+
+
+def mean_scores(rows: list[dict]) -> dict[str, float]:
+    """The mean of every metric over validation rows."""
     return {k: float(np.mean([r[k] for r in rows])) for k in COLUMNS}
+
+
+def beats(candidate: list[float], best: list[float] | None, margin: float) -> bool:
+    """Whether per-seed validation scores ``candidate`` (higher better, paired with ``best``
+    seed by seed) beat ``best``: their mean paired gain exceeds ``margin`` standard errors of
+    the differences (and is > 0). No best yet: True."""
+    if best is None:
+        return True
+    if len(candidate) != len(best):
+        raise ValueError(f"{len(candidate)} candidate scores against {len(best)} of the best: not paired")
+    d = np.asarray(candidate, dtype=float) - np.asarray(best, dtype=float)
+    se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else 0.0
+    return float(d.mean()) > max(margin * se, 0.0)
 
 
 def validation_runner(cfg: TrainConfig) -> TaskRunner:

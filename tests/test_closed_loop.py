@@ -20,6 +20,7 @@ from dvs_rg.errors import ConfigError
 from dvs_rg.models.diagnostics import saturation
 from dvs_rg.models.heads import mlp
 from dvs_rg.models.policy import make_actor_critic
+from dvs_rg.validation import beats
 
 LOW, HIGH = 12.88, 30.76
 SPEC = Bounded(LOW, HIGH, shape=(2,))
@@ -182,3 +183,15 @@ def test_correlated_noise_drives_the_clip_path_with_its_own_log_prob():
     torch.testing.assert_close(noise[:, 1:], noise[:, :1].expand_as(noise[:, 1:]), atol=1e-4, rtol=0)
     dist = ppo.actor.build_dist_from_params(batch)
     torch.testing.assert_close(batch["action_log_prob"], dist.log_prob(batch["action"]), atol=1e-5, rtol=0)
+
+
+def test_a_candidate_must_beat_the_best_by_the_paired_margin():
+    best = [-100.0, -120.0, -90.0, -110.0]
+    noisy = [b + d for b, d in zip(best, [3.0, -2.0, 2.5, -1.0], strict=True)]  # +0.625, se 1.2
+    steady = [b + 0.5 for b in best]
+    assert beats(best, None, 2.0)
+    assert beats(noisy, best, 0.0) and not beats(noisy, best, 1.0)
+    assert beats(steady, best, 2.0)  # a small gain on every seed clears any margin
+    assert not beats(best, best, 0.0)
+    with pytest.raises(ValueError, match="not paired"):
+        beats(best[:3], best, 0.0)

@@ -175,14 +175,15 @@ def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
 def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
     """Validation every iteration on two seeds in 2 processes gives the scores that one
     process gives (the last policy validated again here), and best.pt holds the iteration
-    whose validation return is the highest."""
+    whose validation return is the highest, the initial policy (iteration 0) a candidate."""
     common = ("logger.eval_every=1", "env.eval_demand_seeds=[10001,10002]", "seed=3", "env.sim.window_end=3240",
               "algo.iterations=2", "algo.epochs=2", "algo.minibatch_size=8", "env.demand_pool=2",
               "logger.progress=false", "logger.eval_jobs=2")  # fmt: skip
     run = _train(tmp_path, "jobs2", *common, smoke=False)
     history = json.loads((run / "history.json").read_text())
-    evals = [r["eval"] for r in history if "eval" in r]
-    assert len(evals) == 2
+    validated = [r for r in history if "eval" in r]
+    assert [r["iteration"] for r in validated] == [0, 1, 2]
+    evals = [r["eval"] for r in validated]
 
     from dvs_rg.methods import load_run, policy_file
     from dvs_rg.runner import run_all
@@ -193,8 +194,10 @@ def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
 
     best = load_checkpoint(run / "best.pt")
     returns = [e["return"] for e in evals]
-    assert best["iteration"] == 1 + returns.index(max(returns))
-    assert best["eval"] == evals[best["iteration"] - 1]
+    assert best["iteration"] == returns.index(max(returns))
+    assert best["eval"] == evals[best["iteration"]]
+    assert [r.get("selected", False) for r in validated][best["iteration"]]
+    assert all(len(r["eval_seeds"]) == 2 for r in validated)
     if best["iteration"] == 2:
         _assert_same_tensors(best["actor"], load_checkpoint(run)["actor"])
     assert policy_file(run) == run / "best.pt"

@@ -1,0 +1,52 @@
+"""dvs_rg.state_value on real SUMO episodes (short windows): a constant plan is its own
+projection (the state is worth exactly nothing); a controller that reads the traffic moves
+its limits within an episode."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from dvs_rg.algorithms.baselines import PiecewisePlan
+from dvs_rg.config import EnvConfig
+from dvs_rg.methods import variant_policy
+from dvs_rg.sim.config import SimConfig
+from dvs_rg.sim.layouts import controlled_lanes
+from dvs_rg.state_value import main, projection, state_value
+
+SIM = replace(SimConfig(), window_end=SimConfig().window_begin + 900)
+ENV = EnvConfig(sim=SIM)
+
+
+def test_a_constant_plan_is_its_own_projection_and_its_state_is_worth_nothing():
+    lanes = len(controlled_lanes(SIM))
+    plan = tuple([25.0, 18.5, 14.25, 20.0, 30.0][:lanes])
+    method = ("plan", "plan", PiecewisePlan((plan,), SIM.window_begin, SIM.window_end), ENV)
+    record = state_value(method, [10001, 10002], [20001, 20002], jobs=1)
+    assert record["projection"] == list(plan)
+    assert record["limit_std_within_episode"] == [0.0] * lanes
+    gap = record["policy_minus_projection"]
+    assert gap["tts_system_diff"] == 0.0 and gap["tts_system_lo"] == 0.0
+
+
+def test_a_feedback_controller_moves_its_limits_and_is_scored_against_its_projection():
+    method = ("mtfc_lanes", "mtfc_lanes", variant_policy("mtfc_lanes"), ENV)
+    record = state_value(method, [10001], [20001, 20002], jobs=2)
+    assert max(record["limit_range_within_episode"]) > 1.0  # it reads the traffic: its limits move
+    assert record["policy_minus_projection"]["tts_system_diff"] != 0.0
+    assert len(record["rows"]) == 4
+
+
+def test_projection_is_the_mean_on_the_limit_grid():
+    import numpy as np
+
+    assert projection([np.array([[20.0, 13.0], [21.0, 13.0]]), np.array([[22.004, 14.0]])]) == (21.0, 13.33)
+
+
+def test_the_command_names_a_bad_target_and_a_bad_job_count(tmp_path, capsys):
+    with pytest.raises(SystemExit, match="neither a policy file"):
+        main([str(tmp_path / "missing.pt")])
+    with pytest.raises(SystemExit):
+        main(["no_vsl", "--jobs", "0"])
+    assert "--jobs 0 is not allowed" in capsys.readouterr().err
