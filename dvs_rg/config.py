@@ -251,8 +251,11 @@ class TrainConfig:
 
 
 def apply_smoke(cfg: TrainConfig) -> TrainConfig:
-    """Shrink every budget: a 4-minute window, at most 2 iterations, one evaluation seed."""
-    sim = replace(cfg.env.sim, window_end=cfg.env.sim.window_begin + 240)
+    """Shrink every budget: a 4-minute window (a peak starts within it), at most 2
+    iterations, one evaluation seed."""
+    window = 240
+    onset = [min(v, window - 1) for v in cfg.env.sim.peak_onset]
+    sim = replace(cfg.env.sim, window_end=cfg.env.sim.window_begin + window, peak_onset=onset)
     env = replace(cfg.env, sim=sim, eval_demand_seeds=cfg.env.eval_demand_seeds[:1], demand_pool=2)
     algo = replace(cfg.algo, iterations=min(cfg.algo.iterations, 2))
     if isinstance(algo, PPOConfig):

@@ -43,6 +43,8 @@ EXPERIMENTS = {
     "rg_signal": ("graph", False, "ppo"),
     "ppo_congested": ("flat", False, "ppo"),
     "td3_congested": ("flat", False, "td3"),
+    "rg_feedback": ("graph", False, "ppo"),
+    "ppo_feedback": ("flat", False, "ppo"),
 }
 
 
@@ -80,11 +82,13 @@ def test_every_experiment_composes(experiment):
     state, shared, algo = EXPERIMENTS[experiment]
     assert cfg.experiment == experiment and cfg.algo.name == algo
     assert cfg.env.shared_limit is shared
-    assert cfg.env.sim.steps_per_episode == 80
+    feedback = experiment.endswith("_feedback")  # the 3-hour window of lanedrop_eidm_peak_wide
+    assert cfg.env.sim.steps_per_episode == (360 if feedback else 80)
     if state is not None:  # a learner: the paper's budget of 100 training episodes
         assert cfg.model.state == state
-        # but DVS-RG on the congested preset: 300, whose antithetic pairs need more episodes (issue 20)
-        budget = 300 if experiment in ("rg_congested", "ppo_congested", "rg_signal") else 100
+        # but DVS-RG on the congested preset: 300, whose antithetic pairs need more episodes
+        # (issue 20), and 400 where feedback pays (issue 35's budget)
+        budget = 300 if experiment in ("rg_congested", "ppo_congested", "rg_signal") else 400 if feedback else 100
         assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == budget
 
 

@@ -1,0 +1,22 @@
+# @package _global_
+# PPO settings for a preset where reading the traffic pays (issue 35; docs/GUIDE.md "PPO
+# settings that a batch can credit"): the system objective (system_objective.yaml), the
+# "clip" action path (a Gaussian in m/s: no flat ends), a learnt state-independent std
+# (GAE, not the paired advantage, so it has a gradient), AR(1) noise that holds a draw for
+# about 10 intervals (5 min) so that a batch can credit *when* the limits change, and a
+# critic that reads the time. Budget: 100 iterations x 2 episodes x 2 workers = 400
+# training episodes.
+defaults:
+  - /experiment/shared/system_objective
+model:
+  init_limit: 28.0   # start near no control: the shoulders are light
+  squash: clip
+  init_std: 0.3   # half ranges of the limits: 2.7 m/s
+  state_independent_scale: true
+  critic_time: true
+algo:
+  iterations: 100
+  episodes_per_iteration: 2
+  exploration: ar1
+  exploration_rho: 0.9
+  advantage: gae
