@@ -140,6 +140,17 @@ class PPOConfig(LearnerConfig):
               "null (no early stop) or a multiple of kl_target > 0")  # fmt: skip
 
 
+def advantage_scaling(config: PPOConfig) -> str:
+    """How PPO scales its advantages, decided here once: ``"paired"`` (by the running std of
+    the paired differences), ``"seed"`` (standardised per demand seed of the batch),
+    ``"minibatch"`` (standardised over each minibatch, in the loss) or ``"none"``."""
+    if config.advantage == "paired":
+        return "paired"
+    if config.advantage_norm == "seed":
+        return "seed"
+    return "minibatch" if config.normalize_advantage else "none"
+
+
 def sigma_blind(config: PPOConfig) -> bool:
     """Whether ``config``'s batches carry no gradient for the policy's std: mirrored noise
     held over steps (``episode``, ``ar1``) with the paired advantage."""

@@ -13,6 +13,7 @@ from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.objectives.value import GAE
 
+from dvs_rg.algo_configs import advantage_scaling
 from dvs_rg.config import ModelConfig, PPOConfig
 from dvs_rg.errors import ConfigError, check
 from dvs_rg.models.deterministic import ACTIVATIONS
@@ -137,9 +138,7 @@ class PPO:
             alpha=config.alpha,
             entropy_coeff=config.entropy_coeff,
             critic_coeff=config.critic_coeff,
-            normalize_advantage=(
-                config.normalize_advantage and config.advantage_norm == "batch" and config.advantage == "gae"
-            ),
+            normalize_advantage=advantage_scaling(config) == "minibatch",
         )
         advantage = GAE(gamma=config.gamma, lmbda=config.gae_lambda, value_network=critic, average_gae=False)
         critic_params = list(critic.parameters())
@@ -158,50 +157,55 @@ class PPO:
     def epochs(
         self, flat: TensorDictBase, generator: torch.Generator, after_step: Callable[[], None] | None = None
     ) -> dict[str, float]:
-        """The minibatch epochs on a flat batch that holds its advantages; the mean losses,
-        ``gradient_steps`` (the actor's: fewer than epochs × minibatches once ``kl_stop``
-        binds), ``critic_steps`` (the critic runs every epoch: the actor's stop does not cut
-        it) and ``kl_stopped`` (1 when the stop bound). ``after_step`` is called after each
-        of the actor's gradient steps (benchmarks/ppo_trust_region.py)."""
+        """The minibatch epochs on a flat batch that holds its advantages.
+
+        Each minibatch takes one step of actor and critic together, until the first
+        minibatch whose KL(π_old‖π) passes ``kl_stop`` × ``kl_target``: from that one on the
+        actor stops and the critic alone steps through the remaining epochs. Returns the
+        actor steps' mean losses, ``grad_norm``/``grad_norm_critic`` (each group's norm
+        before its clip), ``gradient_steps`` (the actor's), ``critic_steps`` and
+        ``kl_stopped``. ``after_step`` runs after each actor step
+        (benchmarks/ppo_trust_region.py)."""
         c = self.config
-        n = flat.shape[0]
-        sums: dict[str, float] = {}
-        count = critic_steps = 0
-        stopped = False
         actor_group, critic_group = self.optimizer.param_groups
+        sums: dict[str, float] = {}
+        actor_steps = critic_steps = 0
+        actor_on = True
         for _ in range(c.epochs):
-            order = torch.randperm(n, generator=generator)
-            for start in range(0, n, c.minibatch_size):
+            order = torch.randperm(flat.shape[0], generator=generator)
+            for start in range(0, flat.shape[0], c.minibatch_size):
                 minibatch = flat[order[start : start + c.minibatch_size]]
-                if not stopped:
-                    out = self.loss(minibatch)
-                    kl = float(out.get("kl", out["kl_approx"]))
-                    # this minibatch is already outside the trust region: the actor stops here
-                    stopped = c.kl_stop is not None and kl > c.kl_stop * c.kl_target
-                if stopped:
-                    total = self.loss.critic_loss(minibatch)
-                    groups = [critic_group]
-                else:
-                    total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
-                    groups = [actor_group, critic_group]
-                self.optimizer.zero_grad()
-                total.backward()
-                # actor and critic are clipped apart: the critic's large early gradients must
-                # not shrink the policy's step
-                grad = 0.0
-                for group in groups:
-                    grad += float(nn.utils.clip_grad_norm_(group["params"], c.max_grad_norm))
-                self.optimizer.step()
+                out = self.loss(minibatch) if actor_on else None
+                if out is not None and self._outside_trust_region(out):
+                    actor_on, out = False, None  # the actor stops at this minibatch
                 critic_steps += 1
-                if stopped:
+                if out is None:
+                    self._step(self.loss.critic_loss(minibatch), [critic_group])
                     continue
-                for key, value in out.items():
-                    sums[key] = sums.get(key, 0.0) + float(value.detach())
-                sums["grad_norm"] = sums.get("grad_norm", 0.0) + float(grad)
-                count += 1
+                actor_norm, critic_norm = self._step(
+                    out["loss_objective"] + out["loss_critic"] + out["loss_entropy"], [actor_group, critic_group]
+                )
+                values = {key: float(value.detach()) for key, value in out.items()}
+                for key, value in {**values, "grad_norm": actor_norm, "grad_norm_critic": critic_norm}.items():
+                    sums[key] = sums.get(key, 0.0) + value
+                actor_steps += 1
                 if after_step is not None:
                     after_step()
-        return {**_means(sums, count), "critic_steps": float(critic_steps), "kl_stopped": float(stopped)}
+        return {**_means(sums, actor_steps), "critic_steps": float(critic_steps), "kl_stopped": float(not actor_on)}
+
+    def _outside_trust_region(self, out: TensorDictBase) -> bool:
+        """Whether a minibatch's loss output shows a KL past ``kl_stop`` × ``kl_target``."""
+        c = self.config
+        return c.kl_stop is not None and float(out.get("kl", out["kl_approx"])) > c.kl_stop * c.kl_target
+
+    def _step(self, total: torch.Tensor, groups: list[dict]) -> list[float]:
+        """One optimiser step on ``total``; each parameter group's gradient clipped apart (the
+        critic's large early gradients must not shrink the policy's step). Returns the norms."""
+        self.optimizer.zero_grad()
+        total.backward()
+        norms = [float(nn.utils.clip_grad_norm_(group["params"], self.config.max_grad_norm)) for group in groups]
+        self.optimizer.step()
+        return norms
 
     @property
     def policy(self):
@@ -247,13 +251,14 @@ class PPO:
         with torch.no_grad():
             self.advantage(batch)  # value targets for the critic (and GAE's advantage)
         extra: dict[str, float] = {}
-        if c.advantage == "paired":
+        scaling = advantage_scaling(c)  # "minibatch": in the loss
+        if scaling == "paired":
             raw = paired_advantage(batch["next", "reward"], batch["next", "done"], batch["demand_seed"], c.gamma)
             second = float(raw.pow(2).mean())
             self.paired_scale_sq = second if self.paired_scale_sq == 0 else 0.9 * self.paired_scale_sq + 0.1 * second
             batch["advantage"] = raw / (math.sqrt(self.paired_scale_sq) + 1e-8)
             extra["paired_advantage_std"] = math.sqrt(self.paired_scale_sq)
-        elif c.advantage_norm == "seed":
+        elif scaling == "seed":
             batch["advantage"] = normalize_per_seed(batch["advantage"], batch["demand_seed"])
         return batch.reshape(-1), extra
 
