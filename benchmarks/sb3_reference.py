@@ -1,9 +1,11 @@
 """An outside reference: Stable-Baselines3's PPO and TD3 on the congested preset, unchanged.
 
-``python -m benchmarks.sb3_reference [--algos ppo td3] [--seeds 0 1 2] [--episodes N]``
+``python -m benchmarks.sb3_reference [--preset lanedrop_eidm] [--algos ppo td3] [--seeds 0 1 2] [--episodes N]``
 
 Each run trains SB3's own algorithm, with its defaults but for the sizes below, on the
-Gymnasium env ``dvs_rg/Merge-v0`` with ``preset=lanedrop_eidm`` and ``reward="system"``:
+Gymnasium env ``dvs_rg/Merge-v0`` with ``preset=lanedrop_eidm`` (or ``--preset``: the
+preset where feedback pays, ``lanedrop_eidm_peak_wide``, writes to
+``benchmarks/results/sb3/PRESET``) and ``reward="system"``:
 the scenario, demand schedule and training reward that DVS-RG trains on (its own demand
 pool of 16 seeds per training seed). The budget is the project's: ``--episodes`` training
 episodes (default: the project's counterpart's, 300 for PPO as DVS-RG/DVS-PPO, 100 for TD3
@@ -32,17 +34,19 @@ ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
 TEST_SEEDS = STUDY_TEST
 ALGOS = ("ppo", "td3")
-#: Training episodes per run: those of the project's learner of the same kind.
+#: Training episodes per run: those of the project's learner of the same kind (on another
+#: preset: the 400 of issue 35's budget).
 BUDGET = {"ppo": 300, "td3": 100}
+OTHER_BUDGET = 400
 
 
-def make_env(seed: int, demand_seeds=None, **overrides):
-    """The congested preset with the system reward, as DVS-RG's runs train on it."""
+def make_env(seed: int, demand_seeds=None, preset: str = PRESET, **overrides):
+    """The congested preset (or ``preset``) with the system reward, as DVS-RG's runs train on it."""
     import gymnasium as gym
 
     import dvs_rg  # registers the env
 
-    env = gym.make(dvs_rg.ENV_ID, demand_seeds=demand_seeds, preset=PRESET, reward="system", **overrides)
+    env = gym.make(dvs_rg.ENV_ID, demand_seeds=demand_seeds, preset=preset, reward="system", **overrides)
     env.reset(seed=seed)
     return env
 
@@ -125,22 +129,29 @@ def no_vsl(out: Path, test_seeds, overrides: dict) -> list[dict]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.sb3_reference", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser.add_argument("--preset", default=PRESET, help="a preset of conf/scenario/ (default %(default)s)")
     parser.add_argument("--algos", nargs="+", choices=ALGOS, default=list(ALGOS))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--episodes", type=int, default=None,
                         help=f"training episodes per run (default per algorithm: {BUDGET})")  # fmt: skip
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(TEST_SEEDS))
     parser.add_argument("--window-end", type=int, default=None, help="a shorter window (tests)")
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/congested/sb3")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="default: benchmarks/results/congested/sb3, or benchmarks/results/sb3/PRESET")  # fmt: skip
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes {args.episodes} is not allowed: a number of episodes >= 1")
-    budget = {a: args.episodes or BUDGET[a] for a in args.algos}
+    congested = args.preset == PRESET
+    if args.out is None:
+        args.out = ROOT / ("benchmarks/results/congested/sb3" if congested else f"benchmarks/results/sb3/{args.preset}")
+    budget = {a: args.episodes or (BUDGET[a] if congested else OTHER_BUDGET) for a in args.algos}
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
         sys.exit("error: benchmarks.sb3_reference needs stable-baselines3: pip install -e '.[test]'")
     overrides = {} if args.window_end is None else {"window_end": args.window_end}
+    if not congested:
+        overrides["preset"] = args.preset
     args.out.mkdir(parents=True, exist_ok=True)
     from dvs_rg.paired import paired_differences, paired_markdown
 
@@ -158,7 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     per_run = paired_differences([{**r, "method": r["run"]} for r in rows], metrics)
     text = paired_markdown(entries + per_run, metrics)
     atomic_write_text(args.out / "paired.md", text)
-    record = {"preset": PRESET, "reward": "system", "episodes": budget, "seeds": args.seeds,
+    record = {"preset": args.preset, "reward": "system", "episodes": budget, "seeds": args.seeds,
               "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
               "window_end": args.window_end, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
     atomic_write_text(args.out / "sb3.json", json.dumps(record, indent=1))
