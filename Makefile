@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent state-dependent-peak clean
+.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent state-dependent-peak state-dependent-peak-wide clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -191,6 +191,11 @@ state-dependent: $(STAMP)
 state-dependent-peak: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak --validation 4 --sobol 4 --cmaes 8
 
+# The same study on the preset where feedback pays: a 3-hour window whose peak starts
+# anywhere in its first 100 min (lanedrop_eidm_peak_wide; ~1.5 h here)
+state-dependent-peak-wide: $(STAMP)
+	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak_wide --validation 4 --sobol 4 --cmaes 8
+
 # Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
 # finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and
 # a rerun on current results changes no file. Here (2 cores, everything serial; from the
@@ -200,7 +205,7 @@ state-dependent-peak: $(STAMP)
 # ~1 h, state-dependent ~40 min: about 12 h in all. What fans out on Ray: the training sweeps
 # (-m hydra/launcher=ray_jobs: one job per run) and every evaluation and headroom episode
 # (--ray), so on a cluster the wall time is about the longest single run.
-results: reproduce learning robustness robustness-congested congested headroom paper-merge state-dependent state-dependent-peak
+results: reproduce learning robustness robustness-congested congested headroom paper-merge state-dependent state-dependent-peak state-dependent-peak-wide
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -28,11 +28,9 @@ CONTROLLERS = tuple(controllers.CONTROLLERS)
 
 @dataclasses.dataclass(frozen=True)
 class LearnerSpec:
-    """A learner: its schema (``algo``), whether it learns from its own fresh batches only
-    (on-policy) or from a replay buffer, and its builders."""
+    """A learner: its schema (``algo``) and its builders."""
 
     schema: type[LearnerConfig]
-    on_policy: bool
     #: ``(model, algo, env, adjacency, window) -> (actor, learner)``.
     build: Callable
     #: ``(model, env, adjacency) -> actor``: an untrained actor of a checkpoint's shape.
@@ -62,9 +60,9 @@ def _offpolicy_actor(model, env, adjacency):
 #: Every learner by ``algo.name``; a new one is a module in ``algorithms/``, its schema
 #: (``NAMES`` lists it; :data:`dvs_rg.config.ALGO_SCHEMAS` names its class) and its entry here.
 LEARNERS: dict[str, LearnerSpec] = {
-    "ppo": LearnerSpec(PPOConfig, True, _build_ppo, _ppo_actor),
-    "td3": LearnerSpec(OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
-    "ddpg": LearnerSpec(OffPolicyConfig, False, _build_offpolicy, _offpolicy_actor),
+    "ppo": LearnerSpec(PPOConfig, _build_ppo, _ppo_actor),
+    "td3": LearnerSpec(OffPolicyConfig, _build_offpolicy, _offpolicy_actor),
+    "ddpg": LearnerSpec(OffPolicyConfig, _build_offpolicy, _offpolicy_actor),
 }
 
 
