@@ -24,7 +24,7 @@ from dvs_rg.algorithms.controllers import CONTROLLERS as CONTROLLER_SPECS
 from dvs_rg.envs.rewards import REWARDS
 from dvs_rg.errors import ConfigError, check, check_out_dir
 from dvs_rg.metric_registry import SELECT
-from dvs_rg.seeds import TRAIN_VALIDATION
+from dvs_rg.seeds import DEMAND_POOL, TRAIN_VALIDATION
 from dvs_rg.sim.config import SimConfig
 
 #: Every ``algo.name`` and its schema: the learners, then the controllers that do not learn
@@ -85,7 +85,7 @@ class EnvConfig:
     sim: SimConfig = field(default_factory=SimConfig)
     num_workers: int = 2
     #: Distinct training demands per worker (each warmed up once).
-    demand_pool: int = 16
+    demand_pool: int = DEMAND_POOL
     #: Held-out demand seeds for evaluation; training never draws small seeds like these.
     eval_demand_seeds: list[int] = field(default_factory=lambda: list(TRAIN_VALIDATION))
     #: Every worker of an iteration runs the same demand seed, so that the differences

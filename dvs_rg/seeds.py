@@ -39,7 +39,9 @@ def _split(start: int, n: int, name: str) -> tuple[int, ...]:
 #: Training's validation set (``env.eval_demand_seeds``'s default).
 TRAIN_VALIDATION = first_validation(8)
 #: The congested comparison's validation set (conf/experiment/shared/system_objective.yaml).
-CONGESTED_VALIDATION = first_validation(4)
+CONGESTED_VALIDATION = first_validation(12)
+#: Distinct training demands per worker (``env.demand_pool``'s default; each warmed up once).
+DEMAND_POOL = 16
 #: The headroom study's validation set.
 HEADROOM_VALIDATION = first_validation(6)
 #: ``evaluate``'s default test seeds (a quick table).

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dvs_rg.errors import ConfigError, check
+from dvs_rg.seeds import DEMAND_POOL
 
 
 class DemandSchedule:
@@ -18,7 +19,7 @@ class DemandSchedule:
     ``pool`` demands, hence warm-ups, per worker.
     """
 
-    def __init__(self, seeds: Sequence[int] | None = None, pool: int = 16, base: int = 0) -> None:
+    def __init__(self, seeds: Sequence[int] | None = None, pool: int = DEMAND_POOL, base: int = 0) -> None:
         check(pool >= 1, "demand_pool", pool, "a whole number >= 1")
         if seeds is not None:
             seeds = [int(s) for s in seeds]

@@ -26,6 +26,7 @@ from dvs_rg.envs import rewards
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
 from dvs_rg.errors import check
+from dvs_rg.seeds import DEMAND_POOL
 from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
 
@@ -39,7 +40,7 @@ class MergeGymEnv(gym.Env):
         self,
         config: SimConfig | None = None,
         demand_seeds: Sequence[int] | None = None,
-        demand_pool: int = 16,
+        demand_pool: int = DEMAND_POOL,
         *,
         preset: str | None = None,
         reward: str = "paper",

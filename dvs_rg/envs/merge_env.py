@@ -22,6 +22,7 @@ from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
 from dvs_rg.envs.parallel import SumoParallelEnv
 from dvs_rg.envs.transforms import LaneDensity, LaneNodeFeatures, SharedLimit
+from dvs_rg.seeds import DEMAND_POOL
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.sim.metrics import METRIC_NAMES
@@ -49,7 +50,7 @@ class MergeEnv(EnvBase):
         self,
         config: SimConfig | None = None,
         demand_seeds: Sequence[int] | None = None,
-        demand_pool: int = 16,
+        demand_pool: int = DEMAND_POOL,
         seed: int = 0,
         device: str = "cpu",
     ) -> None:
@@ -151,7 +152,7 @@ class MergeEnv(EnvBase):
 def make_base_env(
     config: SimConfig | None = None,
     demand_seeds: Sequence[int] | None = None,
-    demand_pool: int = 16,
+    demand_pool: int = DEMAND_POOL,
     seed: int = 0,
 ) -> MergeEnv:
     """A picklable factory (top-level) for :class:`MergeEnv`, as ParallelEnv workers need."""
@@ -170,7 +171,7 @@ def make_worker_env(*args, **kwargs) -> MergeEnv:
 def make_env(
     config: SimConfig | None = None,
     demand_seeds: Sequence[int] | None = None,
-    demand_pool: int = 16,
+    demand_pool: int = DEMAND_POOL,
     seed: int = 0,
 ) -> TransformedEnv:
     """One merge environment with lane-node features, seeded."""
@@ -184,7 +185,7 @@ def make_parallel_env(
     config: SimConfig | None = None,
     num_workers: int = 2,
     demand_seeds: Sequence[int] | None = None,
-    demand_pool: int = 16,
+    demand_pool: int = DEMAND_POOL,
     seed: int = 0,
     pipe_timeout: float | None = None,
 ) -> TransformedEnv:
