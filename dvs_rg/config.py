@@ -252,7 +252,7 @@ class TrainConfig:
 
 def apply_smoke(cfg: TrainConfig) -> TrainConfig:
     """Shrink every budget: a 4-minute window (a peak starts within it), at most 2
-    iterations, one evaluation seed."""
+    iterations, one evaluation seed, no validation of the initial policy."""
     window = 240
     onset = [min(v, window - 1) for v in cfg.env.sim.peak_onset]
     sim = replace(cfg.env.sim, window_end=cfg.env.sim.window_begin + window, peak_onset=onset)
@@ -264,7 +264,8 @@ def apply_smoke(cfg: TrainConfig) -> TrainConfig:
         algo = replace(
             algo, learning_starts=min(algo.learning_starts, 8), batch_size=min(algo.batch_size, 16)
         )
-    logger = replace(cfg.logger, eval_every=2, checkpoint_every=1, progress=False)
+    # the initial policy is not validated as a candidate: one validation fewer
+    logger = replace(cfg.logger, eval_every=2, checkpoint_every=1, progress=False, select_initial=False)
     return replace(cfg, env=env, algo=algo, logger=logger)
 
 

@@ -163,7 +163,7 @@ def _branch_batch(ppo: PPO, n: int = 200) -> TensorDict:
 def test_a_planted_bandit_whose_best_action_flips_is_learnt_on_both_branches(squash):
     """The start (28 m/s everywhere) is one branch's answer; the other (15 m/s, 0.5 half-ranges
     from v_min) must be found from the state, and the network must stay alive doing it."""
-    ppo = _ppo(PPOConfig(lr=3e-3, anneal_lr=False, reward_loc=0.0), squash=squash, init_std=0.5)
+    ppo = _ppo(PPOConfig(lr=3e-3, anneal_lr=False, reward_loc=0.0, epochs=10), squash=squash, init_std=0.5)
     torch.manual_seed(1)
     for i in range(40):
         stats = ppo.update(_branch_batch(ppo), torch.Generator().manual_seed(i))
