@@ -23,7 +23,7 @@ from dvs_rg.envs.merge_env import lane_adjacency
 from dvs_rg.errors import CheckpointError, WorkerFailure
 from dvs_rg.files import atomic_write_text
 from dvs_rg.logger import RunLogger
-from dvs_rg.metric_registry import EPISODE, SELECT
+from dvs_rg.metric_registry import EPISODE
 from dvs_rg.policy import POLICY, fingerprint, save_policy
 from dvs_rg.resume_rules import hparams, task_overrides
 from dvs_rg.run_folders import iterations, say
@@ -117,15 +117,18 @@ class Run:
         """The best validation score of the evaluations so far (``-inf`` before the first)."""
         return max((self._score(r["eval"]) for r in self.history if "eval" in r), default=float("-inf"))
 
-    def _evaluate(self, record: dict) -> None:
+    def _evaluate(self, record: dict, i: int) -> None:
         """Validate the actor into ``record`` (``eval``: the means; ``eval_seeds``: the
         selection score per validation seed) and keep it in ``best.pt`` if it beats the best
-        (:func:`~dvs_rg.validation.beats`, by ``logger.select_margin`` standard errors)."""
-        with torch.no_grad():
-            rows = validation_rows(self.actor, self.cfg, self.validation)
+        (:func:`~dvs_rg.validation.beats`, by ``logger.select_margin`` standard errors). A
+        lost pool during iteration ``i`` is one line with the resume command, not a traceback."""
+        try:
+            with torch.no_grad():
+                rows = validation_rows(self.actor, self.cfg, self.validation)
+        except WorkerPoolLost as exc:
+            raise WorkerFailure(self._failure_message(f"validation: {exc}", i, self.validation.restarts)) from None
         record["eval"] = mean_scores(rows)
-        sign = SELECT[self.cfg.logger.select]
-        record["eval_seeds"] = [sign * r[self.cfg.logger.select] for r in rows]
+        record["eval_seeds"] = [self._score(r) for r in rows]
         best = next((r for r in reversed(self.history) if r.get("selected")), None)
         if best is None or "eval_seeds" not in best:  # a history from before per-seed selection
             better = self._score(record["eval"]) > self._best_score()
@@ -175,10 +178,7 @@ class Run:
             first = {"iteration": 0, "eval_no_control": baseline}
             self._log("eval_no_control", baseline, 0)
             if cfg.logger.select_initial:  # the initial policy is a candidate for best.pt
-                try:
-                    self._evaluate(first)
-                except WorkerPoolLost as exc:
-                    raise WorkerFailure(self._failure_message(f"validation: {exc}", 0, self.validation.restarts)) from None
+                self._evaluate(first, 0)
                 self._log("eval", first["eval"], 0)
             self.history.append(first)
         bar = tqdm(
@@ -202,10 +202,7 @@ class Run:
             record = self._record(batch, stats, collect_s, update_s)
             if self.iteration % cfg.logger.eval_every == 0 or self.iteration == cfg.algo.iterations:
                 start = time.perf_counter()
-                try:
-                    self._evaluate(record)
-                except WorkerPoolLost as exc:  # one line with the resume command, not a traceback
-                    raise WorkerFailure(self._failure_message(f"validation: {exc}", i, self.validation.restarts)) from None
+                self._evaluate(record, i)
                 record["timing"]["validation_s"] = time.perf_counter() - start
                 self._log("timing", {"validation_s": record["timing"]["validation_s"]}, self.iteration)
                 self._log("eval", record["eval"], self.iteration)
