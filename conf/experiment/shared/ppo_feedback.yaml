@@ -5,7 +5,8 @@
 # (GAE, not the paired advantage, so it has a gradient), AR(1) noise that holds a draw for
 # about 10 intervals (5 min) so that a batch can credit *when* the limits change, and a
 # critic that reads the time. Budget: 100 iterations x 2 episodes x 2 workers = 400
-# training episodes.
+# training episodes; 10 epochs of minibatches of 120 (12 a batch of 1440 decisions, 120
+# gradient steps an iteration: the default 30 x 20 took ~40 s an update here).
 defaults:
   - /experiment/shared/system_objective
 model:
@@ -20,3 +21,5 @@ algo:
   exploration: ar1
   exploration_rho: 0.9
   advantage: gae
+  epochs: 10
+  minibatch_size: 120
