@@ -5,8 +5,9 @@
 # (GAE, not the paired advantage, so it has a gradient), AR(1) noise that holds a draw for
 # about 10 intervals (5 min) so that a batch can credit *when* the limits change, and a
 # critic that reads the time. Budget: 100 iterations x 2 episodes x 2 workers = 400
-# training episodes; 10 epochs of minibatches of 120 (12 a batch of 1440 decisions, 120
-# gradient steps an iteration: the default 30 x 20 took ~40 s an update here).
+# training episodes; 20 epochs of minibatches of 60 (24 a batch of 1440 decisions, 480
+# gradient steps an iteration, ~3 s; the default 30 x 20 took ~40 s an update here, and 10 x
+# 120 moved the policy by a KL of only 0.005 an iteration, half the target).
 defaults:
   - /experiment/shared/system_objective
 model:
@@ -21,5 +22,5 @@ algo:
   exploration: ar1
   exploration_rho: 0.9
   advantage: gae
-  epochs: 10
-  minibatch_size: 120
+  epochs: 20
+  minibatch_size: 60
