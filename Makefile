@@ -122,7 +122,7 @@ robustness: $(STAMP)
 # (python -m dvs_rg.headroom; benchmarks/results/headroom/). Episodes and Optuna studies are
 # kept there, so re-running only reads them back; `rm -r $(HEADROOM)` redoes it (~4 h on
 # 2 cores). These are the commands, in the order, that made the committed results. The
-# open-loop searches are dvs_rg.search.box_search (every corner, a Sobol design, then
+# open-loop searches are dvs_rg.studies.search.box_search (every corner, a Sobol design, then
 # --fixed/--piecewise CMA-ES trials); every preset's fixed row is made by it (the lines with
 # `--kinds fixed` after the screens: 2^lanes corners, or 32 for merge_eidm_wide's 15 lanes
 # grouped by position, 16 Sobol, 24 CMA-ES; lanedrop's piecewise plan: 16 corners, 32 Sobol,

@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from dvs_rg.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

@@ -25,10 +25,10 @@ import sys
 from pathlib import Path
 
 from benchmarks.common import load_record, run_command
-from dvs_rg import provenance
-from dvs_rg.files import atomic_write_text
-from dvs_rg.metric_registry import COLUMNS
-from dvs_rg.seeds import STUDY_TEST
+from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.config.seeds import STUDY_TEST
+from dvs_rg.core import provenance
+from dvs_rg.core.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "lanedrop_eidm"
@@ -111,7 +111,7 @@ def _cell(e: dict | None, m: str) -> str:
 
 def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
     """``method − baseline`` paired per test seed (None when either is absent)."""
-    from dvs_rg.paired import paired_differences
+    from dvs_rg.evaluation.paired import paired_differences
 
     pair = [r for r in rows if r["method"] in (method, baseline)]
     return _entry(paired_differences(pair, COLUMNS, baseline=baseline), method)
@@ -147,14 +147,14 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
     (DVS-RG − DVS-PPO per test seed and over training seeds), DVS-RG against lane MTFC and
     the constant plan, and whether each target of issue 20 holds."""
-    from dvs_rg.paired import (
+    from dvs_rg.evaluation.paired import (
         across_runs,
         paired_differences,
         paired_markdown,
         per_run_differences,
         read_episodes,
     )
-    from dvs_rg.tables import csv_text
+    from dvs_rg.evaluation.tables import csv_text
 
     rows = read_episodes(folder / "episodes.csv")
     entries = paired_differences(rows, COLUMNS)

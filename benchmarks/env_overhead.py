@@ -18,8 +18,8 @@ import argparse
 import torch
 
 from benchmarks.common import median, parse_args, timed, write_result
+from dvs_rg.core.binaries import import_libsumo
 from dvs_rg.envs.merge_env import make_env
-from dvs_rg.sim.binaries import import_libsumo
 from dvs_rg.sim.config import SimConfig
 
 READINGS = ("native", "python")

@@ -35,12 +35,12 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg.algorithms.mtfc import MtfcConfig
-from dvs_rg.config import EnvConfig, RewardConfig
-from dvs_rg.episode_cache import Episodes
-from dvs_rg.files import atomic_write_text
-from dvs_rg.methods import mtfc_policy
-from dvs_rg.presets import scenario_preset
-from dvs_rg.seeds import first_validation
+from dvs_rg.config.presets import scenario_preset
+from dvs_rg.config.schemas import EnvConfig, RewardConfig
+from dvs_rg.config.seeds import first_validation
+from dvs_rg.core.files import atomic_write_text
+from dvs_rg.evaluation.methods import mtfc_policy
+from dvs_rg.rollout.episode_cache import Episodes
 from dvs_rg.sim.config import SimConfig
 
 ROOT = Path(__file__).resolve().parents[1]

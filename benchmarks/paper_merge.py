@@ -24,11 +24,11 @@ import time
 from pathlib import Path
 
 from benchmarks.congested import finished, run_times, train
-from dvs_rg import provenance
-from dvs_rg.files import atomic_write_text
-from dvs_rg.metric_registry import COLUMNS
-from dvs_rg.paired import paired_differences
-from dvs_rg.seeds import STUDY_TEST
+from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.config.seeds import STUDY_TEST
+from dvs_rg.core import provenance
+from dvs_rg.core.files import atomic_write_text
+from dvs_rg.evaluation.paired import paired_differences
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENT = "rg_signal"

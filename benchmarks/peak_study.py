@@ -4,7 +4,7 @@
 
 On a preset with ``peak_level`` (``conf/scenario/lanedrop_eidm_peak.yaml``) each demand
 seed has its own peak, at a time no plan knows. :func:`peak_study` fits, on validation seeds
-only, each with the headroom study's box search (:func:`dvs_rg.search.box_search`):
+only, each with the headroom study's box search (:func:`dvs_rg.studies.search.box_search`):
 
 - **constant**: the best plan held all episode (every corner, Sobol points, CMA-ES);
 - **clock**: the best time-of-day plan, a fitted plan on over a fitted ``[on, off)`` of the
@@ -34,11 +34,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
-from dvs_rg.algorithms.controller_settings import SwitchConfig
-from dvs_rg.metric_registry import COLUMNS
-from dvs_rg.paired import paired_differences
-from dvs_rg.search import box_search
+from dvs_rg.config.controller_settings import SwitchConfig
+from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
+from dvs_rg.studies.search import box_search
 
 #: ``run(factory, seeds)``: one episode row per seed for a controller factory (None: No-VSL).
 Runner = Callable[[object, list[int]], list[dict]]
@@ -119,7 +119,7 @@ def families(sim: SimConfig, lanes: int, min_hold: int = 4) -> dict[str, Family]
 
 def switch_policy(config: SwitchConfig):
     """The switching reference's factory with ``config`` (picklable; cached by its config)."""
-    from dvs_rg.methods import controller_policy
+    from dvs_rg.evaluation.methods import controller_policy
 
     return controller_policy("switch", config)
 
@@ -307,7 +307,7 @@ def trace(factory, env_cfg, seed: int) -> dict:
     import contextlib
     import io
 
-    from dvs_rg.replay import replay
+    from dvs_rg.evaluation.replay import replay
 
     with contextlib.redirect_stdout(io.StringIO()):
         result = replay(("trace", "trace", factory, env_cfg), seed, progress=False)
@@ -321,7 +321,7 @@ def trace(factory, env_cfg, seed: int) -> dict:
 def figure(traces: dict[str, dict], sim: SimConfig, seed: int, base_volume: float, path) -> object:
     """The posted limits over time of each traced controller, under the demand and the
     vehicles in the system (No-VSL's and each controller's)."""
-    from dvs_rg.figures import _pyplot, _save
+    from dvs_rg.evaluation.figures import _pyplot, _save
 
     plt = _pyplot()
     shown = [n for n in traces if n != "no_vsl"]

@@ -24,7 +24,7 @@ from tensordict import TensorDict
 
 from benchmarks.common import parse_args, write_result
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
-from dvs_rg.config import ModelConfig, PPOConfig
+from dvs_rg.config.schemas import ModelConfig, PPOConfig
 from dvs_rg.envs.merge_env import lane_adjacency, make_env
 from dvs_rg.sim.config import SimConfig
 

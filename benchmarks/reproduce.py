@@ -32,10 +32,10 @@ from pathlib import Path
 
 from benchmarks.common import load_record, run_command
 from benchmarks.congested import run_times
-from dvs_rg import provenance
-from dvs_rg.archive import archive_all
-from dvs_rg.files import atomic_write_text
-from dvs_rg.seeds import STUDY_TEST
+from dvs_rg.config.seeds import STUDY_TEST
+from dvs_rg.core import provenance
+from dvs_rg.core.files import atomic_write_text
+from dvs_rg.training.archive import archive_all
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ("rg", "ppo", "td3", "ddpg", "td3lvsl", "rg_signal")
@@ -102,8 +102,8 @@ RUN_METRICS = ("tst_paper", "awt", "tts_system", "trips")
 def per_run(folder: Path, rows: list[tuple], base: dict) -> list[str]:
     """Every training seed of each learned method on its own, paired against No-VSL on the
     test seeds, then the method over its training seeds (each run's mean, Student-t CI)."""
-    from dvs_rg.metric_registry import COLUMNS
-    from dvs_rg.paired import across_runs, per_run_differences, read_episodes
+    from dvs_rg.config.metric_registry import COLUMNS
+    from dvs_rg.evaluation.paired import across_runs, per_run_differences, read_episodes
 
     episodes = read_episodes(folder / "episodes.csv")
     runs = {e["method"]: e for e in per_run_differences(episodes, COLUMNS)}

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dvs_rg import provenance
-from dvs_rg.files import atomic_write_text
-from dvs_rg.seeds import STUDY_TEST
+from dvs_rg.config.seeds import STUDY_TEST
+from dvs_rg.core import provenance
+from dvs_rg.core.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> None:
     if not congested:
         overrides["preset"] = args.preset
     args.out.mkdir(parents=True, exist_ok=True)
-    from dvs_rg.paired import paired_differences, paired_markdown
+    from dvs_rg.evaluation.paired import paired_differences, paired_markdown
 
     rows = no_vsl(args.out, args.test_seeds, overrides)
     walls = {}

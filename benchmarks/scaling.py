@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from benchmarks.common import parse_args, write_result
-from dvs_rg.seeds import first_test
+from dvs_rg.config.seeds import first_test
 
 ROOT = Path(__file__).resolve().parents[1]
 CORES = (8, 32, 128)
@@ -52,8 +52,8 @@ def evaluation_rate(seeds: list[int], cpus: int) -> float:
     """No-control episodes per second as Ray tasks on a local instance of ``cpus`` CPUs."""
     import ray
 
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.runner import run_all
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.rollout.runner import run_all
 
     ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
     try:
@@ -67,7 +67,7 @@ def evaluation_rate(seeds: list[int], cpus: int) -> float:
 
 def steps_per_second(workers: int, iterations: int) -> float:
     from benchmarks.train_iteration import timings
-    from dvs_rg.config import register_configs
+    from dvs_rg.config.schemas import register_configs
 
     register_configs()
     records = timings("rg", iterations, workers, "parallel", [])

@@ -10,7 +10,7 @@ or "calm", or the third of the demand range its level falls in. This study
 
 1. fits **the best constant plan** on validation seeds of every condition in equal numbers
    (``--per-condition`` each), with the headroom study's search that covers the whole box
-   (:func:`dvs_rg.search.box_search`: every corner, Sobol points, then CMA-ES);
+   (:func:`dvs_rg.studies.search.box_search`: every corner, Sobol points, then CMA-ES);
 2. fits **a constant plan per condition** on that condition's validation seeds alone, with
    the same search (the corners and Sobol points are the same plans, so their episodes are
    shared): the oracle plays, on each test seed, the plan of the seed's condition;
@@ -40,14 +40,14 @@ from pathlib import Path
 
 import numpy as np
 
-from dvs_rg import provenance
-from dvs_rg.errors import ConfigError, WorkerFailure
-from dvs_rg.files import atomic_write_text
-from dvs_rg.metric_registry import COLUMNS
-from dvs_rg.paired import paired_differences
-from dvs_rg.search import box_search
-from dvs_rg.seeds import STUDY_TEST, first_validation
+from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.config.seeds import STUDY_TEST, first_validation
+from dvs_rg.core import provenance
+from dvs_rg.core.errors import ConfigError, WorkerFailure
+from dvs_rg.core.files import atomic_write_text
+from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
+from dvs_rg.studies.search import box_search
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Validation seeds scanned for each condition's first ``--per-condition``.
@@ -203,10 +203,10 @@ def sumo_runner(name: str, jobs: int, cache_root: Path, overrides: list[str] = (
     and lane MTFC's; with the simulation config and the controlled lanes."""
     from dvs_rg.algorithms.baselines import PiecewisePlan
     from dvs_rg.algorithms.mtfc import MtfcConfig
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.episode_cache import Episodes
-    from dvs_rg.methods import mtfc_policy
-    from dvs_rg.presets import scenario_preset
+    from dvs_rg.config.presets import scenario_preset
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.evaluation.methods import mtfc_policy
+    from dvs_rg.rollout.episode_cache import Episodes
     from dvs_rg.sim.layouts import controlled_lanes
 
     label, sim, _ = scenario_preset(name, overrides)
@@ -289,8 +289,8 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
     table, figure and provenance in ``--out/PRESET``."""
     from benchmarks import peak_study
     from dvs_rg.algorithms.mtfc import MtfcConfig
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.methods import mtfc_policy
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.evaluation.methods import mtfc_policy
 
     env_cfg = EnvConfig(sim=sim)
 

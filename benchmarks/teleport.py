@@ -30,10 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.congested import fitted_plan
-from dvs_rg import provenance
-from dvs_rg.files import atomic_write_text
-from dvs_rg.paired import ci_half_width, read_episodes
-from dvs_rg.seeds import STUDY_TEST
+from dvs_rg.config.seeds import STUDY_TEST
+from dvs_rg.core import provenance
+from dvs_rg.core.files import atomic_write_text
+from dvs_rg.evaluation.paired import ci_half_width, read_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks/results"

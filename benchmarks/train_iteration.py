@@ -2,7 +2,7 @@
 side: collection and update, the share of time outside SUMO (a worker's time inside
 ``simulationStep`` against the wall time), and ``iteration_over_sumo``, the iteration's
 wall time over its episodes' SUMO time (target <= 1.3). Beside it, the split of
-``dvs_rg.timing``: the workers' time reading SUMO every second (``readings_s``), their own
+``dvs_rg.training.timing``: the workers' time reading SUMO every second (``readings_s``), their own
 time on the critical path (``critical_s``, SUMO plus readings, waiting for the slowest) and
 ``floor_over_sumo``, the ratio an iteration would reach if everything else took no time.
 ``--python-readings`` adds, in the same rounds, runs of those collectors with the Python
@@ -30,9 +30,9 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 
 from benchmarks.common import parse_args, write_result
-from dvs_rg.config import COLLECTORS, register_configs
+from dvs_rg.config.schemas import COLLECTORS, register_configs
 from dvs_rg.sim.native import NativeBuildError, library_path
-from dvs_rg.train import run
+from dvs_rg.training.train import run
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 KEYS = (

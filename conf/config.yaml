@@ -28,4 +28,4 @@ hydra:
     chdir: false
   callbacks:
     folders:  # hydra.run.dir below a file: one error line
-      _target_: dvs_rg.config.FolderCheck
+      _target_: dvs_rg.config.schemas.FolderCheck

@@ -27,7 +27,7 @@ def _no_sumo(*args, **kwargs):
 
 
 if os.environ.get("DVS_RG_NO_SUMO"):  # make test-fast: SUMO is off limits, before anything binds it
-    import dvs_rg.sim.binaries as _binaries
+    import dvs_rg.core.binaries as _binaries
 
     _binaries.sumo_binary = _binaries.import_libsumo = _binaries.import_traci = _no_sumo
 
@@ -56,6 +56,7 @@ SUMO_MODULES = frozenset({
     "test_native",
     "test_offpolicy",
     "test_one_home",
+    "test_planted_controller",
     "test_policy",
     "test_ray",
     "test_recovery",

@@ -27,7 +27,7 @@ class CrashOnce(Callback):
         self.marker = Path(marker)
 
     def on_job_start(self, config: Any, **kwargs: Any) -> None:
-        import dvs_rg.checkpoint as checkpoint  # its save_checkpoint looks atomic_path up per call
+        import dvs_rg.training.checkpoint as checkpoint  # its save_checkpoint looks atomic_path up per call
 
         written, marker = checkpoint.atomic_path, self.marker
 

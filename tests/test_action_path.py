@@ -1,5 +1,5 @@
 """A learned policy posts the same limits on every CPU: float64 and a 0.01 m/s grid
-(:mod:`dvs_rg.action_path`), named in the journal's keys and records."""
+(:mod:`dvs_rg.rollout.action_path`), named in the journal's keys and records."""
 
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ from pathlib import Path
 import pytest
 import torch
 
-from dvs_rg import action_path
-from dvs_rg.action_path import ACTION_PATH, LIMIT_RESOLUTION, ExactActor, exact_actor
-from dvs_rg.errors import ConfigError
-from dvs_rg.journal import EpisodeJournal, episode_key, policy_id
-from dvs_rg.methods import load_run
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.evaluation.methods import load_run
+from dvs_rg.rollout import action_path
+from dvs_rg.rollout.action_path import ACTION_PATH, LIMIT_RESOLUTION, ExactActor, exact_actor
+from dvs_rg.rollout.journal import EpisodeJournal, episode_key, policy_id
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / "benchmarks/results/reproduction/training/rg_seed1"
@@ -36,8 +36,8 @@ def first_actions(run: Path, exact: bool) -> torch.Tensor:
     (float64, every bit kept), raw or through the exact path."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from dvs_rg.methods import spec_window
-    from dvs_rg.runner import episode_env
+    from dvs_rg.evaluation.methods import spec_window
+    from dvs_rg.rollout.runner import episode_env
 
     method = load_run(run)
     env = episode_env(spec_window(method.env_cfg), [20007])
@@ -100,7 +100,7 @@ def test_a_learned_policys_key_names_the_action_path(monkeypatch):
     module = torch.nn.Linear(2, 2)
     before = episode_key("rg_seed0", module, "env", 20001, None)
     assert policy_id(module).endswith(f"@{ACTION_PATH}")
-    monkeypatch.setattr("dvs_rg.journal.ACTION_PATH", "another-path")
+    monkeypatch.setattr("dvs_rg.rollout.journal.ACTION_PATH", "another-path")
     assert episode_key("rg_seed0", module, "env", 20001, None) != before
     # controllers and no control keep their keys: the committed episode caches stay valid
     assert policy_id(None) == "no_vsl"

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from dvs_rg.checkpoint import FORMAT, VERSION, CheckpointError, load_checkpoint, save_checkpoint
+from dvs_rg.training.checkpoint import FORMAT, VERSION, CheckpointError, load_checkpoint, save_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = {"env": {}, "model": {}, "algo": {"name": "ppo"}, "experiment": "rg", "seed": 0}
@@ -52,7 +52,7 @@ def test_resume_and_evaluate_refuse_a_crafted_pickle_without_running_it(tmp_path
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0 and "refused" in proc.stderr
     assert not marker.exists()
-    from dvs_rg.methods import load_run
+    from dvs_rg.evaluation.methods import load_run
 
     with pytest.raises(CheckpointError, match="refused"):
         load_run(path.parent)
@@ -94,7 +94,7 @@ def test_resuming_needs_the_learners_state(tmp_path):
 def test_a_truncated_policy_file_is_named_at_every_cut(tmp_path, size):
     """A policy file cut anywhere (a copy stopped early) is one error naming the file, from
     the loader that evaluate, replay and train resume= share."""
-    from dvs_rg.policy import load_policy
+    from dvs_rg.training.policy import load_policy
 
     whole = (ROOT / "policies" / "lanedrop_eidm" / "td3_seed0.pt").read_bytes()
     assert len(whole) > size

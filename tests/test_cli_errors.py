@@ -14,9 +14,9 @@ import torch
 from torchrl.data import Bounded
 
 from dvs_rg.algorithms.baselines import fixed_limits_policy
-from dvs_rg.checkpoint import CheckpointError, load_checkpoint
-from dvs_rg.config import TrainConfig
-from dvs_rg.errors import ConfigError
+from dvs_rg.config.schemas import TrainConfig
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.training.checkpoint import CheckpointError, load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,14 +13,14 @@ from tensordict import TensorDict
 from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from dvs_rg.algo_configs import sigma_blind
 from dvs_rg.algorithms.ppo import PPO, _init_mean, scale_parameter
-from dvs_rg.config import PPOConfig
-from dvs_rg.errors import ConfigError
+from dvs_rg.config.algo_configs import sigma_blind
+from dvs_rg.config.schemas import PPOConfig
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.models.diagnostics import saturation
 from dvs_rg.models.heads import mlp
 from dvs_rg.models.policy import make_actor_critic
-from dvs_rg.validation import beats
+from dvs_rg.training.validation import beats
 
 LOW, HIGH = 12.88, 30.76
 SPEC = Bounded(LOW, HIGH, shape=(2,))

@@ -11,11 +11,11 @@ import torch
 from tensordict.nn import TensorDictModule
 from torchrl.collectors import Collector
 
-from dvs_rg.collectors import WorkerCollectors, worker_env
-from dvs_rg.config import EnvConfig
+from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.merge_env import make_parallel_env
-from dvs_rg.errors import ConfigError
-from dvs_rg.seeding import IterationSeeds
+from dvs_rg.training.collectors import WorkerCollectors, worker_env
+from dvs_rg.training.seeding import IterationSeeds
 from tests.conftest import SHORT
 
 ENV = EnvConfig(sim=SHORT, demand_pool=2)

@@ -10,10 +10,10 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from dvs_rg.algorithms import controllers
 from dvs_rg.algorithms.mtfc import MtfcSchema
 from dvs_rg.algorithms.rule import RuleConfig, RuleSchema
-from dvs_rg.config import (
+from dvs_rg.config import controllers
+from dvs_rg.config.schemas import (
     AlgoConfig,
     ControllerConfig,
     OffPolicyConfig,
@@ -23,7 +23,7 @@ from dvs_rg.config import (
     register_configs,
     to_dataclass,
 )
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 EXPERIMENTS = {
@@ -172,7 +172,7 @@ def test_an_unknown_experiment_is_refused():
 
 def test_the_learner_registry_and_the_schemas_agree():
     from dvs_rg.algorithms.registry import CONTROLLERS, LEARNERS
-    from dvs_rg.config import ALGO_SCHEMAS, ALGORITHMS
+    from dvs_rg.config.schemas import ALGO_SCHEMAS, ALGORITHMS
 
     assert (*LEARNERS, *CONTROLLERS) == ALGORITHMS == tuple(ALGO_SCHEMAS)
     assert all(ALGO_SCHEMAS[name] is spec.schema for name, spec in LEARNERS.items())

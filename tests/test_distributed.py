@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from dvs_rg.distributed import TaskRunner
+from dvs_rg.core.distributed import TaskRunner
 
 
 def _pid(_: object) -> int:

@@ -9,9 +9,9 @@ import torch
 from torchrl.envs.utils import check_env_specs
 
 import dvs_rg
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.features import lane_node_features
 from dvs_rg.envs.merge_env import make_env, make_parallel_env
-from dvs_rg.errors import ConfigError
 from tests.conftest import SHORT
 
 
@@ -181,9 +181,9 @@ def test_gymnasium_rewards_on_a_preset_match_the_torchrl_run(form):
     """``preset`` and ``reward=``: the reward SB3 would train on is the TorchRL env's
     (SystemTimeReward, HybridReward: both from dvs_rg.envs.rewards) on the same scenario,
     demand and limits; the system reward sums to −TTS_system."""
-    from dvs_rg.config import EnvConfig, RewardConfig
+    from dvs_rg.config.presets import scenario_preset
+    from dvs_rg.config.schemas import EnvConfig, RewardConfig
     from dvs_rg.envs.setup import configure
-    from dvs_rg.presets import scenario_preset
 
     sim = scenario_preset("lanedrop_eidm", ["window_end=3120"])[1]
     env = gym.make(dvs_rg.ENV_ID, demand_seeds=[5], preset="lanedrop_eidm", reward=form, window_end=3120)

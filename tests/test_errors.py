@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import dvs_rg
+from dvs_rg.core import binaries
+from dvs_rg.core.errors import ConfigError, SumoNotFoundError
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
-from dvs_rg.errors import ConfigError, SumoNotFoundError
 from dvs_rg.scenario.spec import get_scenario
-from dvs_rg.sim import binaries
 from dvs_rg.sim.config import SimConfig, sim_config
 
 

@@ -11,8 +11,8 @@ from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.ppo import _init_mean
-from dvs_rg.config import EnvConfig, ModelConfig, PPOConfig, TrainConfig
-from dvs_rg.errors import ConfigError
+from dvs_rg.config.schemas import EnvConfig, ModelConfig, PPOConfig, TrainConfig
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.models.exploration import CorrelatedExploration
 from dvs_rg.models.heads import WithEpisodeTime, mlp
 from dvs_rg.models.policy import make_actor_critic
@@ -132,8 +132,8 @@ def test_a_congested_batch_holds_mirrored_episode_noise_and_paired_advantages(tm
 
     from hydra import compose, initialize_config_dir
 
-    from dvs_rg.config import apply_smoke, register_configs, to_dataclass
-    from dvs_rg.training import Run
+    from dvs_rg.config.schemas import apply_smoke, register_configs, to_dataclass
+    from dvs_rg.training.run import Run
 
     register_configs()
     conf = Path(__file__).resolve().parents[1] / "conf"

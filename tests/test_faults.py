@@ -6,8 +6,8 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
-from dvs_rg.errors import ConfigError
 
 
 def _td(occ, spd):
@@ -72,7 +72,7 @@ def test_bad_fault_parameters_are_named():
 
 def test_a_policy_under_nan_and_extreme_readings_emits_finite_in_range_limits():
     from dvs_rg.algorithms.ppo import build_actor_critic
-    from dvs_rg.config import ModelConfig
+    from dvs_rg.config.schemas import ModelConfig
     from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_faults
     from tests.conftest import SHORT
 

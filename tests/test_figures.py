@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.image import imread
 
-from dvs_rg.figures import box_plots, headroom_figure, time_space
+from dvs_rg.evaluation.figures import box_plots, headroom_figure, time_space
 
 AREAS = {"MI": list(range(5)), "DSA": list(range(5, 10)), "AA": list(range(10, 15)), "RI": [15],
          "MA": list(range(16, 22))}  # fmt: skip

@@ -9,10 +9,10 @@ from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
-from dvs_rg.errors import ConfigError
-from dvs_rg.evaluate import fault_profile
-from dvs_rg.group_files import CONF, load_option, option_path
-from dvs_rg.presets import scenario_preset
+from dvs_rg.config.group_files import CONF, load_option, option_path
+from dvs_rg.config.presets import scenario_preset
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.evaluation.evaluate import fault_profile
 
 
 @pytest.mark.parametrize("group", ["scenario", "faults"])

@@ -1,5 +1,5 @@
 """Every headline figure in the README and the results page comes from a committed file:
-its tables are copies of result files (:mod:`dvs_rg.doc_blocks`), and every figure with a
+its tables are copies of result files (:mod:`dvs_rg.core.doc_blocks`), and every figure with a
 confidence interval in the prose is found in a committed result table."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg import doc_blocks
+from dvs_rg.core import doc_blocks
 
 ROOT = Path(__file__).resolve().parents[1]
 NUMBER = r"[+\-−]?\d+(?:\.\d+)?"

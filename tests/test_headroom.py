@@ -10,12 +10,12 @@ from pathlib import Path
 import pytest
 
 from dvs_rg.algorithms.baselines import PiecewisePlan
-from dvs_rg.config import EnvConfig
-from dvs_rg.errors import ConfigError
-from dvs_rg.headroom import Study, objective_value, paired_change
-from dvs_rg.headroom_cli import Budget, corner_groups
-from dvs_rg.headroom_summary import meets_bar, write_summary
-from dvs_rg.presets import scenario_preset
+from dvs_rg.config.presets import scenario_preset
+from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.studies.headroom import Study, objective_value, paired_change
+from dvs_rg.studies.headroom_cli import Budget, corner_groups
+from dvs_rg.studies.headroom_summary import meets_bar, write_summary
 
 
 def test_piecewise_plan_splits_the_window_into_equal_segments():
@@ -103,7 +103,7 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     # the per-seed best also weighs every controller the study scored (their runs are
     # open-loop sequences too), each rebuilt from its row
     assert rows[-1]["candidates"] == 1 + 6
-    from dvs_rg.episode_cache import describe
+    from dvs_rg.rollout.episode_cache import describe
 
     assert [describe(first.factory_of(r)) for r in rows[:-1]] == [r["controller"] for r in rows[:-1]]
     again = study()
@@ -126,33 +126,57 @@ def test_a_short_study_writes_its_rows_and_resumes_without_rerunning(tmp_path, s
     assert (tmp_path / "headroom.png").stat().st_size > 0
 
 
+#: What each committed headroom cache holds on the 24 test seeds, beside No-VSL: DVS-Rule is
+#: keyed by a module path (``dvs_rg.evaluate.rule_policy``, its ``cache_name``), which must
+#: survive the code moving, and lane MTFC by its class and settings.
+COMMITTED_CACHES = {
+    "lanedrop": ("rule", "mtfc_lanes"), "lanedrop_eidm": ("rule", "mtfc_lanes"), "lanedrop_eidm_incident": ("mtfc_lanes",),
+    "lanedrop_eidm_levels": (), "lanedrop_eidm_peak": ("mtfc_lanes",), "lanedrop_eidm_peak_wide": ("mtfc_lanes",),
+    "merge_busy": (), "merge_eidm": ("rule",), "merge_eidm_wide": (), "paper": (),
+}  # fmt: skip
+
+
 def test_the_committed_episode_caches_are_still_hit(tmp_path):
-    """A SimConfig field added later (the varying-traffic ones) must not change the repr that
-    keys the committed caches: reading No-VSL's test episodes back runs no episode."""
+    """Every committed headroom cache still serves its No-VSL, DVS-Rule and lane MTFC test
+    episodes with no episode run: a SimConfig field added later (the varying-traffic ones)
+    must not change the repr that keys them, nor code moving between packages the name of a
+    controller (issue 36)."""
     import shutil
     from pathlib import Path
 
-    from dvs_rg.episode_cache import Episodes
-    from dvs_rg.headroom_cli import TEST_SEEDS
+    from dvs_rg.evaluation.methods import rule_policy, variant_policy
+    from dvs_rg.rollout.episode_cache import Episodes
+    from dvs_rg.studies.headroom_cli import TEST_SEEDS
 
     committed = Path(__file__).resolve().parents[1] / "benchmarks/results/headroom"
-    for preset in ("lanedrop_eidm", "lanedrop_eidm_incident"):
+    assert sorted(COMMITTED_CACHES) == sorted(p.parent.name for p in committed.glob("*/episodes.jsonl"))
+    factories = {"rule": rule_policy, "mtfc_lanes": variant_policy("mtfc_lanes")}
+    for preset, methods in COMMITTED_CACHES.items():
         cache = tmp_path / preset / "episodes.jsonl"
         cache.parent.mkdir()
         shutil.copyfile(committed / preset / "episodes.jsonl", cache)
         episodes = Episodes(cache, jobs=1)
+        env_cfg = EnvConfig(sim=scenario_preset(preset)[1])
         try:
-            rows = episodes.run(None, EnvConfig(sim=scenario_preset(preset)[1]), list(TEST_SEEDS))
+            rows = episodes.run(None, env_cfg, list(TEST_SEEDS))
+            for method in methods:
+                assert len(episodes.run(factories[method], env_cfg, list(TEST_SEEDS))) == len(TEST_SEEDS)
         finally:
             episodes.close()
-        assert episodes.computed == 0 and len(rows) == len(TEST_SEEDS)
-        baseline = json.loads((committed / preset / "baseline.json").read_text())
-        assert sum(r["tts_system"] for r in rows) / len(rows) == pytest.approx(baseline["tts_system"])
+        assert episodes.computed == 0, f"{preset}: {episodes.computed} episodes were not in the cache"
+        if (committed / preset / "baseline.json").is_file():
+            base = json.loads((committed / preset / "baseline.json").read_text())["tts_system"]
+        else:  # a preset of the state-dependent study: its No-VSL rows
+            summary = json.loads((committed.parent / "state_dependent" / preset / "summary.json").read_text())
+            base = [r["tts_system"] for r in summary["rows"] if r["method"] == "no_vsl"]
+            assert len(base) == len(rows)
+            base = sum(base) / len(base)
+        assert sum(r["tts_system"] for r in rows) / len(rows) == pytest.approx(base)
 
 
 def test_a_rerun_writes_the_rows_in_one_order_and_draws_each_feedback_controller_apart():
-    from dvs_rg.figures import HEADROOM_SERIES, headroom_series
-    from dvs_rg.headroom_summary import row_order
+    from dvs_rg.evaluation.figures import headroom_series, headroom_series_order
+    from dvs_rg.studies.headroom_summary import row_order
 
     rows = [{"kind": "feedback", "objective": "efficiency", "method": m} for m in ("mtfc_lanes", "rule")]
     rows += [{"kind": "per_seed", "objective": "efficiency"}, {"kind": "fixed", "objective": "safety"},
@@ -163,7 +187,7 @@ def test_a_rerun_writes_the_rows_in_one_order_and_draws_each_feedback_controller
                                                                ("piecewise", "efficiency")]  # fmt: skip
     series = [headroom_series(r) for r in once]
     assert series == ["fixed", "fixed", "piecewise", "rule", "mtfc_lanes", "per_seed"]
-    assert set(series) <= set(HEADROOM_SERIES)  # each a fixed colour
+    assert set(series) <= set(headroom_series_order())  # each a fixed colour
 
 
 def test_the_results_pages_headroom_tables_equal_the_committed_summary():
@@ -172,7 +196,7 @@ def test_the_results_pages_headroom_tables_equal_the_committed_summary():
     there is typed by hand or left from an older study."""
     import json
 
-    from dvs_rg.headroom_summary import baseline_markdown, headline_table
+    from dvs_rg.studies.headroom_summary import baseline_markdown, headline_table
 
     root = Path(__file__).resolve().parents[1]
     folder = root / "benchmarks/results/headroom"

@@ -1,5 +1,5 @@
 """A jammed episode is found and named: the row's flag and start, the tables' count, the
-replay's mark (:mod:`dvs_rg.jams`)."""
+replay's mark (:mod:`dvs_rg.sim.jams`)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from dvs_rg.algorithms.baselines import no_control_policy
-from dvs_rg.config import EnvConfig
-from dvs_rg.jams import JAM_MINUTES, NONE, jam_fields, jam_start
-from dvs_rg.paired import paired_differences, paired_markdown
-from dvs_rg.replay import replay
-from dvs_rg.runner import run_episodes
-from dvs_rg.tables import markdown, table
+from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.evaluation.paired import paired_differences, paired_markdown
+from dvs_rg.evaluation.replay import replay
+from dvs_rg.evaluation.tables import markdown, table
+from dvs_rg.rollout.runner import run_episodes
+from dvs_rg.sim.jams import JAM_MINUTES, NONE, jam_fields, jam_start
 
 INTERVAL, BEGIN = 30, 3000
 
@@ -88,8 +88,8 @@ def test_a_planted_closure_is_flagged_by_the_episode_shown_in_the_tables_and_mar
 
 @pytest.mark.sumo
 def test_with_teleporting_on_the_closed_road_teleports_its_vehicles_and_the_row_counts_them():
-    from dvs_rg.evaluate import with_teleport
-    from dvs_rg.methods import Method
+    from dvs_rg.evaluation.evaluate import with_teleport
+    from dvs_rg.evaluation.methods import Method
 
     (method,) = with_teleport([Method("closed", "closed", ClosedRoad(), WINDOW)], 60)
     assert method.env_cfg.sim.time_to_teleport == 60 and WINDOW.sim.time_to_teleport == -1
@@ -98,7 +98,7 @@ def test_with_teleporting_on_the_closed_road_teleports_its_vehicles_and_the_row_
 
 
 def test_evaluate_refuses_a_time_to_teleport_that_sumo_would_misread(capsys):
-    from dvs_rg.evaluate_cli import parse
+    from dvs_rg.evaluation.evaluate_cli import parse
 
     with pytest.raises(SystemExit):
         parse(["--out", "eval/", "--time-to-teleport", "0"])

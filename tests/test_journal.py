@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg.config import EnvConfig
-from dvs_rg.errors import ConfigError
-from dvs_rg.evaluate import evaluate
-from dvs_rg.journal import JOURNAL, EpisodeJournal
-from dvs_rg.methods import rule_policy
+from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.evaluation.evaluate import evaluate
+from dvs_rg.evaluation.methods import rule_policy
+from dvs_rg.rollout.journal import JOURNAL, EpisodeJournal
 from tests.conftest import SHORT
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,7 +44,7 @@ def _evaluate(out: Path, flag: Path | None = None):
 
 @pytest.fixture(autouse=True)
 def _short_window(monkeypatch):
-    import dvs_rg.evaluate as ev
+    import dvs_rg.evaluation.evaluate as ev
 
     monkeypatch.setattr(ev, "baseline_env", lambda runs: EnvConfig(sim=replace(SHORT)))
 
@@ -100,8 +100,8 @@ def test_an_out_folder_that_cannot_be_made_fails_before_any_episode():
 #: ``python -m dvs_rg.evaluate`` with 10-minute episodes (20 decisions), not the paper's 40.
 TEN_MINUTE_EVALUATE = """
 import sys
-import dvs_rg.evaluate as ev
-from dvs_rg.config import EnvConfig
+import dvs_rg.evaluation.evaluate as ev
+from dvs_rg.config.schemas import EnvConfig
 from dvs_rg.sim.config import SimConfig
 ev.baseline_env = lambda runs: EnvConfig(sim=SimConfig(window_begin=3000, window_end=3600))
 ev.main(sys.argv[1:])
@@ -132,8 +132,8 @@ def test_ctrl_c_on_two_jobs_keeps_the_finished_episodes_and_says_so(tmp_path):
 
 
 def test_the_same_episode_under_another_name_or_a_no_fault_profile_has_one_key():
-    from dvs_rg.config import FaultConfig
-    from dvs_rg.journal import episode_key
+    from dvs_rg.config.schemas import FaultConfig
+    from dvs_rg.rollout.journal import episode_key
 
     env = EnvConfig(sim=SHORT)
     key = episode_key("rule", rule_policy, env, 20001, None)

@@ -12,12 +12,12 @@ from tensordict import TensorDict
 
 from benchmarks.ppo_trust_region import measure_update
 from dvs_rg.algorithms.ppo import normalize_per_seed
-from dvs_rg.config import LoggerConfig, PPOConfig, RewardConfig, register_configs, to_dataclass
+from dvs_rg.config.schemas import LoggerConfig, PPOConfig, RewardConfig, register_configs, to_dataclass
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.envs.transforms import SystemTimeReward
-from dvs_rg.errors import ConfigError
 from dvs_rg.sim.config import SimConfig
-from dvs_rg.training import Run
+from dvs_rg.training.run import Run
 from tests.test_train import ROOT
 
 

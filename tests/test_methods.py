@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from dvs_rg.checkpoint import load_checkpoint
+from dvs_rg.training.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("td3", "ddpg", "td3lvsl", "no_vsl", "rule")
@@ -50,9 +50,9 @@ def test_every_method_trains_through_the_same_loop(sweep):
 
 
 def test_evaluation_on_two_seeds_gives_every_method_and_column_and_the_figures(sweep, tmp_path):
-    from dvs_rg.evaluate import main
-    from dvs_rg.metric_registry import COLUMNS
-    from dvs_rg.report import main as report
+    from dvs_rg.config.metric_registry import COLUMNS
+    from dvs_rg.evaluation.evaluate import main
+    from dvs_rg.evaluation.report import main as report
 
     out = tmp_path / "eval"
     main([str(sweep), "--out", str(out), "--seeds", "20001", "20002", "--jobs", "2"])
@@ -67,7 +67,7 @@ def test_evaluation_on_two_seeds_gives_every_method_and_column_and_the_figures(s
 
 
 def test_evaluation_under_fault_profiles_writes_a_table_per_profile_and_the_robustness_table(sweep, tmp_path):
-    from dvs_rg.evaluate import main
+    from dvs_rg.evaluation.evaluate import main
 
     out = tmp_path / "faults"
     main([str(sweep / "td3_seed0"), "--out", str(out), "--seeds", "20001", "--faults", "none", "dropout30"])
@@ -83,7 +83,7 @@ def test_evaluation_under_fault_profiles_writes_a_table_per_profile_and_the_robu
 
 
 def test_an_unknown_fault_profile_names_the_known_ones(capsys):
-    from dvs_rg.evaluate import main
+    from dvs_rg.evaluation.evaluate import main
 
     with pytest.raises(SystemExit):
         main(["--out", "/tmp/unused", "--faults", "sunspots"])

@@ -8,7 +8,7 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.data import Bounded, Unbounded
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.models.graph import GraphStateEncoder
 from dvs_rg.models.heads import GraphMLP, mlp
 from dvs_rg.models.policy import make_actor_critic

@@ -13,7 +13,7 @@ import torch
 from tensordict import TensorDict
 
 from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.layout import read_layout
 from dvs_rg.scenario.spec import MERGE
 
@@ -146,10 +146,10 @@ class _Recording:
 
 
 def test_mtfc_runs_a_short_sumo_episode_with_finite_metrics_and_limits_in_range(short_config):
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.methods import mtfc_policy
-    from dvs_rg.metric_registry import COLUMNS
-    from dvs_rg.runner import run_episodes
+    from dvs_rg.config.metric_registry import COLUMNS
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.evaluation.methods import mtfc_policy
+    from dvs_rg.rollout.runner import run_episodes
 
     # a low target: the loop restricts from the first interval on
     recording = _Recording(mtfc_policy(MtfcConfig(occupancy_target=0.02)))
@@ -162,8 +162,8 @@ def test_mtfc_runs_a_short_sumo_episode_with_finite_metrics_and_limits_in_range(
 
 
 def test_smoke_training_of_mtfc_writes_its_run_and_evaluation_rebuilds_the_controller(tmp_path):
-    from dvs_rg.checkpoint import load_checkpoint
-    from dvs_rg.methods import load_policy_method, load_run
+    from dvs_rg.evaluation.methods import load_policy_method, load_run
+    from dvs_rg.training.checkpoint import load_checkpoint
 
     out = tmp_path / "mtfc"
     cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=mtfc", "smoke=true", "logger.progress=false",

@@ -6,7 +6,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.registry import build_learner
-from dvs_rg.config import EnvConfig, ModelConfig, OffPolicyConfig
+from dvs_rg.config.schemas import EnvConfig, ModelConfig, OffPolicyConfig
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import lane_adjacency, make_env, with_faults
 from dvs_rg.envs.setup import configure

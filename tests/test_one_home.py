@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from dvs_rg import config, metric_registry, seeds
+from dvs_rg.config import metric_registry, seeds
+from dvs_rg.config import schemas as config
 from dvs_rg.envs.episodes import DemandSchedule
 from dvs_rg.sim.config import SimConfig
 
@@ -63,7 +64,7 @@ def test_no_module_spells_a_seed_split_of_its_own():
     files = [*(ROOT / "dvs_rg").rglob("*.py"), *(ROOT / "benchmarks").glob("*.py")]
     offenders = [str(p.relative_to(ROOT)) for p in files
                  if p.name != "seeds.py" and SPELLED.search(p.read_text())]  # fmt: skip
-    assert not offenders, f"seed splits spelled outside dvs_rg/seeds.py: {offenders}"
+    assert not offenders, f"seed splits spelled outside dvs_rg/config/seeds.py: {offenders}"
 
 
 def test_every_configured_validation_set_is_a_prefix_of_the_split():
@@ -113,35 +114,41 @@ def test_no_module_keeps_a_metric_list_of_its_own():
             items = {s.strip().strip("\"'") for s in body.split(",")}
             if len(items & names) >= 8:
                 offenders.append(str(path.relative_to(ROOT)))
-    assert not offenders, f"metric lists outside dvs_rg/metric_registry.py: {offenders}"
+    assert not offenders, f"metric lists outside dvs_rg/config/metric_registry.py: {offenders}"
 
 
-def test_a_controller_is_one_registry_entry(monkeypatch):
+HOLD_MODULE = """
+import torch
+
+
+class Hold:
+    def __init__(self, layout, v_min, v_max, config):
+        self.action = torch.full((len(layout.controlled_lanes),), config.limit)
+
+    def __call__(self, td):
+        td["action"] = self.action.expand(*td.batch_size, self.action.shape[-1]).clone()
+        return td
+"""
+
+
+def test_a_controller_is_one_registry_entry(monkeypatch, tmp_path):
     """A new controller that does not learn, registered once, is built on a real scenario's
     layout and runs an episode through the one runner (a planted constant: every lane at
     20 m/s, which the episode must post)."""
     from dataclasses import dataclass as dc
 
-    import torch
-
-    from dvs_rg.algorithms import controllers
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.methods import variant_policy
-    from dvs_rg.runner import run_episodes
+    from dvs_rg.config import controllers
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.evaluation.methods import variant_policy
+    from dvs_rg.rollout.runner import run_episodes
 
     @dc
     class HoldConfig:
         limit: float = 25.0
 
-    class Hold:
-        def __init__(self, layout, v_min, v_max, config):
-            self.action = torch.full((len(layout.controlled_lanes),), config.limit)
-
-        def __call__(self, td):
-            td["action"] = self.action.expand(*td.batch_size, self.action.shape[-1]).clone()
-            return td
-
-    spec = controllers.ControllerSpec("hold", "Hold", "hold", HoldConfig, Hold, {"hold": HoldConfig})
+    (tmp_path / "hold_controller.py").write_text(HOLD_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = controllers.ControllerSpec("hold", "Hold", "hold", HoldConfig, "hold_controller:Hold", {"hold": HoldConfig})
     monkeypatch.setitem(controllers.CONTROLLERS, "hold", spec)
     monkeypatch.setitem(controllers.VARIANTS, "hold", ("hold", HoldConfig))
     sim = SimConfig(window_end=3060)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from dvs_rg.paired import paired_differences, paired_markdown, t95
+from dvs_rg.evaluation.paired import paired_differences, paired_markdown, t95
 
 
 def _row(method: str, seed: int, ret: float, awt: float) -> dict:
@@ -56,8 +56,8 @@ def test_t_quantiles():
 
 
 def test_the_command_rewrites_paired_tables_from_an_evaluation_folder(tmp_path, capsys):
-    from dvs_rg.metric_registry import COLUMNS
-    from dvs_rg.paired import main
+    from dvs_rg.config.metric_registry import COLUMNS
+    from dvs_rg.evaluation.paired import main
 
     lines = ["method,run,seed," + ",".join(COLUMNS)]
     for method, shift in (("no_vsl", 0.0), ("rg", 1.0)):

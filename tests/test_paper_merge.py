@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from benchmarks.paper_merge import markdown, summarise
-from dvs_rg.metric_registry import COLUMNS
+from dvs_rg.config.metric_registry import COLUMNS
 
 
 def _row(method: str, run: str, seed: int, tts: float) -> dict:

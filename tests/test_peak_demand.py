@@ -9,8 +9,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from dvs_rg.errors import ConfigError
-from dvs_rg.presets import scenario_preset
+from dvs_rg.config.presets import scenario_preset
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.demand import expected_departures, sample_departures
 from dvs_rg.scenario.peak import Peak, grid_scales
 from dvs_rg.sim.config import SimConfig
@@ -70,7 +70,7 @@ def test_the_departures_integrate_the_drawn_volumes(sim):
 
 
 def test_the_presets_without_a_peak_keep_their_reprs_and_demand_keys():
-    from dvs_rg.files import content_hash
+    from dvs_rg.core.files import content_hash
     from dvs_rg.scenario.demand import DEMAND_VERSION
 
     base = scenario_preset("lanedrop_eidm")[1]
@@ -113,8 +113,8 @@ def test_bad_peak_values_are_named(values, named):
 
 
 def test_a_peak_episode_runs_in_sumo_on_its_own_route_file(sim, tmp_path):
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.runner import run_episodes
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.rollout.runner import run_episodes
 
     short = {"window_end": sim.window_begin + 300, "peak_onset": [0, 0]}
     peaked = replace(sim, **short, peak_shoulder=[1.2, 1.2], peak_level=[1.2, 1.2])

@@ -8,7 +8,7 @@ import pytest
 
 from benchmarks.peak_study import families, markdown, peak_study
 from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
-from dvs_rg.presets import scenario_preset
+from dvs_rg.config.presets import scenario_preset
 
 #: The planted optimum of the switch: on at 0.25 (its search starts at 0.02 and a grid up
 #: to 0.15), off at 0.6 × on.
@@ -50,7 +50,7 @@ def runner(sim):
 
 
 def test_the_study_finds_the_planted_threshold_and_the_gaps(sim):
-    from dvs_rg.methods import mtfc_policy
+    from dvs_rg.evaluation.methods import mtfc_policy
 
     record = peak_study(runner(sim), sim, 4, validation=[1, 2, 3, 4], test_seeds=list(range(100, 124)),
                         sobol=16, cmaes=40, refine=True, extra={"mtfc_lanes": mtfc_policy()})  # fmt: skip
@@ -86,7 +86,7 @@ def test_the_fitted_points_build_their_controllers(sim):
 def test_the_validation_seeds_hold_early_and_late_peaks_in_equal_numbers(sim):
     from benchmarks.peak_study import onset_half
     from benchmarks.state_dependent import POOL, split_seeds
-    from dvs_rg.seeds import first_validation
+    from dvs_rg.config.seeds import first_validation
 
     halves = split_seeds(lambda s: onset_half(sim, s), first_validation(POOL), 2)
     middle = sim.window_begin + sum(sim.peak_onset) / 2

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from dvs_rg.checkpoint import CheckpointError, load_checkpoint
-from dvs_rg.policy import FORMAT, VERSION, fingerprint, load_policy
 from dvs_rg.sim.config import SimConfig
+from dvs_rg.training.checkpoint import CheckpointError, load_checkpoint
+from dvs_rg.training.policy import FORMAT, VERSION, fingerprint, load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,7 +50,7 @@ def test_training_writes_a_policy_file_beside_best_pt_that_holds_only_what_shari
 
 
 def test_evaluate_a_policy_file_like_a_run(smoke_run, tmp_path):
-    from dvs_rg.evaluate import main
+    from dvs_rg.evaluation.evaluate import main
 
     out = tmp_path / "eval"
     main(["--policy", str(smoke_run / "policy.pt"), "--seeds", "20001", "--out", str(out)])
@@ -69,8 +69,8 @@ def test_evaluate_a_policy_file_like_a_run(smoke_run, tmp_path):
 
 
 def test_a_policy_of_another_scenario_is_refused_naming_it(smoke_run, tmp_path):
-    from dvs_rg.evaluate import main
-    from dvs_rg.methods import load_policy_method
+    from dvs_rg.evaluation.evaluate import main
+    from dvs_rg.evaluation.methods import load_policy_method
 
     lanedrop = fingerprint(SimConfig(scenario="lanedrop"))
     path = _edited(smoke_run, tmp_path, **lanedrop)
@@ -99,7 +99,7 @@ def test_a_policy_of_another_scenario_is_refused_naming_it(smoke_run, tmp_path):
     ],
 )
 def test_a_policy_of_another_lane_layout_or_network_is_refused(smoke_run, tmp_path, change, message):
-    from dvs_rg.methods import load_policy_method
+    from dvs_rg.evaluation.methods import load_policy_method
 
     if change.get("lane_ids") == "drop m5_4":
         change = {"lane_ids": [lane for lane in fingerprint(SimConfig())["lane_ids"] if lane != "m5_4"]}
@@ -108,7 +108,7 @@ def test_a_policy_of_another_lane_layout_or_network_is_refused(smoke_run, tmp_pa
 
 
 def test_a_policy_of_another_window_than_the_runs_is_refused(smoke_run, tmp_path):
-    from dvs_rg.evaluate import evaluate
+    from dvs_rg.evaluation.evaluate import evaluate
 
     state = torch.load(smoke_run / "policy.pt", weights_only=True)
     state["config"]["env"]["sim"]["window_end"] = 3120
@@ -131,8 +131,8 @@ class _Payload:
 
 
 def test_a_crafted_pickle_in_a_policy_file_is_refused_and_its_code_never_runs(tmp_path):
-    from dvs_rg.evaluate import main
-    from dvs_rg.methods import load_policy_method
+    from dvs_rg.evaluation.evaluate import main
+    from dvs_rg.evaluation.methods import load_policy_method
 
     marker = tmp_path / "pwned"
     path = tmp_path / "policy.pt"
@@ -176,9 +176,9 @@ def test_a_foreign_or_incomplete_policy_file_is_named(tmp_path, change, message)
 
 
 def test_replay_of_the_smoke_policy_gives_the_evaluation_episode(smoke_run, capsys):
-    from dvs_rg.methods import load_policy_method
-    from dvs_rg.replay import main
-    from dvs_rg.runner import run_episodes
+    from dvs_rg.evaluation.methods import load_policy_method
+    from dvs_rg.evaluation.replay import main
+    from dvs_rg.rollout.runner import run_episodes
 
     result = main([str(smoke_run / "policy.pt"), "--seed", "20001", "--no-progress"])
     lines = capsys.readouterr().out.splitlines()

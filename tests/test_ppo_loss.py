@@ -11,7 +11,7 @@ from torch import nn
 from torchrl.data import Bounded
 from torchrl.objectives.value import GAE
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.models.graph import GraphStateEncoder
 from dvs_rg.models.heads import GraphMLP, mlp
 from dvs_rg.models.policy import make_actor_critic
@@ -29,10 +29,24 @@ class FirstColumn(nn.Module):
         return x[..., :1]
 
 
+#: The loss's settings as a run's config gives them (PPOConfig is their one home).
+SETTINGS = ("clip_epsilon", "use_kl", "kl_coef", "kl_target", "beta_low", "beta_high", "alpha", "entropy_coeff",
+            "critic_coeff")  # fmt: skip
+
+
+def new_loss(actor, critic, **kwargs) -> AdaptiveKLClipPPOLoss:
+    """The loss with :class:`PPOConfig`'s defaults, changed by ``kwargs``; the advantages as
+    given (the run decides their scaling in one place, ``advantage_scaling``)."""
+    from dvs_rg.config.algo_configs import PPOConfig
+
+    defaults = {**{k: getattr(PPOConfig(), k) for k in SETTINGS}, "normalize_advantage": False}
+    return AdaptiveKLClipPPOLoss(actor, critic, **{**defaults, **kwargs})
+
+
 def make_loss(**kwargs) -> AdaptiveKLClipPPOLoss:
     torch.manual_seed(0)
     actor, critic = make_actor_critic(mlp(OBS, 10, [16]), FirstColumn(), "observation", SPEC)
-    return AdaptiveKLClipPPOLoss(actor, critic, **kwargs)
+    return new_loss(actor, critic, **kwargs)
 
 
 def collect(loss: AdaptiveKLClipPPOLoss, n: int = 8, advantage: float = 1.0) -> TensorDict:
@@ -290,7 +304,7 @@ def test_graph_actor_with_gae_on_a_time_batch() -> None:
     with torch.no_grad():
         actor(td)
         GAE(gamma=0.99, lmbda=0.95, value_network=critic)(td)
-    loss = AdaptiveKLClipPPOLoss(actor, critic, entropy_coeff=0.01)
+    loss = new_loss(actor, critic, entropy_coeff=0.01)
     out = loss(td)
     total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
     total.backward()
@@ -324,13 +338,13 @@ def test_an_unchanged_policy_has_ratio_one_and_no_clipping_even_where_tanh_satur
         td = actor(td)  # action_log_prob scored at the exact pre-tanh sample, as in collection
     td["advantage"] = torch.ones(2000, 1)
     td["value_target"] = td["observation"][:, :1].clone()
-    out = AdaptiveKLClipPPOLoss(actor, critic)(td)
+    out = new_loss(actor, critic)(td)
     assert out["clip_fraction"].item() == 0.0
     assert out["ratio"].item() == pytest.approx(1.0, abs=1e-6) and out["kl"].item() == pytest.approx(
         0.0, abs=1e-7
     )
     if loc >= 6.0:  # the collector's log-prob is not the one the loss can recover: it would clip
-        stored = AdaptiveKLClipPPOLoss(actor, critic, old_log_prob="stored")(td)
+        stored = new_loss(actor, critic, old_log_prob="stored")(td)
         assert stored["clip_fraction"].item() > 0.1
 
 

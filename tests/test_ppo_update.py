@@ -11,7 +11,7 @@ from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from dvs_rg.algorithms.ppo import PPO, _init_mean, paired_advantage
-from dvs_rg.config import PPOConfig
+from dvs_rg.config.schemas import PPOConfig
 from dvs_rg.models.heads import mlp
 from dvs_rg.models.policy import make_actor_critic
 from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss

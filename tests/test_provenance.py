@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg import provenance
+from dvs_rg.core import provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"

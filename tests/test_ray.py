@@ -7,11 +7,11 @@ import sys
 import pytest
 
 from dvs_rg.algorithms.baselines import fixed_limits_policy
-from dvs_rg.config import EnvConfig
-from dvs_rg.distributed import TaskRunner
-from dvs_rg.errors import ConfigError
-from dvs_rg.methods import mtfc_policy
-from dvs_rg.runner import run_all
+from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.core.distributed import TaskRunner
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.evaluation.methods import mtfc_policy
+from dvs_rg.rollout.runner import run_all
 from dvs_rg.sim.config import SimConfig
 
 SHORT = EnvConfig(sim=SimConfig(scenario="lanedrop", driver="eidm", window_begin=3000, window_end=3240))
@@ -37,7 +37,7 @@ def test_evaluation_on_ray_equals_the_serial_run(ray_local):
 
 
 def test_headroom_episodes_on_ray_equal_the_serial_ones(ray_local, tmp_path):
-    from dvs_rg.episode_cache import Episodes
+    from dvs_rg.rollout.episode_cache import Episodes
 
     serial = Episodes(tmp_path / "serial.jsonl", jobs=1).run(None, SHORT, [20003, 20004])
     on_ray = Episodes(tmp_path / "ray.jsonl", jobs=1, ray="local").run(None, SHORT, [20003, 20004])
@@ -50,7 +50,7 @@ def test_without_ray_the_error_names_the_extra(monkeypatch, tmp_path):
         TaskRunner(1, "local").map(len, [[1]])
     from hydra import compose, initialize_config_dir
 
-    from dvs_rg.train import run
+    from dvs_rg.training.train import run
     from tests.test_train import ROOT
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
@@ -120,8 +120,8 @@ def test_a_ray_runs_validation_fans_out_as_ray_tasks_and_one_job_stays_in_the_ru
     in the training process (a Ray task would start a worker that imports torch again)."""
     from dataclasses import replace
 
-    from dvs_rg.config import EnvConfig, LoggerConfig, TrainConfig
-    from dvs_rg.validation import validation_runner
+    from dvs_rg.config.schemas import EnvConfig, LoggerConfig, TrainConfig
+    from dvs_rg.training.validation import validation_runner
 
     seeds = (10001, 10002)
     two = TrainConfig(env=EnvConfig(collector="ray", eval_demand_seeds=seeds), logger=LoggerConfig(eval_jobs=2))

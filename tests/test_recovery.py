@@ -13,7 +13,7 @@ from pathlib import Path
 
 import torch
 
-from dvs_rg.checkpoint import load_checkpoint
+from dvs_rg.training.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 #: 4 iterations of 20 decisions, one validation seed, a checkpoint every iteration.

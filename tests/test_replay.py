@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dvs_rg.config import EnvConfig, TrainConfig, algo_config
-from dvs_rg.methods import rule_policy
-from dvs_rg.policy import fingerprint, save_policy
-from dvs_rg.runner import run_episodes
+from dvs_rg.config.schemas import EnvConfig, TrainConfig, algo_config
+from dvs_rg.evaluation.methods import rule_policy
+from dvs_rg.rollout.runner import run_episodes
+from dvs_rg.training.policy import fingerprint, save_policy
 from tests.conftest import SHORT
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,7 +35,7 @@ def _lines(out: str) -> list[str]:
 
 
 def test_replay_of_no_control_prints_each_interval_and_the_episodes_metrics(no_control, capsys):
-    from dvs_rg.replay import main
+    from dvs_rg.evaluation.replay import main
 
     result = main(["no_vsl", "--seed", str(SEED), "--window-end", "3120", "--no-progress"])
     lines = _lines(capsys.readouterr().out)
@@ -62,7 +62,7 @@ def test_replay_of_no_control_prints_each_interval_and_the_episodes_metrics(no_c
 
 def test_replay_of_a_shared_rule_policy_file(tmp_path, capsys):
     """A policy.pt of a controller that does not learn: its config rebuilds DVS-Rule."""
-    from dvs_rg.replay import main
+    from dvs_rg.evaluation.replay import main
 
     cfg = TrainConfig(algo=algo_config("rule"), experiment="rule", out_dir=str(tmp_path))
     raw = dataclasses.asdict(dataclasses.replace(cfg, env=EnvConfig(sim=SHORT)))
@@ -80,7 +80,7 @@ def test_snapshot_writes_png_frames_and_a_gif_of_the_same_episode(no_control, tm
         pytest.skip("Xvfb is not installed: apt-get install xvfb")
     from PIL import Image
 
-    from dvs_rg.replay import main
+    from dvs_rg.evaluation.replay import main
 
     display = os.environ.get("DISPLAY")
     out = tmp_path / "frames"
@@ -107,15 +107,14 @@ def test_snapshot_writes_png_frames_and_a_gif_of_the_same_episode(no_control, tm
 
 
 def test_snapshot_without_xvfb_says_what_to_install(monkeypatch, tmp_path):
-    from dvs_rg import gui, replay
-
+    from dvs_rg.evaluation import gui, replay
     monkeypatch.setattr(gui.shutil, "which", lambda name: None)
     with pytest.raises(replay.ReplayError, match=r"Xvfb is not installed: apt-get install xvfb"):
         replay.replay(replay.resolve("no_vsl"), SEED, 3120, snapshot=tmp_path / "frames")
 
 
 def test_gui_without_a_display_says_so(monkeypatch):
-    from dvs_rg import replay
+    from dvs_rg.evaluation import replay
 
     monkeypatch.delenv("DISPLAY", raising=False)
     with pytest.raises(replay.ReplayError, match="--gui needs a display"):
@@ -148,7 +147,7 @@ def test_an_unknown_policy_or_run_is_one_error_line_without_a_traceback(tmp_path
     ],
 )
 def test_bad_arguments_are_one_error_line(args, message, tmp_path, capsys):
-    from dvs_rg.replay import main
+    from dvs_rg.evaluation.replay import main
 
     args = [a.replace("{empty}", str(tmp_path)) for a in args]
     with pytest.raises(SystemExit) as info:
@@ -162,10 +161,10 @@ def test_replay_under_a_fault_profile_is_evaluations_episode_under_it(monkeypatc
     """--faults PROFILE replays the episode that evaluate --faults PROFILE runs on the seed:
     the profile's fault transform on the readings, seeded by the demand seed as evaluation
     seeds it, and the same metrics."""
-    from dvs_rg import replay as replay_module
     from dvs_rg.envs.faults import LaneSensorFaults
-    from dvs_rg.evaluate import fault_profile
-    from dvs_rg.runner import fault_seed, seed_faults
+    from dvs_rg.evaluation import replay as replay_module
+    from dvs_rg.evaluation.evaluate import fault_profile
+    from dvs_rg.rollout.runner import fault_seed, seed_faults
 
     seen = []
 
@@ -184,7 +183,7 @@ def test_replay_under_a_fault_profile_is_evaluations_episode_under_it(monkeypatc
 
 
 def test_an_unknown_fault_profile_is_one_error_line(capsys):
-    from dvs_rg.replay import main
+    from dvs_rg.evaluation.replay import main
 
     with pytest.raises(SystemExit):
         main(["no_vsl", "--seed", "1", "--faults", "nosuch"])

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from dvs_rg.report import find_runs, main, summarise
+from dvs_rg.evaluation.report import find_runs, main, summarise
 
 
 def _run(folder, experiment, seed, returns):
@@ -44,9 +44,9 @@ def test_the_reproduction_sets_our_changes_beside_the_papers(tmp_path):
     """comparison.md: No-VSL in the paper's units and ours, then each method's paired change
     with its CI beside the paper's, tst_paper for the paper's TST, tts_system and trips."""
     from benchmarks.reproduce import comparison
-    from dvs_rg.metric_registry import COLUMNS
-    from dvs_rg.paired import paired_differences
-    from dvs_rg.tables import csv_text, table
+    from dvs_rg.config.metric_registry import COLUMNS
+    from dvs_rg.evaluation.paired import paired_differences
+    from dvs_rg.evaluation.tables import csv_text, table
 
     rows = []
     for seed in range(24):
@@ -80,7 +80,7 @@ def test_the_reproduction_sets_our_changes_beside_the_papers(tmp_path):
 
 
 def test_gain_kept_is_a_dash_where_the_fault_free_gain_is_not_real():
-    from dvs_rg.tables import gain_kept
+    from dvs_rg.evaluation.tables import gain_kept
 
     def entry(method, diff, lo, hi):
         return {"method": method, "tts_system_diff": diff, "tts_system_lo": lo, "tts_system_hi": hi}
@@ -94,8 +94,8 @@ def test_gain_kept_is_a_dash_where_the_fault_free_gain_is_not_real():
 
 
 def test_rows_of_older_journals_without_a_newer_field_write_and_read_back(tmp_path):
-    from dvs_rg.paired import read_episodes
-    from dvs_rg.tables import csv_text
+    from dvs_rg.evaluation.paired import read_episodes
+    from dvs_rg.evaluation.tables import csv_text
 
     rows = [{"method": "no_vsl", "run": "no_vsl", "seed": 1, "tts_system": 2.5},
             {"method": "rg", "run": "rg_seed0", "seed": 1, "tts_system": 2.0, "jammed": 1.0}]  # fmt: skip

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg.checkpoint import load_checkpoint
+from dvs_rg.training.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from dvs_rg.algorithms.rule import RuleConfig, RuleController, downstream_lanes
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.layout import read_layout
 from dvs_rg.scenario.spec import MERGE
 

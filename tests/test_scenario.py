@@ -7,10 +7,10 @@ import subprocess
 import pytest
 import sumolib
 
+from dvs_rg.core.binaries import sumo_binary
 from dvs_rg.scenario.__main__ import main as scenario_main
 from dvs_rg.scenario.network import build_network
 from dvs_rg.scenario.spec import MERGE
-from dvs_rg.sim.binaries import sumo_binary
 
 # edge: (lanes, length m) from docs/SCENARIO.md's geometry table
 GEOMETRY = {

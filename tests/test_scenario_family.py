@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-from dvs_rg.config import register_configs, to_dataclass
-from dvs_rg.errors import ConfigError
+from dvs_rg.config.schemas import register_configs, to_dataclass
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.demand import build_demand, route_xml, sample_departures
 from dvs_rg.scenario.spec import LANEDROP, MERGE
 from dvs_rg.scenario.variant import scenario_variant
@@ -95,8 +95,8 @@ def test_lanedrop_layout_is_read_from_its_network():
 def test_lanedrop_episode_runs_and_counts_the_system(short_config):
     from dataclasses import replace
 
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.runner import run_episodes
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.rollout.runner import run_episodes
 
     sim = replace(short_config, scenario="lanedrop")
     row = run_episodes(None, EnvConfig(sim=sim), [7])[0]

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dvs_rg.errors import ConfigError
-from dvs_rg.search import box_search, corners
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.studies.search import box_search, corners
 
 LOW, HIGH = 12.88, 30.76
 LANES = 4

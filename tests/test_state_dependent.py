@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from benchmarks.state_dependent import condition_of, markdown, split_seeds, study
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.sim.config import SimConfig
 
 LOW, HIGH = 12.88, 30.76

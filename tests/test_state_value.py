@@ -9,11 +9,11 @@ from dataclasses import replace
 import pytest
 
 from dvs_rg.algorithms.baselines import PiecewisePlan
-from dvs_rg.config import EnvConfig
-from dvs_rg.methods import variant_policy
+from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.evaluation.methods import variant_policy
+from dvs_rg.evaluation.state_value import main, projection, state_value
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.layouts import controlled_lanes
-from dvs_rg.state_value import main, projection, state_value
 
 SIM = replace(SimConfig(), window_end=SimConfig().window_begin + 900)
 ENV = EnvConfig(sim=SIM)

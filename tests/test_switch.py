@@ -10,9 +10,9 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from dvs_rg.algorithms.controller_settings import SwitchConfig
 from dvs_rg.algorithms.switch import SwitchController
-from dvs_rg.errors import ConfigError
+from dvs_rg.config.controller_settings import SwitchConfig
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.layout import read_layout
 from dvs_rg.scenario.spec import MERGE
 
@@ -95,9 +95,9 @@ def test_a_plan_of_the_wrong_length_or_range_and_unknown_areas_are_named(layout)
 
 
 def test_the_switch_runs_in_sumo_through_the_registry(short_config):
-    from dvs_rg.config import EnvConfig
-    from dvs_rg.methods import variant_policy
-    from dvs_rg.runner import run_episodes
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.evaluation.methods import variant_policy
+    from dvs_rg.rollout.runner import run_episodes
 
     # a threshold that any traffic crosses: the plan from the first interval on
     factory = variant_policy("switch", on=0.001, off=0.0, plan=PLAN)
@@ -114,7 +114,7 @@ def test_a_smoke_run_of_the_switch_keeps_its_settings_for_evaluation_and_replay(
     import sys
     from pathlib import Path
 
-    from dvs_rg.methods import load_policy_method, load_run
+    from dvs_rg.evaluation.methods import load_policy_method, load_run
 
     root = Path(__file__).resolve().parents[1]
     out = tmp_path / "switch"

@@ -1,4 +1,4 @@
-"""The split of an iteration's wall time (dvs_rg.timing) on a hand-made batch."""
+"""The split of an iteration's wall time (dvs_rg.training.timing) on a hand-made batch."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from dvs_rg.timing import iteration_timing, step_increments
+from dvs_rg.training.timing import iteration_timing, step_increments
 
 
 def _batch(sumo: list[list[float]], readings: list[list[float]], done: list[list[bool]]) -> TensorDict:

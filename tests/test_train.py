@@ -13,7 +13,7 @@ import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from dvs_rg.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from dvs_rg.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -138,8 +138,8 @@ def test_multirun_puts_one_job_per_experiment_and_seed_in_one_sweep_folder(flat_
 
 
 def test_an_unknown_or_missing_logger_backend_is_named():
-    from dvs_rg.config import LoggerConfig
-    from dvs_rg.errors import ConfigError
+    from dvs_rg.config.schemas import LoggerConfig
+    from dvs_rg.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"logger.backend='neptune' is not allowed: one of \('tensorboard'"):
         LoggerConfig(backend="neptune")
@@ -151,8 +151,8 @@ def test_an_unknown_or_missing_logger_backend_is_named():
 
 
 def test_evaluation_of_a_trained_run_against_no_control(full_run, tmp_path):
-    from dvs_rg.evaluate import main
-    from dvs_rg.metric_registry import COLUMNS
+    from dvs_rg.config.metric_registry import COLUMNS
+    from dvs_rg.evaluation.evaluate import main
 
     out = tmp_path / "eval"
     main(
@@ -185,8 +185,8 @@ def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
     assert [r["iteration"] for r in validated] == [0, 1, 2]
     evals = [r["eval"] for r in validated]
 
-    from dvs_rg.methods import load_run, policy_file
-    from dvs_rg.runner import run_all
+    from dvs_rg.evaluation.methods import load_run, policy_file
+    from dvs_rg.rollout.runner import run_all
 
     last = load_run(run, "last")
     rows = [row for row, _ in run_all([("eval", "eval", last.policy, last.env_cfg)], [10001, 10002], None, jobs=1)]
@@ -207,15 +207,15 @@ def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
 
 
 def test_an_unknown_checkpoint_choice_is_refused(tmp_path):
-    from dvs_rg.errors import ConfigError
-    from dvs_rg.methods import policy_file
+    from dvs_rg.core.errors import ConfigError
+    from dvs_rg.evaluation.methods import policy_file
 
     with pytest.raises(ConfigError, match="checkpoint='first' is not allowed"):
         policy_file(tmp_path, "first")
 
 
 def test_runs_of_one_name_from_two_sweeps_keep_apart_in_the_table():
-    from dvs_rg.methods import Method, unique_names
+    from dvs_rg.evaluation.methods import Method, unique_names
 
     runs = [Method("rg_seed0", "rg", None, None), Method("rg_seed0", "rg", None, None),
             Method("ppo_seed0", "ppo", None, None)]  # fmt: skip
@@ -226,7 +226,7 @@ def test_runs_of_one_name_from_two_sweeps_keep_apart_in_the_table():
 def test_an_archived_run_is_small_complete_and_refuses_to_train_on(full_run, tmp_path):
     import shutil
 
-    from dvs_rg.archive import archive_all, archive_run
+    from dvs_rg.training.archive import archive_all, archive_run
 
     run = tmp_path / "run"
     shutil.copytree(full_run, run)

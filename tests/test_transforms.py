@@ -6,8 +6,8 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.transforms import HybridReward, LaneDensity, QuantizeLimits
-from dvs_rg.errors import ConfigError
 
 MPH5 = 2.2352
 

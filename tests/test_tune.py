@@ -7,9 +7,17 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg.checkpoint import load_checkpoint
-from dvs_rg.errors import ConfigError
-from dvs_rg.tune import CONF, _compose, budget_overrides, default_values, load_space, study, trial_folder
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.studies.tune import (
+    CONF,
+    _compose,
+    budget_overrides,
+    default_values,
+    load_space,
+    study,
+    trial_folder,
+)
+from dvs_rg.training.checkpoint import load_checkpoint
 
 
 def test_a_smoke_study_trains_each_trial_and_resumes_without_repeating(tmp_path):
@@ -73,7 +81,7 @@ def test_every_shipped_space_composes_with_its_extremes(space_file):
     last choices) compose with +experiment=rg_congested into a valid config."""
     from hydra import compose, initialize_config_dir
 
-    from dvs_rg.config import register_configs, to_dataclass
+    from dvs_rg.config.schemas import register_configs, to_dataclass
     space = load_space(space_file)
     register_configs()
     conf = Path(__file__).resolve().parents[1] / "conf"
@@ -97,7 +105,7 @@ def test_the_study_finds_a_planted_optimum_far_from_the_defaults(tmp_path, monke
     defaults were beaten."""
     import math
 
-    import dvs_rg.tune as tune
+    import dvs_rg.studies.tune as tune
 
     planted = 3e-2
 
@@ -119,7 +127,7 @@ def test_with_training_seeds_the_study_avoids_values_that_fail_on_a_seed(tmp_pat
     defaults (3e-4), and each trial holds both seeds' scores and runs."""
     import math
 
-    import dvs_rg.tune as tune
+    import dvs_rg.studies.tune as tune
 
     def score(overrides, values, folder, episodes=None, validations=3):
         seed = next((int(o.split("=")[1]) for o in overrides if o.startswith("seed=")), 0)
@@ -149,7 +157,7 @@ def test_with_training_seeds_the_study_avoids_values_that_fail_on_a_seed(tmp_pat
      (["--training-seeds", "-1"], "--training-seeds [-1] is not allowed")],
 )  # fmt: skip
 def test_bad_training_seeds_are_named_before_any_trial(tmp_path, capsys, argv, said):
-    from dvs_rg.tune import main
+    from dvs_rg.studies.tune import main
 
     with pytest.raises(SystemExit) as exc:
         overrides = [a for a in argv if "=" in a]
@@ -162,8 +170,8 @@ def test_bad_training_seeds_are_named_before_any_trial(tmp_path, capsys, argv, s
 def test_a_study_stopped_in_its_first_trial_has_its_provenance_record(tmp_path, monkeypatch):
     """A long study is committed mid-way (its runs resume from the repository), and every
     results folder needs its record (tests/test_provenance.py), before any trial finishes too."""
-    import dvs_rg.tune as tune
-    from dvs_rg import provenance
+    import dvs_rg.studies.tune as tune
+    from dvs_rg.core import provenance
 
     def stopped(overrides, values, folder, episodes=None, validations=3):
         raise KeyboardInterrupt
@@ -179,7 +187,7 @@ def test_a_study_stopped_in_its_first_trial_has_its_provenance_record(tmp_path, 
 
 
 def test_a_killed_study_closes_its_workers_keeps_its_trial_and_says_so(tmp_path):
-    """``kill PID`` stops a study as it stops a training run (``dvs_rg.stopping``, whose
+    """``kill PID`` stops a study as it stops a training run (``dvs_rg.core.stopping``, whose
     Ctrl-C ``test_resume_safety`` checks): the running trial's workers are closed (a killed
     study's used to stay, idle), its checkpoint stays for the rerun, and one line says so."""
     import signal
@@ -210,7 +218,7 @@ def test_a_first_trial_stopped_and_retried_is_still_the_defaults(tmp_path, monke
     best.json could not say whether the best beats them)."""
     import optuna
 
-    import dvs_rg.tune as tune
+    import dvs_rg.studies.tune as tune
 
     space = tmp_path / "space.yaml"
     space.write_text("algo.lr: {type: float, low: 1.0e-4, high: 1.0e-3, log: true}\n")

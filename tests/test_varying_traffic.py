@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.session import SumoSession
 

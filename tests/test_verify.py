@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg import verify
+from dvs_rg.evaluation import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 #: A committed evaluation folder with learned runs, a fixed plan and the controllers.

@@ -1,4 +1,4 @@
-"""Every episode pool recovers from a killed worker (:class:`~dvs_rg.distributed.TaskRunner`):
+"""Every episode pool recovers from a killed worker (:class:`~dvs_rg.core.distributed.TaskRunner`):
 the pool is started afresh and the unfinished tasks run again, with the same results; past
 its restarts it stops with one line. Evaluation (``--jobs``), validation and the headroom
 study's episode cache run on it; the collection workers have their own restarts
@@ -13,14 +13,14 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg.config import EnvConfig, TrainConfig
-from dvs_rg.distributed import TaskRunner, WorkerPoolLost
-from dvs_rg.episode_cache import Episodes
-from dvs_rg.errors import WorkerFailure
-from dvs_rg.evaluate import evaluate
-from dvs_rg.methods import rule_policy
-from dvs_rg.runner import run_all
-from dvs_rg.validation import validate
+from dvs_rg.config.schemas import EnvConfig, TrainConfig
+from dvs_rg.core.distributed import TaskRunner, WorkerPoolLost
+from dvs_rg.core.errors import WorkerFailure
+from dvs_rg.evaluation.evaluate import evaluate
+from dvs_rg.evaluation.methods import rule_policy
+from dvs_rg.rollout.episode_cache import Episodes
+from dvs_rg.rollout.runner import run_all
+from dvs_rg.training.validation import validate
 from tests.conftest import SHORT
 
 SEEDS = [20001, 20002, 20003]
@@ -113,7 +113,7 @@ def test_the_headroom_cache_recovers_a_killed_worker(tmp_path):
 
 @pytest.mark.sumo
 def test_an_evaluation_whose_workers_keep_dying_stops_with_its_finished_episodes_kept(tmp_path, monkeypatch):
-    monkeypatch.setattr("dvs_rg.evaluate.rule_policy", AlwaysKilled(tmp_path / "flag"))
+    monkeypatch.setattr("dvs_rg.evaluation.evaluate.rule_policy", AlwaysKilled(tmp_path / "flag"))
     with pytest.raises(WorkerFailure, match="worker process of the episode pool died"):
         evaluate([], SEEDS, tmp_path / "out", jobs=2)
     # No-VSL's episodes that finished before DVS-Rule's killed the pool are in the journal

@@ -1,8 +1,8 @@
 # DDPG as Wu et al. (2020) use it: actor lr 2e-4, critic lr 5e-4, gamma 0.9, soft update 0.01.
 # torchrl's DDPGLoss with target actor and critic; 100 training episodes as for PPO. What
-# differs from OffPolicyConfig's defaults (dvs_rg/config.py).
+# differs from OffPolicyConfig's defaults (dvs_rg/config/schemas.py).
 defaults:
-  - offpolicy_schema  # dvs_rg/config.py: this algorithm's own settings and their defaults
+  - offpolicy_schema  # dvs_rg/config/schemas.py: this algorithm's own settings and their defaults
   - _self_
 name: ddpg
 lr: 2.0e-4

@@ -9,7 +9,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 
 
 class ConstantLimits:

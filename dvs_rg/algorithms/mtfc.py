@@ -24,9 +24,9 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDictBase
 
-from dvs_rg.algorithms.controller_settings import MtfcConfig, MtfcSchema  # noqa: F401 (its settings' home)
 from dvs_rg.algorithms.rule import downstream_lanes
-from dvs_rg.errors import check
+from dvs_rg.config.controller_settings import MtfcConfig, MtfcSchema  # noqa: F401 (its settings' home)
+from dvs_rg.core.errors import check
 from dvs_rg.scenario.layout import Layout
 
 

@@ -22,7 +22,7 @@ from torchrl.modules import AdditiveGaussianModule
 from torchrl.objectives import DDPGLoss, SoftUpdate, TD3Loss
 
 from dvs_rg.algorithms.ppo import state_input
-from dvs_rg.config import ModelConfig, OffPolicyConfig
+from dvs_rg.config.schemas import ModelConfig, OffPolicyConfig
 from dvs_rg.models.deterministic import make_actor_qvalue
 
 DONE_KEYS = (("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated"))

@@ -13,9 +13,9 @@ from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.objectives.value import GAE
 
-from dvs_rg.algo_configs import advantage_scaling
-from dvs_rg.config import ModelConfig, PPOConfig
-from dvs_rg.errors import ConfigError, check
+from dvs_rg.config.algo_configs import advantage_scaling
+from dvs_rg.config.schemas import ModelConfig, PPOConfig
+from dvs_rg.core.errors import ConfigError, check
 from dvs_rg.models.deterministic import ACTIVATIONS
 from dvs_rg.models.diagnostics import saturation
 from dvs_rg.models.exploration import CorrelatedExploration

@@ -14,15 +14,15 @@ import torch
 from torch import nn
 from torchrl.envs import EnvBase
 
-from dvs_rg.algorithms import controllers
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.algorithms.offpolicy import OffPolicy, build_actor_qvalue
 from dvs_rg.algorithms.ppo import PPO, build_actor_critic
-from dvs_rg.config import AlgoConfig, LearnerConfig, ModelConfig, OffPolicyConfig, PPOConfig
-from dvs_rg.errors import check
+from dvs_rg.config import controllers
+from dvs_rg.config.schemas import AlgoConfig, LearnerConfig, ModelConfig, OffPolicyConfig, PPOConfig
+from dvs_rg.core.errors import check
 from dvs_rg.scenario.layout import Layout
 
-#: The controllers that do not learn (:mod:`dvs_rg.algorithms.controllers`).
+#: The controllers that do not learn (:mod:`dvs_rg.config.controllers`).
 CONTROLLERS = tuple(controllers.CONTROLLERS)
 
 
@@ -58,7 +58,7 @@ def _offpolicy_actor(model, env, adjacency):
 
 
 #: Every learner by ``algo.name``; a new one is a module in ``algorithms/``, its schema
-#: (``NAMES`` lists it; :data:`dvs_rg.config.ALGO_SCHEMAS` names its class) and its entry here.
+#: (``NAMES`` lists it; :data:`dvs_rg.config.schemas.ALGO_SCHEMAS` names its class) and its entry here.
 LEARNERS: dict[str, LearnerSpec] = {
     "ppo": LearnerSpec(PPOConfig, _build_ppo, _ppo_actor),
     "td3": LearnerSpec(OffPolicyConfig, _build_offpolicy, _offpolicy_actor),
@@ -102,7 +102,7 @@ def make_controller(name: str, env: EnvBase, layout: Layout, config=None):
     low, high = float(spec.space.low.min()), float(spec.space.high.max())
     if config is None and controller.config_cls is not None:
         config = controller.config_cls()
-    return controller.build(layout, low, high, config)
+    return controller.builder()(layout, low, high, config)
 
 
 def build_learner(

@@ -18,8 +18,8 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDictBase
 
-from dvs_rg.algorithms.controller_settings import RuleConfig, RuleSchema  # noqa: F401 (its settings' home)
-from dvs_rg.errors import check
+from dvs_rg.config.controller_settings import RuleConfig, RuleSchema  # noqa: F401 (its settings' home)
+from dvs_rg.core.errors import check
 from dvs_rg.scenario.layout import Layout
 
 

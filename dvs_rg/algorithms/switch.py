@@ -6,7 +6,7 @@ switches off when the reading crosses back past ``off``, the hysteresis between 
 it from chattering. After a switch it holds for at least ``min_hold`` intervals. On, it posts
 ``plan``; off, v_max on every controlled lane. It starts off at each episode (an
 observation's ``time`` not after the last one seen, or a new batch shape). A missing (NaN)
-reading keeps the state. Settings: :class:`~dvs_rg.algorithms.controller_settings.SwitchConfig`.
+reading keeps the state. Settings: :class:`~dvs_rg.config.controller_settings.SwitchConfig`.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDictBase
 
-from dvs_rg.algorithms.controller_settings import SwitchConfig, SwitchSchema  # noqa: F401 (its settings' home)
-from dvs_rg.errors import check
+from dvs_rg.config.controller_settings import SwitchConfig, SwitchSchema  # noqa: F401 (its settings' home)
+from dvs_rg.core.errors import check
 from dvs_rg.scenario.layout import Layout
 
 

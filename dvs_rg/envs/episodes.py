@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dvs_rg.errors import ConfigError, check
-from dvs_rg.seeds import DEMAND_POOL
+from dvs_rg.config.seeds import DEMAND_POOL
+from dvs_rg.core.errors import ConfigError, check
 
 
 class DemandSchedule:

@@ -16,7 +16,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 
 FAULT_KINDS = ("dropout", "freeze", "noise", "nan")
 READINGS = ("lane_occupancy", "lane_speed")

@@ -22,11 +22,11 @@ import numpy as np
 import torch
 
 from dvs_rg import ENV_ID, register  # noqa: F401 (their home is the package)
+from dvs_rg.config.seeds import DEMAND_POOL
+from dvs_rg.core.errors import check
 from dvs_rg.envs import rewards
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.features import lane_node_features
-from dvs_rg.errors import check
-from dvs_rg.seeds import DEMAND_POOL
 from dvs_rg.sim.config import SimConfig, sim_config
 from dvs_rg.sim.session import Readings, SumoSession
 
@@ -54,7 +54,7 @@ class MergeGymEnv(gym.Env):
         self._weights = (float(w_efficiency), float(w_risk))
         check(config is None or preset is None, "preset", preset, "None when a config is given")
         if preset is not None:
-            from dvs_rg.presets import scenario_preset  # the presets of conf/scenario/
+            from dvs_rg.config.presets import scenario_preset  # the presets of conf/scenario/
 
             config = scenario_preset(preset, [f"{k}={v}" for k, v in overrides.items()])[1]
         self.config = config or sim_config(**overrides)

@@ -17,12 +17,12 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import Compose, EnvBase, TransformedEnv
 
+from dvs_rg.config.seeds import DEMAND_POOL
 from dvs_rg.envs.console import plain_torchrl_logs
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
 from dvs_rg.envs.parallel import SumoParallelEnv
 from dvs_rg.envs.transforms import LaneDensity, LaneNodeFeatures, SharedLimit
-from dvs_rg.seeds import DEMAND_POOL
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.sim.metrics import METRIC_NAMES

@@ -7,6 +7,8 @@ import time
 
 from torchrl.envs import ParallelEnv
 
+from dvs_rg.config.schemas import EnvConfig
+
 #: The messages of a dead worker (torchrl's) and of a hung one (ours, below).
 _WORKER_FAILURE = re.compile(r"worker (\d+(?:, \d+)*) (dead|hung)")
 
@@ -33,7 +35,7 @@ class SumoParallelEnv(ParallelEnv):
 
     poll_interval: float = 0.0005
     liveness_every: int = 20
-    pipe_timeout: float = 120.0
+    pipe_timeout: float = EnvConfig.pipe_timeout  # the one home of its default
 
     def _start_workers(self) -> None:
         super()._start_workers()

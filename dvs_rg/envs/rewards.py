@@ -5,11 +5,8 @@ Gymnasium env compute them here, on tensors or floats alike. ``env.reward.form``
 
 from __future__ import annotations
 
-from dvs_rg.errors import check
-
-#: The training rewards: the paper's (Eq. 5-9, computed by the session), TD3LVSL's hybrid one
-#: and the system's total time.
-REWARDS = ("paper", "hybrid", "system")
+from dvs_rg.config.schemas import REWARDS  # noqa: F401 (the forms' one home)
+from dvs_rg.core.errors import check
 
 
 def hybrid(v_ma, npc_share, w_efficiency: float, w_risk: float):

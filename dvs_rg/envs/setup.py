@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from torchrl.envs import TransformedEnv
 
-from dvs_rg.config import EnvConfig, FaultConfig
+from dvs_rg.config.schemas import EnvConfig, FaultConfig
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import with_faults, with_shared_limit
 from dvs_rg.envs.transforms import HybridReward, QuantizeLimits, SystemTimeReward

@@ -7,9 +7,9 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
+from dvs_rg.core.errors import check
 from dvs_rg.envs import rewards
 from dvs_rg.envs.features import lane_node_features
-from dvs_rg.errors import check
 
 
 class LaneNodeFeatures(Transform):

@@ -27,7 +27,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs.utils import ExplorationType, exploration_type
 from torchrl.modules import ProbabilisticActor
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 
 
 class CorrelatedExploration(TensorDictModuleBase):

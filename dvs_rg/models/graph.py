@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 
 
 class GraphStateEncoder(nn.Module):

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 from dvs_rg.models.graph import GraphStateEncoder
 
 

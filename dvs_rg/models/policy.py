@@ -26,7 +26,7 @@ from torch import nn
 from torchrl.data import Bounded
 from torchrl.modules import IndependentNormal, ProbabilisticActor, TanhNormal, ValueOperator
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 
 #: Keys the actor writes beside ``"action"``: the pre-tanh Normal parameters, kept in the batch
 #: so that the loss can compute KL(π_old ‖ π) analytically.

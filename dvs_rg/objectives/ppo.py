@@ -24,7 +24,7 @@ from tensordict.nn import ProbabilisticTensorDictSequential, TensorDictModule
 from torch import distributions as d
 from torchrl.objectives import LossModule
 
-from dvs_rg.errors import check
+from dvs_rg.core.errors import check
 
 #: Where π_old(a|s) comes from: "params" re-scores the stored loc/scale at the stored action
 #: (when the batch holds them), "stored" reads the collector's ``action_log_prob``.
@@ -114,18 +114,18 @@ class AdaptiveKLClipPPOLoss(LossModule):
         actor_network: ProbabilisticTensorDictSequential,
         critic_network: TensorDictModule,
         *,
-        clip_epsilon: float | None = 0.2,
-        use_kl: bool = True,
-        kl_coef: float = 0.2,
+        clip_epsilon: float | None,
+        use_kl: bool,
+        kl_coef: float,
+        kl_target: float,
+        beta_low: float,
+        beta_high: float,
+        alpha: float,
+        entropy_coeff: float,
+        critic_coeff: float,
+        normalize_advantage: bool,
         adaptive_kl: bool = True,
-        kl_target: float = 0.01,
-        beta_low: float = 0.5,
-        beta_high: float = 2.0,
-        alpha: float = 1.5,
-        entropy_coeff: float = 0.0,
-        critic_coeff: float = 1.0,
         half_mse: bool = False,
-        normalize_advantage: bool = False,
         samples_mc_entropy: int = 1,
         old_log_prob: str = "params",
     ) -> None:

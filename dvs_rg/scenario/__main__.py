@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from dvs_rg.errors import ConfigError, check_out_dir
+from dvs_rg.core.errors import ConfigError, check_out_dir
 from dvs_rg.scenario.export import write_scenario
 from dvs_rg.scenario.spec import SCENARIOS, get_scenario
 
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ConfigError(f"--seed={args.seed} is not allowed: a whole number in [0, 2**31)")
         check_out_dir(args.out)
         if args.preset is not None:
-            from dvs_rg.presets import scenario_preset
+            from dvs_rg.config.presets import scenario_preset
 
             spec = scenario_preset(args.preset)[1].spec(args.seed)  # the seed's own demand level
         else:

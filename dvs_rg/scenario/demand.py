@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dvs_rg.files import atomic_write_text, cache_dir, content_hash
+from dvs_rg.core.files import atomic_write_text, cache_dir, content_hash
 from dvs_rg.scenario.spec import ScenarioSpec
 
 DEMAND_VERSION = "1"

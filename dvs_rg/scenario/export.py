@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from dvs_rg.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text
 from dvs_rg.scenario.demand import build_demand
 from dvs_rg.scenario.network import build_network
 from dvs_rg.scenario.spec import ScenarioSpec

@@ -6,9 +6,9 @@ import functools
 import subprocess
 from pathlib import Path
 
-from dvs_rg.files import atomic_path, cache_dir, content_hash
+from dvs_rg.core.binaries import sumo_binary
+from dvs_rg.core.files import atomic_path, cache_dir, content_hash
 from dvs_rg.scenario.spec import ScenarioSpec
-from dvs_rg.sim.binaries import sumo_binary
 
 NETCONVERT_OPTIONS = ("--no-turnarounds", "true", "--offset.disable-normalization", "true")
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 
 #: The repository's ``sumo/`` folder, which holds one sub-folder of XML sources per scenario.
 SUMO_SOURCES = Path(__file__).resolve().parents[2] / "sumo"

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from dvs_rg.errors import ConfigError
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.spec import Origin, Route, ScenarioSpec
 
 #: Car-following variants (vType attributes set on every type of the mix).

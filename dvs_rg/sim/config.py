@@ -7,7 +7,7 @@ from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
-from dvs_rg.errors import ConfigError, check
+from dvs_rg.core.errors import ConfigError, check
 
 REWARD_FORMS = ("gated", "dense")
 #: Fields for traffic that differs by seed (added after caches keyed by the repr existed).

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dvs_rg.files import atomic_path, cache_dir, content_hash
+from dvs_rg.core.files import atomic_path, cache_dir, content_hash
 
 SOURCE = Path(__file__).with_name("readings.cpp")
 MODES = ("auto", "native", "python")

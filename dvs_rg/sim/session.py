@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from dvs_rg.files import atomic_path, cache_dir, content_hash
+from dvs_rg.core.binaries import compiled_getter, import_libsumo, import_traci, sumo_binary
+from dvs_rg.core.files import atomic_path, cache_dir, content_hash
 from dvs_rg.scenario.demand import build_demand
 from dvs_rg.scenario.layout import Layout
 from dvs_rg.scenario.network import build_network
-from dvs_rg.sim.binaries import compiled_getter, import_libsumo, import_traci, sumo_binary
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.incidents import PlacedIncident
 from dvs_rg.sim.layouts import controlled_lanes, scenario_layout

@@ -1,0 +1,116 @@
+"""What reading the state is worth to a policy: the policy minus its own constant projection.
+
+``python -m dvs_rg.state_value POLICY_OR_RUN [--validation S ...] [--test-seeds S ...] [--jobs 2] [--out FILE]``
+
+A policy whose limits do not move is an open-loop plan, whatever its state. This tool
+
+1. replays the policy (evaluation's action path) on the validation seeds and takes its
+   **constant projection**: the mean limit it posts on each lane over those episodes
+   (on the 0.01 m/s grid), with the std of each lane's limit within an episode;
+2. scores the policy and the projection, held all episode, on the test seeds, paired:
+   ``policy_minus_projection`` (``tts_system`` and the other metrics, 95 % CIs). Below zero:
+   the state is worth something; a tie: the state did nothing.
+
+Writes ``--out`` (default ``RUN/state_value.json`` beside a run or policy file) atomically.
+POLICY_OR_RUN is what :mod:`dvs_rg.evaluation.replay` takes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from dvs_rg.algorithms.baselines import PiecewisePlan
+from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.config.seeds import STUDY_TEST, first_validation
+from dvs_rg.core.errors import ConfigError
+from dvs_rg.core.files import atomic_write_text
+from dvs_rg.evaluation.paired import paired_differences
+from dvs_rg.rollout.action_path import LIMIT_RESOLUTION
+from dvs_rg.rollout.runner import run_all
+
+#: Validation seeds replayed for the projection by default (issue 35: at least 12).
+VALIDATION = 12
+
+
+def posted_limits(method: tuple, seeds: list[int]) -> list[np.ndarray]:
+    """The limits ``method`` posts on each of ``seeds``: one ``[intervals, lanes]`` array each."""
+    from dvs_rg.evaluation.replay import replay
+
+    out = []
+    for seed in seeds:
+        with contextlib.redirect_stdout(io.StringIO()):  # replay's line per interval
+            result = replay(method, seed, progress=False)
+        out.append(np.array([r["limits"] for r in result["rows"]], dtype=float))
+    return out
+
+
+def projection(limits: list[np.ndarray]) -> tuple[float, ...]:
+    """The constant projection of posted ``limits``: each lane's mean, on the limit grid."""
+    mean = np.concatenate(limits).mean(0)
+    return tuple(round(float(np.round(v / LIMIT_RESOLUTION) * LIMIT_RESOLUTION), 2) for v in mean)
+
+
+def state_value(method: tuple, validation: list[int], test_seeds: list[int], jobs: int = 1) -> dict:
+    """The record of the module's two steps for ``method`` = ``(name, experiment, policy, env_cfg)``."""
+    name, experiment, policy, env_cfg = method
+    limits = posted_limits(method, validation)
+    plan = projection(limits)
+    sim = env_cfg.sim
+    constant = PiecewisePlan((plan,), sim.window_begin, sim.window_end)
+    methods = [("policy", experiment, policy, env_cfg), ("projection", "projection", constant, env_cfg)]
+    results = run_all(methods, test_seeds, None, jobs=jobs)
+    rows = [{**row, "method": m[0], "seed": s}
+            for (row, _), (m, s) in zip(results, [(m, s) for m in methods for s in test_seeds], strict=True)]  # fmt: skip
+    metrics = tuple(m for m in COLUMNS if all(m in r for r in rows))
+    gap = paired_differences(rows, metrics, baseline="projection")
+    return {
+        "policy": name,
+        "experiment": experiment,
+        "validation_seeds": list(validation),
+        "test_seeds": list(test_seeds),
+        "projection": list(plan),
+        "limit_std_within_episode": [float(np.mean([a[:, j].std() for a in limits])) for j in range(len(plan))],
+        "limit_range_within_episode": [float(np.max([np.ptp(a[:, j]) for a in limits])) for j in range(len(plan))],
+        "policy_minus_projection": gap[0] if gap else None,
+        "rows": rows,
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.state_value", description=__doc__.split("\n\n")[0])
+    parser.add_argument("target", metavar="POLICY_OR_RUN")
+    parser.add_argument("--validation", type=int, nargs="+", default=list(first_validation(VALIDATION)))
+    parser.add_argument("--test-seeds", type=int, nargs="+", default=list(STUDY_TEST))
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs {args.jobs} is not allowed: a number >= 1")
+    from dvs_rg.evaluation.replay import ReplayError, resolve
+
+    try:
+        method = resolve(args.target)
+    except (ReplayError, ConfigError) as exc:
+        sys.exit(f"error: {exc}")
+    record = state_value(method, args.validation, args.test_seeds, args.jobs)
+    path = Path(args.target)
+    out = args.out or ((path if path.is_dir() else path.parent) / "state_value.json")
+    atomic_write_text(out, json.dumps(record, indent=1))
+    g = record["policy_minus_projection"]
+    print(f"{record['policy']}: projection {record['projection']} m/s; limit std within an episode "
+          f"{[round(v, 3) for v in record['limit_std_within_episode']]} m/s")  # fmt: skip
+    if g:
+        print(f"policy - projection on {len(args.test_seeds)} test seeds: tts_system {g['tts_system_diff']:+.2f} "
+              f"veh·h [{g['tts_system_lo']:+.2f}, {g['tts_system_hi']:+.2f}]; wrote {out}")  # fmt: skip
+    return record
+
+
+if __name__ == "__main__":
+    main()
