@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent state-dependent-peak state-dependent-peak-wide clean
+.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent state-dependent-peak state-dependent-peak-wide feedback clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -195,6 +195,13 @@ state-dependent-peak: $(STAMP)
 # anywhere in its first 100 min (lanedrop_eidm_peak_wide; ~1.5 h here)
 state-dependent-peak-wide: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak_wide --validation 4 --sobol 4 --cmaes 8
+
+# DVS-RG and DVS-PPO on that preset (rg_feedback, ppo_feedback: 400 episodes a run, ~1.3 h
+# here), 3 training seeds each, then their best.pt on the 24 test seeds against the feedback
+# study's constant, clock, switch, oracle and lane MTFC, their state's value and time to
+# solution: benchmarks/results/feedback/ and policies/lanedrop_eidm_peak_wide/.
+feedback: $(STAMP)
+	$(PY) -m benchmarks.feedback --runs runs/feedback
 
 # Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
 # finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and

@@ -16,8 +16,9 @@ import torch
 from dvs_rg.training.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
-#: 4 iterations of 20 decisions, one validation seed, a checkpoint every iteration.
-SHORT_RUN = ["+experiment=rg", "env.sim.window_end=3600", "algo.iterations=4", "algo.epochs=1",
+#: 3 iterations of 20 decisions (a fault after the first checkpoint leaves two to run), one
+#: validation seed, a checkpoint every iteration.
+SHORT_RUN = ["+experiment=rg", "env.sim.window_end=3600", "algo.iterations=3", "algo.epochs=1",
              "env.eval_demand_seeds=[10001]", "env.demand_pool=2", "logger.eval_every=100",
              "logger.checkpoint_every=1", "logger.progress=false"]  # fmt: skip
 
@@ -56,7 +57,7 @@ def _fault_after_first_checkpoint(proc: subprocess.Popen, out: Path, sig: int, w
 
 
 def _same_run(a: dict, b: dict) -> None:
-    assert a["iteration"] == b["iteration"] == 4
+    assert a["iteration"] == b["iteration"] == 3
     for name, tensor in a["actor"].items():
         torch.testing.assert_close(b["actor"][name], tensor, rtol=0, atol=0, msg=name)
     assert a["history"][-1]["eval"] == b["history"][-1]["eval"]
@@ -104,7 +105,7 @@ def test_a_killed_worker_without_restarts_stops_clearly_and_resume_finishes_the_
     resumed = subprocess.run([sys.executable, "-m", "dvs_rg.train", *args], cwd=ROOT, capture_output=True,
                              text=True, timeout=600)  # fmt: skip
     assert resumed.returncode == 0, resumed.stderr[-3000:]
-    assert load_checkpoint(out)["iteration"] == 4
+    assert load_checkpoint(out)["iteration"] == 3
 
 
 def test_a_killed_worker_process_of_the_processes_collector_is_replaced_and_the_run_is_unchanged(tmp_path):

@@ -113,7 +113,7 @@ def test_the_headroom_cache_recovers_a_killed_worker(tmp_path):
 
 @pytest.mark.sumo
 def test_an_evaluation_whose_workers_keep_dying_stops_with_its_finished_episodes_kept(tmp_path, monkeypatch):
-    monkeypatch.setattr("dvs_rg.evaluation.evaluate.rule_policy", AlwaysKilled(tmp_path / "flag"))
+    monkeypatch.setattr("dvs_rg.evaluation.methods.rule_policy", AlwaysKilled(tmp_path / "flag"))
     with pytest.raises(WorkerFailure, match="worker process of the episode pool died"):
         evaluate([], SEEDS, tmp_path / "out", jobs=2)
     # No-VSL's episodes that finished before DVS-Rule's killed the pool are in the journal
