@@ -28,7 +28,7 @@ def tracked_text_files() -> list[Path]:
 
 
 def test_nothing_in_the_repository_points_outside_it():
-    files = tracked_text_files() + [ROOT / "README.md", *DOCS.glob("*.md")]
+    files = tracked_text_files() + [ROOT / "README.md", *DOCS.rglob("*.md")]
     assert len(files) > 50
     for path in files:
         text = path.read_text(errors="replace")
@@ -37,7 +37,7 @@ def test_nothing_in_the_repository_points_outside_it():
 
 
 def test_every_relative_link_of_the_readme_and_the_docs_resolves():
-    for doc in [ROOT / "README.md", *DOCS.glob("*.md")]:
+    for doc in [ROOT / "README.md", *DOCS.rglob("*.md")]:
         for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", doc.read_text()):
             if re.match(r"[a-z]+://", target):
                 continue
@@ -51,7 +51,7 @@ def anchors(doc: Path) -> set[str]:
 
 
 def test_every_link_to_a_section_names_a_heading_that_is_there():
-    for doc in [ROOT / "README.md", *DOCS.glob("*.md")]:
+    for doc in [ROOT / "README.md", *DOCS.rglob("*.md")]:
         for target, anchor in re.findall(r"\]\(([^)#\s]*)#([^)\s]+)\)", doc.read_text()):
             page = (doc.parent / target) if target else doc
             if page.suffix == ".md":

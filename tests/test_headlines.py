@@ -19,15 +19,15 @@ FIGURE = re.compile(rf"({NUMBER})(?: %| veh·h)? \[({NUMBER})(?: %)?, ({NUMBER})
 #: page's sections of the studies regenerated on the exact action path.
 SECTIONS = [
     ("README.md", "## Results"),
-    ("docs/RESULTS.md", "## Results that hold twice"),
-    ("docs/RESULTS.md", "## Does reading the traffic pay? A peak that comes and goes (`make state-dependent-peak`)"),
-    ("docs/RESULTS.md", "## Reproducing Table II"),
-    ("docs/RESULTS.md", "## Learning with the defaults"),
-    ("docs/RESULTS.md", "### Robustness to sensor faults (`make robustness`)"),
-    ("docs/RESULTS.md", "### Results on the 24 test seeds"),
-    ("docs/RESULTS.md", "### Tuning (`python -m dvs_rg.tune`)"),
-    ("docs/RESULTS.md", "### Robustness to sensor faults on the congested preset"),
-    ("docs/RESULTS.md", "## The congested settings on the paper's merge"),
+    ("docs/results/reproducibility.md", "## Results that hold twice"),
+    ("docs/results/feedback.md", "## Does reading the traffic pay? A peak that comes and goes (`make state-dependent-peak`)"),
+    ("docs/results/table2.md", "## Reproducing Table II"),
+    ("docs/results/learning.md", "## Learning with the defaults"),
+    ("docs/results/table2.md", "### Robustness to sensor faults (`make robustness`)"),
+    ("docs/results/congested.md", "### Results on the 24 test seeds"),
+    ("docs/results/congested.md", "### Tuning (`python -m dvs_rg.tune`)"),
+    ("docs/results/congested.md", "### Robustness to sensor faults on the congested preset"),
+    ("docs/results/paper_merge.md", "## The congested settings on the paper's merge"),
 ]
 
 

@@ -191,7 +191,7 @@ def test_a_rerun_writes_the_rows_in_one_order_and_draws_each_feedback_controller
 
 
 def test_the_results_pages_headroom_tables_equal_the_committed_summary():
-    """docs/RESULTS.md's headroom tables are the ones the committed summary.json and
+    """docs/results/headroom.md's headroom tables are the ones the committed summary.json and
     baselines.json give (headroom_summary.headline_table, baseline_markdown): no number
     there is typed by hand or left from an older study."""
     import json
@@ -202,7 +202,7 @@ def test_the_results_pages_headroom_tables_equal_the_committed_summary():
     folder = root / "benchmarks/results/headroom"
     rows = json.loads((folder / "summary.json").read_text())
     baselines = json.loads((folder / "baselines.json").read_text())
-    page = (root / "docs/RESULTS.md").read_text()
+    page = (root / "docs/results/headroom.md").read_text()
     assert headline_table(rows, baselines) in page
     assert baseline_markdown(baselines) in page
 

@@ -68,9 +68,9 @@ def test_every_current_table_has_the_current_metric_columns():
 
 
 def test_the_results_page_says_which_results_are_stale():
-    text = (ROOT / "docs" / "RESULTS.md").read_text()
+    text = (ROOT / "docs" / "results" / "reproducibility.md").read_text()
     section = text.split("## Stale results", 1)
-    assert len(section) == 2, "docs/RESULTS.md needs its '## Stale results' section"
+    assert len(section) == 2, "docs/results/reproducibility.md needs its '## Stale results' section"
     for name in STALE:
         assert f"`benchmarks/results/{name}/`" in section[1].split("\n## ", 1)[0], name
 

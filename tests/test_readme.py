@@ -17,9 +17,10 @@ import pytest
 from dvs_rg.algorithms.registry import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The README and the pages it links for the rest (docs/GUIDE.md, docs/RESULTS.md): their
-#: commands are checked alike.
-README = "\n".join((ROOT / p).read_text() for p in ("README.md", "docs/GUIDE.md", "docs/RESULTS.md"))
+#: The README and the pages it links for the rest (docs/GUIDE.md, docs/RESULTS.md and its
+#: pages under docs/results/): their commands are checked alike.
+PAGES = [ROOT / "README.md", ROOT / "docs/GUIDE.md", ROOT / "docs/RESULTS.md", *sorted((ROOT / "docs/results").glob("*.md"))]
+README = "\n".join(p.read_text() for p in PAGES)
 
 
 def blocks(language: str) -> list[str]:

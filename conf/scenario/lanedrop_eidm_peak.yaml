@@ -6,7 +6,7 @@
 # first half of the window, then back down. A 100-min window (200 intervals) from 3600 s,
 # filled from 3000 s, fits a shoulder, the peak and a shoulder: the earliest ramp up starts
 # 5 min in, the latest ramp down ends 10 min before the end. How the values were chosen:
-# docs/RESULTS.md, "A peak that comes and goes".
+# docs/results/feedback.md.
 scenario: lanedrop
 driver: eidm
 warmup_begin: 3000

@@ -5,7 +5,7 @@
 # day pays for them, and the onset's 90-min range is wider than a clock plan can cover
 # cheaply. A 180-min window (360 intervals) from 3600 s, filled from 3000 s; an episode
 # takes about 8.4 s of wall time with 2 workers. How the values were chosen:
-# docs/RESULTS.md, "A peak that comes and goes".
+# docs/results/feedback.md.
 scenario: lanedrop
 driver: eidm
 warmup_begin: 3000

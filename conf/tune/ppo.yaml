@@ -1,4 +1,4 @@
-# The PPO search space of `python -m dvs_rg.tune` (docs/RESULTS.md "Tuning"): the trust region and
+# The PPO search space of `python -m dvs_rg.tune` (docs/results/congested.md "Tuning"): the trust region and
 # the step size, the settings that benchmarks/ppo_trust_region.py shows to bind first.
 algo.lr: {type: float, low: 3.0e-5, high: 1.0e-3, log: true}
 algo.kl_target: {type: float, low: 0.003, high: 0.05, log: true}

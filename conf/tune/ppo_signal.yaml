@@ -1,4 +1,4 @@
-# The search space of the issue-20 PPO settings (+experiment=rg_congested; docs/RESULTS.md "Tuning"):
+# The search space of the issue-20 PPO settings (+experiment=rg_congested; docs/results/congested.md "Tuning"):
 # the exploration's shape and size, the pairs per update, the step and the trust region.
 # A trial is a 300-episode run (~20 min here): a 20-trial study is about 7 h on 2 cores.
 algo.exploration: {type: categorical, choices: [episode, ar1]}

@@ -40,7 +40,7 @@ def write_summary(out: Path, seeds: Sequence[int] = ()) -> list[dict]:
     if baselines:
         text += "\nNo-VSL on the test seeds (mean ± std):\n\n" + baseline_markdown(baselines)
     atomic_write_text(out / "summary.md", text)
-    # the tables of docs/RESULTS.md's headroom section, as they are to be pasted there
+    # the tables of docs/results/headroom.md, as they are to be pasted there
     atomic_write_text(out / "headline.md", headline_table(rows, baselines) + "\n" + baseline_markdown(baselines))
     provenance.write(out, seeds=seeds, study="make headroom: its dvs_rg.headroom commands in order (command: the last)")
     if rows:
@@ -105,7 +105,7 @@ def headline_columns(rows: list[dict]) -> list[tuple[str, tuple[str, ...], str |
 
 def headline_table(rows: list[dict], baselines: list[dict]) -> str:
     """Best of each kind per preset (the efficiency search): ``tts_system`` change [95 % CI]
-    and NPC change, beside No-VSL's ``tts_system``: the table of docs/RESULTS.md, whose
+    and NPC change, beside No-VSL's ``tts_system``: the table of docs/results/headroom.md, whose
     numbers a test checks against ``summary.json``."""
 
     def cell(group: list[dict]) -> str:

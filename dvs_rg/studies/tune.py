@@ -9,7 +9,7 @@ stopped: finished trials are kept, a trial that was running is retried with the 
 and its run resumes from its checkpoint.
 
 SPACE is a YAML file (``conf/tune/*.yaml``) of ``KEY: {type: float|int|categorical, ...}``
-(``low``/``high``/``log`` or ``choices``). Why not ``hydra/sweeper=optuna``: see docs/RESULTS.md
+(``low``/``high``/``log`` or ``choices``). Why not ``hydra/sweeper=optuna``: see docs/results/congested.md
 ("Tuning"); in short, hydra-optuna-sweeper 1.3 pins optuna < 3, and that optuna's SQLite
 storage fails on SQLAlchemy 2, so its studies cannot be resumed.
 
