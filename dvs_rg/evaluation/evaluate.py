@@ -32,6 +32,7 @@ from dvs_rg.algorithms.baselines import fixed_limits_policy
 from dvs_rg.config.group_files import load_option, option_path
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.schemas import FaultConfig
+from dvs_rg.config.seeds import first_test
 from dvs_rg.core import provenance
 from dvs_rg.core.errors import ConfigError, WorkerFailure
 from dvs_rg.core.files import atomic_write_text
@@ -199,8 +200,8 @@ def main(argv: list[str] | None = None) -> None:
     except ConfigError as exc:
         parser.error(str(exc))
     seeds = list(args.seeds or TEST_SEEDS)
-    if args.episodes is not None:
-        seeds = seeds[: args.episodes]
+    if args.episodes is not None:  # the first N test seeds (--episodes 24: those of every claimed result)
+        seeds = seeds[: args.episodes] if args.seeds else list(first_test(args.episodes))
     run_dirs = find_run_dirs(args.runs)
     if args.runs and not run_dirs:
         parser.error(f"no checkpoint.pt under {[str(p) for p in args.runs]}")
