@@ -10,8 +10,8 @@ import pytest
 from dvs_rg.core import cache
 from dvs_rg.core.files import atomic_write_text, current_umask
 
-#: The cache is documented in the guide the README links (docs/GUIDE.md "What an episode is").
-GUIDE = Path(__file__).resolve().parents[1] / "docs" / "GUIDE.md"
+#: The cache is documented in the guide the README links (docs/guide/episodes.md "What an episode is").
+GUIDE = Path(__file__).resolve().parents[1] / "docs" / "guide" / "episodes.md"
 
 
 @pytest.fixture

@@ -17,9 +17,9 @@ import pytest
 from dvs_rg.algorithms.registry import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The README and the pages it links for the rest (docs/GUIDE.md, docs/RESULTS.md and its
-#: pages under docs/results/): their commands are checked alike.
-PAGES = [ROOT / "README.md", ROOT / "docs/GUIDE.md", ROOT / "docs/RESULTS.md", *sorted((ROOT / "docs/results").glob("*.md"))]
+#: The README and the pages it links for the rest (the guide's and the results' pages under
+#: docs/guide/ and docs/results/): their commands are checked alike.
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*/*.md")), ROOT / "docs/RESULTS.md"]
 README = "\n".join(p.read_text() for p in PAGES)
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 #: The pages whose blocks are kept.
 PAGES = ("README.md", "docs/RESULTS.md", "docs/METRICS.md", "docs/GUIDE.md",
-         *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs/results").glob("*.md")))
+         *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*/*.md")))
 BLOCK = re.compile(r"(<!-- from (?P<file>\S+) -->\n)(?P<body>.*?)(<!-- end -->)", re.S)
 
 
