@@ -13,6 +13,7 @@ import pytest
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from dvs_rg.core.errors import ConfigError
 from dvs_rg.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -240,7 +241,14 @@ def test_an_archived_run_is_small_complete_and_refuses_to_train_on(full_run, tmp
     assert load_checkpoint(partial / "checkpoint.pt", resume=True)["learner"]  # the next session resumes it
     state = load_checkpoint(run / "checkpoint.pt", resume=True)
     assert state["learner"] == {} and state["archived"] and (run / "checkpoint.pt").stat().st_size < before / 2
-    _assert_same_tensors(state["actor"], whole["actor"])
+    # one copy of the actor is left: the selected one, in policy.pt (best.pt held it twice)
+    assert state["actor"] == {} and state["actor_in"] == "policy.pt" and not (run / "best.pt").exists()
+    assert sorted(p.name for p in run.glob("*.pt")) == ["checkpoint.pt", "policy.pt"]
+    from dvs_rg.evaluation.methods import load_run
+
+    _assert_same_tensors(load_run(run).policy.state_dict(), load_checkpoint(full_run / "best.pt")["actor"])
+    with pytest.raises(ConfigError, match="archived .* keeps only its selected policy"):
+        load_run(run, "last")
     assert state["history"] == whole["history"] and archive_run(run) == "already archived"
     # a rerun of the sweep sees it complete; training it further is refused with the reason
     cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=rg", "smoke=true", f"hydra.run.dir={run}"]

@@ -65,3 +65,14 @@ def test_differences_keep_the_metrics_that_moved():
     row = {"tts_system": 120.0, "trips": 4500.0, "jammed": 0.0}
     assert verify.differences(row, {**row}) == {}
     assert verify.differences(row, {**row, "trips": 4499.0}) == {"trips": (4500.0, 4499.0)}
+
+
+def test_a_path_recorded_in_another_clone_is_read_in_this_one():
+    """Records written in another worktree name its absolute paths: the part from
+    ``benchmarks/results/`` on is this clone's file (the committed reproduction's record)."""
+    from dvs_rg.evaluation.verify import ROOT, local
+
+    recorded = "/elsewhere/clone/benchmarks/results/reproduction/training/rg_seed0"
+    assert local(recorded) == ROOT / "benchmarks/results/reproduction/training/rg_seed0"
+    assert (local(recorded) / "checkpoint.pt").is_file()
+    assert local("/no/such/file.pt") == Path("/no/such/file.pt")  # nothing to map: as recorded

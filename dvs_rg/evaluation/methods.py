@@ -26,6 +26,7 @@ from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.merge_env import lane_adjacency
 from dvs_rg.evaluation.evaluate_cli import CHECKPOINTS
 from dvs_rg.rollout.runner import episode_env
+from dvs_rg.training.archive import ACTOR_IN
 from dvs_rg.training.checkpoint import BEST, CheckpointError, load_checkpoint
 from dvs_rg.training.policy import check_fingerprint, fingerprint, load_policy
 
@@ -64,6 +65,13 @@ def load_run(run_dir: Path, checkpoint: str = "best") -> Method:
     """A trained run's name, experiment, deterministic policy and environment config;
     ``checkpoint`` picks its policy (:func:`policy_file`)."""
     state = load_checkpoint(policy_file(run_dir, checkpoint))
+    if state.get(ACTOR_IN):  # archived: the one copy of its selected actor is its policy file
+        if checkpoint != "best":
+            raise ConfigError(f"checkpoint={checkpoint!r} is not allowed for {run_dir}: the run was archived "
+                              f"(python -m dvs_rg.archive) and keeps only its selected policy ({state[ACTOR_IN]}); "
+                              "use the best")  # fmt: skip
+        saved = load_policy(Path(run_dir) / state[ACTOR_IN])
+        return _method(saved["config"], saved["actor"], run_dir)
     return _method(state["config"], state["actor"], run_dir)
 
 

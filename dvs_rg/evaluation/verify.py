@@ -33,6 +33,18 @@ from dvs_rg.rollout.action_path import ACTION_PATH, learned
 RTOL = 1e-9
 #: Where the committed results are.
 RESULTS = Path("benchmarks/results")
+#: The repository's root, where a recorded path under ``benchmarks/results/`` is looked up.
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def local(recorded: str) -> Path:
+    """A path an evaluation record names, in this clone: as recorded where it exists, else its
+    part from ``benchmarks/results/`` on (a record written in another clone or worktree)."""
+    path = Path(recorded)
+    marker = f"{RESULTS}/"
+    if path.exists() or marker not in str(recorded):
+        return path
+    return ROOT / str(recorded)[str(recorded).index(marker) :]
 
 
 def folders(roots: list[Path]) -> list[Path]:
@@ -66,8 +78,8 @@ def methods_of(record: dict, rows: list[dict]):
     """The methods of an evaluation record, as ``dvs_rg.evaluate`` built them, by run name."""
     from dvs_rg.evaluation.evaluate import evaluated_methods, with_teleport
 
-    runs = [Path(r) for r in record["runs"]]
-    files = [Path(p) for p in record["policies"][len(runs) :]]
+    runs = [local(r) for r in record["runs"]]
+    files = [local(p) for p in record["policies"][len(runs) :]]
     checkpoint = record.get("checkpoint")
     if checkpoint is None:
         checkpoint = (
@@ -114,7 +126,10 @@ def check_folder(
     record = json.loads((folder / "evaluation.json").read_text())
     made = provenance.read(folder).get("commit", "?") if (folder / "provenance.json").is_file() else "?"
     where = f"{folder} (provenance commit {str(made)[:10]})"
-    missing = [p for p in record["policies"] if not Path(p).is_file()]
+    # a run is there while its checkpoint is (archived, its best.pt is gone: policy.pt holds that actor)
+    recorded = record["runs"]
+    missing = [r for r in recorded if not (local(r) / "checkpoint.pt").is_file()]
+    missing += [p for p in record["policies"][len(recorded) :] if not local(p).is_file()]
     if missing:
         return _refused(f"{where}: cannot be checked: {', '.join(missing)} missing")
     rows = [r for r in read_episodes(folder / "episodes.csv") if runs is None or r["run"] in runs]

@@ -2,12 +2,15 @@
 
 A study that outlives a session (``make reproduce``: 18 runs, longer than a session) keeps
 its run folders under ``benchmarks/results/``, and each session commits what it finished.
-Archiving a finished run drops from its ``checkpoint.pt`` the learner's state (optimisers,
-a replay buffer: what only further training reads) and keeps everything that evaluation,
-``dvs_rg.report`` and ``resume=auto`` read: the actor, the history, the config, ``best.pt``
-and ``history.json``. A rerun of the sweep then sees the run complete and skips it; a run
-still in progress is left whole, so the next session resumes it. The TensorBoard and CSV
-logs stay on disk; the results folder's ``.gitignore`` keeps them out of the repository.
+A finished run holds its actor three times: in ``checkpoint.pt`` (the last), ``best.pt`` and
+``policy.pt`` (both the one selected on the validation seeds). Archiving it keeps one copy,
+``policy.pt``: ``checkpoint.pt`` drops the learner's state (optimisers, a replay buffer)
+and the last actor, keeping the iteration, the history and the config, and ``best.pt``
+goes once it is checked to hold ``policy.pt``'s actor. Evaluation, replay and
+``dvs_rg.report`` read an archived run as before (its policy from ``policy.pt``; the last
+policy, ``--checkpoint last``, is gone, and asking for it says so), and ``resume=auto`` sees
+it complete. A run still in progress is left whole, so the next session resumes it. The
+TensorBoard and CSV logs stay on disk.
 """
 
 from __future__ import annotations
@@ -15,25 +18,49 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dvs_rg.training.checkpoint import load_checkpoint, save_checkpoint
+from dvs_rg.training.checkpoint import BEST, load_checkpoint, save_checkpoint
 
 #: The key that marks an archived checkpoint (its learner state is gone).
 ARCHIVED = "archived"
+#: Where an archived checkpoint's actor is kept instead of in it (its ``actor`` is empty).
+ACTOR_IN = "actor_in"
 
 
 def archive_run(run_dir: Path) -> str:
     """Archive the run in ``run_dir`` if it is finished; returns what was done: ``archived``,
     ``already archived`` or ``in progress (iteration i of n): kept whole``."""
-    path = Path(run_dir) / "checkpoint.pt"
+    from dvs_rg.training.policy import POLICY  # torchrl loads to archive, not to read ARCHIVED
+
+    run_dir = Path(run_dir)
+    path = run_dir / "checkpoint.pt"
     state = load_checkpoint(path, resume=True)
     done, total = state["iteration"], int(state["config"]["algo"]["iterations"])
-    if state.get(ARCHIVED):
-        return "already archived"
+    best, policy = run_dir / BEST, run_dir / POLICY
     if done < total:
         return f"in progress (iteration {done} of {total}): kept whole"
+    slim = policy.is_file() and _same_actor(policy, best)
+    if state.get(ARCHIVED) and (not slim or (not state["actor"] and not best.exists())):
+        return "already archived"
     state = {k: v for k, v in state.items() if k not in ("format", "version")}
-    save_checkpoint(path, {**state, "learner": {}, ARCHIVED: True})  # atomic: never half-written
+    state = {**state, "learner": {}, ARCHIVED: True}
+    if slim:  # the selected actor lives on in policy.pt alone
+        state = {**state, "actor": {}, ACTOR_IN: POLICY}
+    save_checkpoint(path, state)  # atomic: never half-written
+    if slim and best.exists():
+        best.unlink()
     return "archived"
+
+
+def _same_actor(policy: Path, best: Path) -> bool:
+    """Whether ``best.pt`` (if still there) holds the actor of the policy file."""
+    if not best.exists():
+        return True
+    import torch
+
+    from dvs_rg.training.policy import load_policy
+
+    mine, theirs = load_policy(policy)["actor"], load_checkpoint(best)["actor"]
+    return mine.keys() == theirs.keys() and all(torch.equal(mine[k], theirs[k]) for k in mine)
 
 
 def archive_all(folders: list[Path]) -> dict[Path, str]:
