@@ -6,8 +6,10 @@
 # about 10 intervals (5 min) so that a batch can credit *when* the limits change, and a
 # critic that reads the time. Budget: 100 iterations x 2 episodes x 2 workers = 400
 # training episodes; 20 epochs of minibatches of 60 (24 a batch of 1440 decisions, 480
-# gradient steps an iteration, ~3 s; the default 30 x 20 took ~40 s an update here, and 10 x
-# 120 moved the policy by a KL of only 0.005 an iteration, half the target).
+# gradient steps at most, ~3 s; the default 30 x 20 took ~40 s an update here, and 10 x 120
+# moved the policy by a KL of only 0.005 an iteration, half the target). The early stop is at
+# 4 x kl_target: at 1.5 x, one minibatch of 60 decisions stopped the update after 7-24 steps
+# while the batch's KL was 0.005.
 defaults:
   - /experiment/shared/system_objective
 model:
@@ -24,3 +26,4 @@ algo:
   advantage: gae
   epochs: 20
   minibatch_size: 60
+  kl_stop: 4.0
