@@ -6,7 +6,7 @@ occupancy beats the best constant plan by 6.3 % and the best time-of-day plan by
 benchmark asks whether the learners find that too:
 
 1. ``train``: each experiment (``rg_feedback``: DVS-RG; ``ppo_feedback``: DVS-PPO, the flat
-   state with every other setting the same) for each training seed, one run at a time into
+   state with every other setting the same; ``td3_feedback``: DVS-TD3) for each training seed, one run at a time into
    ``--runs/<experiment>_seed<k>`` with ``resume=auto`` (:func:`benchmarks.congested.train`).
 2. ``evaluate``: every finished run's ``best.pt`` on the 24 test seeds (``dvs_rg.evaluate``),
    paired per seed with the feedback study's committed rows of the same episodes: No-VSL, the
@@ -38,7 +38,7 @@ from dvs_rg.core.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm_peak_wide"
-EXPERIMENTS = ("rg_feedback", "ppo_feedback")
+EXPERIMENTS = ("rg_feedback", "ppo_feedback", "td3_feedback")
 SEEDS = (0, 1, 2)
 #: The feedback study's references, paired with each learner.
 REFERENCES = ("no_vsl", "constant", "clock", "switch", "oracle", "mtfc_lanes")

@@ -45,6 +45,7 @@ EXPERIMENTS = {
     "td3_congested": ("flat", False, "td3"),
     "rg_feedback": ("graph", False, "ppo"),
     "ppo_feedback": ("flat", False, "ppo"),
+    "td3_feedback": ("flat", False, "td3"),
 }
 
 
