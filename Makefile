@@ -197,9 +197,10 @@ state-dependent-peak-wide: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak_wide --validation 4 --sobol 4 --cmaes 8
 
 # DVS-RG, DVS-PPO and DVS-TD3 on that preset (rg_feedback, ppo_feedback, td3_feedback: 400
-# episodes a run, ~1.3 h a PPO run here), 3 training seeds each, then their best.pt on the 24 test seeds against the feedback
-# study's constant, clock, switch, oracle and lane MTFC, their state's value and time to
-# solution: benchmarks/results/feedback/ and policies/lanedrop_eidm_peak_wide/.
+# episodes a run, ~1.3 h a PPO run here), 3 training seeds each, then their best.pt on the
+# 24 test seeds against the feedback study's constant, clock, switch, oracle and lane MTFC,
+# their state's value and time to solution: benchmarks/results/feedback/ and
+# policies/lanedrop_eidm_peak_wide/.
 feedback: $(STAMP)
 	$(PY) -m benchmarks.feedback --runs runs/feedback
 
