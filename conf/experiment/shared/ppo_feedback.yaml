@@ -13,9 +13,12 @@
 defaults:
   - /experiment/shared/system_objective
 model:
-  init_limit: 28.0   # start near no control: the shoulders are light
+  # start at no control (the shoulders are light) and explore the whole box: at 28 m/s with a
+  # std of 2.7 m/s, 100 episodes left the validation score where it started (290.2 against
+  # 290.0 veh·h, No-VSL 284.8), the lanes within 2 m/s of their start
+  init_limit: 30.0
   squash: clip
-  init_std: 0.3   # half ranges of the limits: 2.7 m/s
+  init_std: 1.0   # half ranges of the limits: 8.9 m/s, about the distance to v_min
   state_independent_scale: true
   critic_time: true
 algo:
