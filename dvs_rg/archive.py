@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.archive``: keep finished training runs small enough to commit: ``python -m dvs_rg.archive FOLDER...`` (:mod:`dvs_rg.training.archive`)."""
+"""``python -m dvs_rg.archive``: keep finished training runs small enough to commit: ``python -m dvs_rg.archive FOLDER...``.
+
+The command's code is :mod:`dvs_rg.training.archive`; this module only runs it."""
 
 import runpy
 

@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.cache``: ``python -m dvs_rg.cache show|clear [PART ...]``: what the cache holds, and emptying it (:mod:`dvs_rg.core.cache`)."""
+"""``python -m dvs_rg.cache``: what the cache holds, and emptying it: ``python -m dvs_rg.cache show|clear [PART ...]``.
+
+The command's code is :mod:`dvs_rg.core.cache`; this module only runs it."""
 
 import runpy
 

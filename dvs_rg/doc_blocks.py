@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.doc_blocks``: tables in the docs that are copies of committed result files, kept equal to them (:mod:`dvs_rg.core.doc_blocks`)."""
+"""``python -m dvs_rg.doc_blocks``: keep the tables in the docs that copy committed result files equal to them.
+
+The command's code is :mod:`dvs_rg.core.doc_blocks`; this module only runs it."""
 
 import runpy
 

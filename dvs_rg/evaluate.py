@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.evaluate``: evaluate trained runs and no control on the same held-out demand seeds (:mod:`dvs_rg.evaluation.evaluate`)."""
+"""``python -m dvs_rg.evaluate``: trained runs, policy files and the controllers that do not learn on the same held-out demand seeds.
+
+The command's code is :mod:`dvs_rg.evaluation.evaluate`; this module only runs it."""
 
 import runpy
 

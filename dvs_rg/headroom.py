@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.headroom``: how much can any controller gain on a scenario? Open-loop plans and feedback, searched (:mod:`dvs_rg.studies.headroom`)."""
+"""``python -m dvs_rg.headroom``: how much can any controller gain on a scenario? Open-loop plans and feedback, searched.
+
+The command's code is :mod:`dvs_rg.studies.headroom`; this module only runs it."""
 
 import runpy
 

@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.paired``: paired comparison against a baseline on common demand seeds (:mod:`dvs_rg.evaluation.paired`)."""
+"""``python -m dvs_rg.paired``: (re)write an evaluation folder's paired comparison against a baseline.
+
+The command's code is :mod:`dvs_rg.evaluation.paired`; this module only runs it."""
 
 import runpy
 

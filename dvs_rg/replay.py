@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.replay``: replay one episode of a policy, a run or a baseline, interval by interval; watch it in sumo-gui (:mod:`dvs_rg.evaluation.replay`)."""
+"""``python -m dvs_rg.replay``: one episode of a policy, a run or a controller, interval by interval, or in sumo-gui.
+
+The command's code is :mod:`dvs_rg.evaluation.replay`; this module only runs it."""
 
 import runpy
 

@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.report``: learning curves and held-out results of training runs: ``python -m dvs_rg.report DIR...`` (:mod:`dvs_rg.evaluation.report`)."""
+"""``python -m dvs_rg.report``: learning curves and held-out results of training runs: ``python -m dvs_rg.report DIR...``.
+
+The command's code is :mod:`dvs_rg.evaluation.report`; this module only runs it."""
 
 import runpy
 

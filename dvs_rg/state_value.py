@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.state_value``: what reading the state is worth to a policy: the policy minus its own constant projection (:mod:`dvs_rg.evaluation.state_value`)."""
+"""``python -m dvs_rg.state_value``: what reading the state is worth to a policy: the policy minus its constant projection.
+
+The command's code is :mod:`dvs_rg.evaluation.state_value`; this module only runs it."""
 
 import runpy
 

@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.train``: train a controller: ``python -m dvs_rg.train +experiment=rg`` (Hydra) (:mod:`dvs_rg.training.train`)."""
+"""``python -m dvs_rg.train``: train a controller (Hydra): ``python -m dvs_rg.train +experiment=rg``.
+
+The command's code is :mod:`dvs_rg.training.train`; this module only runs it."""
 
 import runpy
 

@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.tune``: tune a training config on the validation seeds: ``python -m dvs_rg.tune SPACE [OVERRIDE...]`` (:mod:`dvs_rg.studies.tune`)."""
+"""``python -m dvs_rg.tune``: tune a training config on the validation seeds: ``python -m dvs_rg.tune SPACE [OVERRIDE...]``.
+
+The command's code is :mod:`dvs_rg.studies.tune`; this module only runs it."""
 
 import runpy
 

@@ -1,4 +1,6 @@
-"""``python -m dvs_rg.verify``: do the committed results still come out the same? Rerun a sample of their episodes (:mod:`dvs_rg.evaluation.verify`)."""
+"""``python -m dvs_rg.verify``: do the committed results still come out the same? Rerun a sample of their episodes.
+
+The command's code is :mod:`dvs_rg.evaluation.verify`; this module only runs it."""
 
 import runpy
 
