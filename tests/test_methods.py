@@ -100,3 +100,20 @@ def test_td3_resume_gives_the_same_result_as_an_uninterrupted_run(sweep, tmp_pat
     for name, tensor in a["learner"]["loss"].items():
         torch.testing.assert_close(b["learner"]["loss"][name], tensor, rtol=0, atol=0, msg=name)
     assert a["history"][-1]["eval"] == b["history"][-1]["eval"]
+
+
+def test_every_presets_runs_can_be_rebuilt_for_evaluation():
+    """The one-interval environment that reads a saved run's specs is a valid config on every
+    preset: a peak's onset or an incident's length that must lie in the window once made it
+    refuse every run of ``lanedrop_eidm_peak_wide`` (issue 35's evaluation)."""
+    from pathlib import Path
+
+    from dvs_rg.config.presets import scenario_preset
+    from dvs_rg.config.schemas import EnvConfig
+    from dvs_rg.evaluation.methods import spec_window
+
+    presets = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "conf/scenario").glob("*.yaml"))
+    assert "lanedrop_eidm_peak_wide" in presets and "lanedrop_eidm_incident" in presets
+    for preset in presets:
+        sim = spec_window(EnvConfig(sim=scenario_preset(preset)[1])).sim
+        assert sim.steps_per_episode == 1 and sim.scenario == scenario_preset(preset)[1].scenario

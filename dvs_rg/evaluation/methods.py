@@ -114,9 +114,12 @@ def _method(raw: dict, actor_state: dict, source: Path) -> Method:
 
 
 def spec_window(env_cfg: EnvConfig) -> EnvConfig:
-    """``env_cfg`` with a one-interval window: enough to read the specs without a long run."""
+    """``env_cfg`` with a one-interval window: enough to read the specs without a long run.
+    Its demand has no peak and no incident, whose times must lie in the window: the specs
+    do not depend on the demand (a peak preset's run could not be evaluated before)."""
     sim = env_cfg.sim
-    return replace(env_cfg, sim=replace(sim, window_end=sim.window_begin + sim.control_interval))
+    short = replace(sim, window_end=sim.window_begin + sim.control_interval, peak_level=None, incident_probability=0.0)
+    return replace(env_cfg, sim=short)
 
 
 def _controller(name: str, config, env: EnvBase):
