@@ -117,20 +117,6 @@ def test_no_module_keeps_a_metric_list_of_its_own():
     assert not offenders, f"metric lists outside dvs_rg/config/metric_registry.py: {offenders}"
 
 
-HOLD_MODULE = """
-import torch
-
-
-class Hold:
-    def __init__(self, layout, v_min, v_max, config):
-        self.action = torch.full((len(layout.controlled_lanes),), config.limit)
-
-    def __call__(self, td):
-        td["action"] = self.action.expand(*td.batch_size, self.action.shape[-1]).clone()
-        return td
-"""
-
-
 def test_a_controller_is_one_registry_entry(monkeypatch, tmp_path):
     """A new controller that does not learn, registered once, is built on a real scenario's
     layout and runs an episode through the one runner (a planted constant: every lane at
@@ -146,7 +132,9 @@ def test_a_controller_is_one_registry_entry(monkeypatch, tmp_path):
     class HoldConfig:
         limit: float = 25.0
 
-    (tmp_path / "hold_controller.py").write_text(HOLD_MODULE)
+    from tests.test_planted_controller import MODULE  # the planted controller's module, written once
+
+    (tmp_path / "hold_controller.py").write_text(MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
     spec = controllers.ControllerSpec("hold", "Hold", "hold", HoldConfig, "hold_controller:Hold", {"hold": HoldConfig})
     monkeypatch.setitem(controllers.CONTROLLERS, "hold", spec)

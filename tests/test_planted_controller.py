@@ -43,7 +43,6 @@ def planted(tmp_path, monkeypatch):
     (tmp_path / "planted_hold.py").write_text(MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(controllers, "CONTROLLERS", dict(controllers.CONTROLLERS))
-    monkeypatch.setattr(controllers, "VARIANTS", controllers.VARIANTS)
     saved = dict(controllers.VARIANTS)
     controllers.register(
         controllers.ControllerSpec("hold", "Hold", config_cls=HoldConfig, build="planted_hold:Hold",

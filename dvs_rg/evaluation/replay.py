@@ -39,7 +39,6 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tqdm import tqdm
 
-from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.config.controllers import VARIANTS
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.schemas import EnvConfig, FaultConfig
@@ -48,8 +47,7 @@ from dvs_rg.core.errors import ConfigError, SumoNotFoundError
 from dvs_rg.evaluation.gui import SCREEN, GuiView, ReplayError, gui_settings, virtual_display, write_gif
 from dvs_rg.evaluation.methods import load_policy_method, load_run, variant_policy
 from dvs_rg.evaluation.replay_cli import parse
-from dvs_rg.rollout.action_path import exact_actor
-from dvs_rg.rollout.runner import episode_env, seed_faults
+from dvs_rg.rollout.runner import episode_env, episode_policy, seed_faults
 from dvs_rg.sim.jams import JAM_MINUTES, NONE, as_fields, jam_start
 from dvs_rg.training.checkpoint import BEST, CheckpointError
 from dvs_rg.training.policy import POLICY
@@ -137,12 +135,7 @@ def replay(
                 view.show(limits)
 
         session.on_post = post
-        if policy is None:
-            policy = no_control_policy(env)
-        elif isinstance(policy, torch.nn.Module):
-            policy = exact_actor(policy, env)
-        else:
-            policy = policy(env)
+        policy = episode_policy(policy, env)
         lanes = session.controlled_lanes
         tqdm.write(
             f"replay {name} ({experiment}) on scenario {sim.scenario!r}, demand seed {seed}: "

@@ -32,6 +32,16 @@ def episode_env(env_cfg: EnvConfig, seeds: list[int], faults: FaultConfig | None
     return configure(env, env_cfg, training=False, faults=faults or FaultConfig())
 
 
+def episode_policy(policy, env):
+    """What ``env`` runs for a method's ``policy``: no control for None, a module on the exact
+    action path, or what a factory builds on ``env``."""
+    if policy is None:
+        return no_control_policy(env)
+    if isinstance(policy, torch.nn.Module):
+        return exact_actor(policy, env)
+    return policy(env)
+
+
 def run_episodes(
     policy,
     env_cfg: EnvConfig,
@@ -50,12 +60,7 @@ def run_episodes(
     env = episode_env(env_cfg, seeds, faults)
     rows = []
     try:
-        if policy is None:
-            policy = no_control_policy(env)
-        elif isinstance(policy, torch.nn.Module):
-            policy = exact_actor(policy, env)
-        else:
-            policy = policy(env)
+        policy = episode_policy(policy, env)
         for seed in seeds:
             seed_faults(env, faults, seed)
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():

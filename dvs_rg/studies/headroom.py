@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg.algorithms.baselines import PiecewisePlan
+from dvs_rg.config.controllers import VARIANTS, headroom_rows
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.presets import scenario_preset
 from dvs_rg.config.schemas import EnvConfig
@@ -226,7 +227,6 @@ class Study:
         """A row per headroom variant of the controller registry
         (:func:`~dvs_rg.config.controllers.headroom_rows`): as it is, or with its settings
         searched on the validation seeds like a plan."""
-        from dvs_rg.config.controllers import VARIANTS, headroom_rows
         from dvs_rg.evaluation.methods import variant_policy
 
         rows: list[dict] = []
@@ -283,7 +283,6 @@ class Study:
 
     def factory_of(self, row: dict):
         """The controller a row of this study scored, rebuilt from the row (None: a bound)."""
-        from dvs_rg.config.controllers import VARIANTS
         from dvs_rg.evaluation.methods import variant_policy
 
         sim = self.env_cfg.sim
@@ -294,8 +293,6 @@ class Study:
         return None
 
     def total_evaluations(self) -> int:
-        from dvs_rg.config.controllers import headroom_rows
-
         b = self.budget
         tuned = sum(row.space is not None for row in headroom_rows().values())
         per_objective = (

@@ -38,8 +38,10 @@ def archive_run(run_dir: Path) -> str:
     best, policy = run_dir / BEST, run_dir / POLICY
     if done < total:
         return f"in progress (iteration {done} of {total}): kept whole"
+    if state.get(ACTOR_IN):
+        return "already archived"
     slim = policy.is_file() and _same_actor(policy, best)
-    if state.get(ARCHIVED) and (not slim or (not state["actor"] and not best.exists())):
+    if state.get(ARCHIVED) and not slim:  # archived before policy files: its actor stays here
         return "already archived"
     state = {k: v for k, v in state.items() if k not in ("format", "version")}
     state = {**state, "learner": {}, ARCHIVED: True}
