@@ -157,3 +157,24 @@ def test_a_congested_batch_holds_mirrored_episode_noise_and_paired_advantages(tm
         assert {"explained_variance_before", "explained_variance_after"} <= set(stats)
     finally:
         run.close()
+
+
+def test_init_plan_starts_each_lane_at_its_own_limit_even_on_the_box_edge():
+    torch.manual_seed(0)
+    net = mlp(4, 3, [8])
+    plan = [HIGH, LOW, 20.0]
+    _init_mean(net, SPEC, plan, squash="clip")
+    loc = net(5 * torch.randn(50, 4))
+    want = 2 * (torch.tensor(plan) - LOW) / (HIGH - LOW) - 1  # half ranges: +1, -1, ...
+    torch.testing.assert_close(loc, want.expand_as(loc), atol=0.05, rtol=0)
+
+
+@pytest.mark.parametrize("plan, match", [([20.0, 20.0], "one speed per lane"), ([40.0, 20.0, 20.0], r"speeds in \[")])
+def test_a_bad_init_plan_is_refused_by_name(plan, match):
+    with pytest.raises(ConfigError, match=rf"model.init_plan.*{match}"):
+        _init_mean(mlp(4, 3, [8]), SPEC, plan, squash="clip")
+
+
+def test_init_plan_needs_the_clip_squash():
+    with pytest.raises(ConfigError, match="model.init_plan.*'clip'"):
+        ModelConfig(init_plan=[20.0, 20.0, 20.0, 20.0])

@@ -74,7 +74,8 @@ def build_actor_critic(
             critic_net = _with_time(mlp(features + 1, 1, critic_hidden, activation), window)
         else:
             critic_net = mlp(features, 1, critic_hidden, activation)
-    _init_mean(actor_net, action_spec, model.init_limit, scale_rows=not model.state_independent_scale,
+    start = list(model.init_plan) if model.init_plan is not None else model.init_limit
+    _init_mean(actor_net, action_spec, start, scale_rows=not model.state_independent_scale,
                squash=model.squash)  # fmt: skip
     return make_actor_critic(
         actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}",
@@ -88,23 +89,30 @@ def _with_time(head: nn.Module, window, encoder: nn.Module | None = None) -> Wit
     return WithEpisodeTime(head, begin, end - begin, encoder)
 
 
-def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | None, scale_rows: bool = True,
-               squash: str = "tanh") -> None:  # fmt: skip
-    """Start the policy's mean at ``init_limit`` on every lane, nearly independent of the
-    state (``squash``: through tanh, or linear in half ranges for "clip"); with ``scale_rows``
+def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | list[float] | None,
+               scale_rows: bool = True, squash: str = "tanh") -> None:  # fmt: skip
+    """Start the policy's mean at ``init_limit`` (one speed for every lane, or one per lane:
+    ``model.init_plan``), nearly independent of the state (``squash``: through tanh, or
+    linear in half ranges for "clip", where the box's edges are allowed); with ``scale_rows``
     the scale rows of the last layer shrink alike, so the start's std is ``init_std`` on every
     state and Adam's first steps do not go to the scale."""
     if init_limit is None:
         return
-    low, high = float(action_spec.space.low.min()), float(action_spec.space.high.max())
-    check(low < init_limit < high, "model.init_limit", init_limit, f"a speed inside ({low}, {high}) m/s")
-    last = [m for m in actor_net.modules() if isinstance(m, nn.Linear)][-1]
     act_dim = action_spec.shape[-1]
-    u = (init_limit - low) / (high - low)
+    low, high = float(action_spec.space.low.min()), float(action_spec.space.high.max())
+    if isinstance(init_limit, list):
+        name, limits = "model.init_plan", init_limit
+        check(len(limits) == act_dim, name, limits, f"one speed per lane ({act_dim} lanes)")
+        inside = all(low - 1e-4 <= v <= high + 1e-4 for v in limits)  # float32 bounds
+        check(inside, name, limits, f"speeds in [{low:.2f}, {high:.2f}] m/s")
+    else:
+        name, limits = "model.init_limit", [init_limit] * act_dim
+        check(low < init_limit < high, name, init_limit, f"a speed inside ({low}, {high}) m/s")
+    unit = 2 * (torch.tensor(limits, dtype=torch.float32) - low) / (high - low) - 1
+    last = [m for m in actor_net.modules() if isinstance(m, nn.Linear)][-1]
     with torch.no_grad():
         last.weight[:act_dim].mul_(0.01)
-        unit = 2 * u - 1
-        last.bias[:act_dim].fill_(unit if squash == "clip" else float(torch.atanh(torch.tensor(unit))))
+        last.bias[:act_dim].copy_(unit if squash == "clip" else torch.atanh(unit))
         if scale_rows and last.out_features > act_dim:
             last.weight[act_dim:].mul_(0.01)
             last.bias[act_dim:].zero_()  # biased_softplus_{init_std}(0) = init_std

@@ -174,6 +174,10 @@ class ModelConfig:
     #: everywhere is a poor plan (measured: AWT +41 % against no control on the validation
     #: seeds) that PPO started there hardly left in 100 episodes.
     init_limit: float | None = None
+    #: PPO with squash "clip": the initial policy's mean limit per lane (m/s), e.g. the best
+    #: constant plan of a study, so that training starts as that plan and learns a residual
+    #: around it (the box's corners are allowed); overrides ``init_limit``. None: no plan.
+    init_plan: list[float] | None = None
     #: The initial policy's standard deviation in the pre-tanh space (1.0 at the middle: ±1 std
     #: covers about 14-29 m/s); with squash "clip", in half ranges of the limits (1.0: 8.9 m/s).
     init_std: float = 1.0
@@ -191,6 +195,8 @@ class ModelConfig:
               "'tanh' or 'sigmoid' (TD3/DDPG), 'tanh' or 'clip' (PPO)")  # fmt: skip
         check(self.embed_dim >= 1, "model.embed_dim", self.embed_dim, "a number >= 1")
         check(self.init_std > 0, "model.init_std", self.init_std, "a number > 0")
+        check(self.init_plan is None or self.squash == "clip", "model.init_plan", self.init_plan,
+              "null unless model.squash is 'clip' (a plan on the box's edge has no tanh preimage)")  # fmt: skip
 
 
 @dataclass
