@@ -21,7 +21,7 @@ NO_TORCH = ("core", "scenario", "sim", "config")
 #: Packages that import no layer but ``core`` (networks and losses know no SUMO, no config).
 ONLY_CORE = ("models", "objectives")
 #: The most modules the package root may hold: ``__init__`` and the thin entry modules.
-MOST_AT_ROOT = 13
+MOST_AT_ROOT = 12
 #: Modules allowed over MOST_LINES, with the length each may not exceed (none now).
 STILL_LONG: dict[str, int] = {}
 

@@ -172,10 +172,12 @@ def test_an_unknown_experiment_is_refused():
 
 
 def test_the_learner_registry_and_the_schemas_agree():
-    from dvs_rg.algorithms.registry import CONTROLLERS, LEARNERS
-    from dvs_rg.config.schemas import ALGO_SCHEMAS, ALGORITHMS
+    from dvs_rg.algorithms.registry import LEARNERS
+    from dvs_rg.config.controllers import CONTROLLERS
+    from dvs_rg.config.schemas import algo_schemas
 
-    assert (*LEARNERS, *CONTROLLERS) == ALGORITHMS == tuple(ALGO_SCHEMAS)
-    assert all(ALGO_SCHEMAS[name] is spec.schema for name, spec in LEARNERS.items())
-    assert ALGO_SCHEMAS["no_vsl"] is ControllerConfig
-    assert all(issubclass(ALGO_SCHEMAS[name], ControllerConfig) for name in CONTROLLERS)
+    schemas = algo_schemas()
+    assert (*LEARNERS, *CONTROLLERS) == tuple(schemas)
+    assert all(schemas[name] is spec.schema for name, spec in LEARNERS.items())
+    assert schemas["no_vsl"] is ControllerConfig
+    assert all(issubclass(schemas[name], ControllerConfig) for name in CONTROLLERS)

@@ -43,7 +43,7 @@ def test_a_group_file_names_only_what_differs_from_its_dataclass(path):
     data = yaml.safe_load(path.read_text()) or {}
     schema = SCHEMAS[group]
     if group == "algo":  # each algorithm's own schema, which the file's defaults list names
-        by_key = {key: cls for cls, key in config.SCHEMA_KEYS.items()}
+        by_key = {key: cls for cls, key in config.schema_keys().items()}
         named = [d for d in data.pop("defaults", []) if d in by_key]
         assert len(named) == 1, f"{path.relative_to(ROOT)} names none of {sorted(by_key)} in its defaults"
         schema = by_key[named[0]]

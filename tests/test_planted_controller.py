@@ -1,11 +1,14 @@
 """Adding a controller that does not learn is its module, its registry line and its YAML
 (issue 36): a planted controller, written to a folder outside the package and registered
 with :func:`dvs_rg.config.controllers.register`, appears in ``evaluate``'s command line and
-table, in ``replay`` and as a headroom row with a column of its own, with no other change."""
+table, in ``replay`` and as a headroom row with a column of its own, and its
+``conf/algo/hold.yaml`` (in a folder on Hydra's search path) composes and trains, with no
+other change."""
 
 from __future__ import annotations
 
 import csv
+import json
 import sys
 import textwrap
 from dataclasses import dataclass
@@ -13,6 +16,7 @@ from dataclasses import dataclass
 import pytest
 
 from dvs_rg.config import controllers
+from dvs_rg.config.algo_configs import ControllerConfig
 from dvs_rg.config.schemas import EnvConfig
 
 #: The planted controller's module: every controlled lane at ``config.limit``.
@@ -37,20 +41,34 @@ class HoldConfig:
     limit: float = 20.0
 
 
+@dataclass
+class HoldSchema(HoldConfig, ControllerConfig):
+    """``algo`` for the planted controller: its setting beside a controller's run settings."""
+
+    NAMES = ("hold",)
+    SCHEMA = "hold_schema"
+    name: str = "hold"
+
+
+#: Its YAML, as ``conf/algo/hold.yaml`` would hold it.
+YAML = "defaults:\n  - hold_schema\n  - _self_\nname: hold\nlimit: 17.5\n"
+
+
 @pytest.fixture
 def planted(tmp_path, monkeypatch):
     """The ``hold`` controller, registered for one test (the registry restored after it)."""
     (tmp_path / "planted_hold.py").write_text(MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(controllers, "CONTROLLERS", dict(controllers.CONTROLLERS))
-    saved = dict(controllers.VARIANTS)
+    saved, saved_specs = dict(controllers.VARIANTS), dict(controllers.CONTROLLERS)
     controllers.register(
-        controllers.ControllerSpec("hold", "Hold", config_cls=HoldConfig, build="planted_hold:Hold",
+        controllers.ControllerSpec("hold", "Hold", HoldSchema, HoldConfig, build="planted_hold:Hold",
                                    variants={"hold": HoldConfig}, headroom={"hold": controllers.HeadroomRow("Hold")})
     )  # fmt: skip
     yield "hold"
     controllers.VARIANTS.clear()
     controllers.VARIANTS.update(saved)
+    controllers.CONTROLLERS.clear()
+    controllers.CONTROLLERS.update(saved_specs)
     sys.modules.pop("planted_hold", None)
 
 
@@ -95,3 +113,26 @@ def test_a_planted_controller_is_a_headroom_row(planted, tmp_path, short_config)
     assert study.factory_of(hold) is not None
     table = headline_table([{**r, "scenario": "short"} for r in rows], [])
     assert "Hold" in [c.strip() for c in table.splitlines()[0].split("|")]  # a column of its own
+
+
+def test_a_planted_controllers_yaml_composes_and_trains(planted, tmp_path):
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from dvs_rg.config.schemas import register_configs, to_dataclass
+    from dvs_rg.training.train import run
+
+    (tmp_path / "conf" / "algo").mkdir(parents=True)
+    (tmp_path / "conf" / "algo" / "hold.yaml").write_text(YAML)
+    register_configs()
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        search = f"hydra.searchpath=[file://{tmp_path / 'conf'}]"
+        cfg = compose("config", ["algo=hold", search, f"out_dir={tmp_path / 'run'}", "smoke=true"])
+    typed = to_dataclass(cfg)
+    assert isinstance(typed.algo, HoldSchema) and typed.algo.limit == 17.5  # the YAML's value, not the default
+    run(cfg)
+    history = json.loads((tmp_path / "run" / "history.json").read_text())
+    assert history[-1]["eval"]["tts_system"] > 0
+    assert history[-1]["train"]["limit_mean"] == pytest.approx(17.5)  # it posted the YAML's limit

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from dvs_rg.algorithms.registry import CONTROLLERS
+from dvs_rg.config.controllers import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The README and the pages it links for the rest (the guide's and the results' pages under

@@ -22,9 +22,6 @@ from dvs_rg.config.schemas import AlgoConfig, LearnerConfig, ModelConfig, OffPol
 from dvs_rg.core.errors import check
 from dvs_rg.scenario.layout import Layout
 
-#: The controllers that do not learn (:mod:`dvs_rg.config.controllers`).
-CONTROLLERS = tuple(controllers.CONTROLLERS)
-
 
 @dataclasses.dataclass(frozen=True)
 class LearnerSpec:
@@ -58,7 +55,7 @@ def _offpolicy_actor(model, env, adjacency):
 
 
 #: Every learner by ``algo.name``; a new one is a module in ``algorithms/``, its schema
-#: (``NAMES`` lists it; :data:`dvs_rg.config.schemas.ALGO_SCHEMAS` names its class) and its entry here.
+#: (``NAMES`` lists it; :func:`dvs_rg.config.schemas.algo_schemas` names its class) and its entry here.
 LEARNERS: dict[str, LearnerSpec] = {
     "ppo": LearnerSpec(PPOConfig, _build_ppo, _ppo_actor),
     "td3": LearnerSpec(OffPolicyConfig, _build_offpolicy, _offpolicy_actor),
@@ -116,11 +113,11 @@ def build_learner(
     """``(actor, learner)`` for ``algo.name`` (``layout``: the lanes, for a controller that
     does not learn, whose settings are in ``algo``; ``window``: the episode's begin and end,
     for a critic that reads the time)."""
-    if algo.name in CONTROLLERS:
+    if algo.name in controllers.CONTROLLERS:  # read live: a registered controller too
         config = controllers.settings(algo.name, algo)
         controller = Controller(make_controller(algo.name, env, layout, config))
         return controller, controller
-    check(algo.name in LEARNERS, "algo.name", algo.name, f"one of {(*LEARNERS, *CONTROLLERS)}")
+    check(algo.name in LEARNERS, "algo.name", algo.name, f"one of {(*LEARNERS, *controllers.CONTROLLERS)}")
     return LEARNERS[algo.name].build(model, algo, env, adjacency, window)
 
 

@@ -2,7 +2,7 @@
 has (:class:`AlgoConfig`), what the learners share (:class:`LearnerConfig`), and each
 algorithm's own settings (a controller's sit in its own module: ``RuleSchema``,
 ``MtfcSchema``). ``conf/algo/NAME.yaml`` names its schema (``SCHEMA``) in its defaults list,
-so a key that another algorithm owns fails at compose time; :data:`dvs_rg.config.schemas.ALGO_SCHEMAS`
+so a key that another algorithm owns fails at compose time; :func:`dvs_rg.config.schemas.algo_schemas`
 maps every ``algo.name`` to its schema."""
 
 from __future__ import annotations

@@ -3,10 +3,13 @@
 Each :class:`ControllerSpec` says what ``algo.name`` selects it, which section of the run's
 config holds its settings, how it is built on a scenario's layout and action range, and the
 named variants that the command lines offer (``evaluate --controller``, ``replay NAME``, the
-headroom study's rows). Adding a controller is its module, its settings class and the
-``algo`` schema that adds them to :class:`~dvs_rg.config.algo_configs.ControllerConfig` (in
-:mod:`~dvs_rg.config.controller_settings`, which loads no torch), its entry here,
-``conf/algo/NAME.yaml`` and an experiment YAML.
+headroom study's rows). Adding a controller is three things: its module (the builder, its
+settings class and the ``algo`` schema that adds them to
+:class:`~dvs_rg.config.algo_configs.ControllerConfig`; the shipped ones keep theirs in
+:mod:`~dvs_rg.config.controller_settings`, which loads no torch), its entry here (or one
+:func:`register` call) and ``conf/algo/NAME.yaml``. The schemas (``algo_schemas``), the
+``algo`` group, ``evaluate --controller``, ``replay`` and the headroom study read this
+registry when asked (tests/test_planted_controller.py plants one from outside the package).
 """
 
 from __future__ import annotations

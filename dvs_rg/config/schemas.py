@@ -27,21 +27,27 @@ from dvs_rg.config.seeds import DEMAND_POOL, TRAIN_VALIDATION
 from dvs_rg.core.errors import ConfigError, check, check_out_dir
 from dvs_rg.sim.config import SimConfig
 
-#: Every ``algo.name`` and its schema: the learners, then the controllers that do not learn
-#: (each controller's schema sits in its own module, named by its ``ControllerSpec``).
-ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
-    **{name: schema for schema in (PPOConfig, OffPolicyConfig) for name in schema.NAMES},
-    **{name: spec.schema for name, spec in CONTROLLER_SPECS.items()},
-}
-ALGORITHMS = tuple(ALGO_SCHEMAS)
-#: The ConfigStore name of each schema in the ``algo`` group (``conf/algo/*.yaml`` names it).
-SCHEMA_KEYS: dict[type, str] = {schema: schema.SCHEMA for schema in dict.fromkeys(ALGO_SCHEMAS.values())}
+
+def algo_schemas() -> dict[str, type[AlgoConfig]]:
+    """Every ``algo.name`` and its schema: the learners, then the controllers that do not
+    learn, read from the controller registry when asked (so a controller added with
+    :func:`~dvs_rg.config.controllers.register` is one too)."""
+    return {
+        **{name: schema for schema in (PPOConfig, OffPolicyConfig) for name in schema.NAMES},
+        **{name: spec.schema for name, spec in CONTROLLER_SPECS.items()},
+    }
+
+
+def schema_keys() -> dict[type, str]:
+    """The ConfigStore name of each schema in the ``algo`` group (``conf/algo/*.yaml`` names it)."""
+    return {schema: schema.SCHEMA for schema in dict.fromkeys(algo_schemas().values())}
 
 
 def algo_config(name: str, **values: Any) -> AlgoConfig:
     """The schema of algorithm ``name`` with ``values`` (its defaults for the rest)."""
-    check(name in ALGO_SCHEMAS, "algo.name", name, f"one of {ALGORITHMS}")
-    return ALGO_SCHEMAS[name](name=name, **values)
+    schemas = algo_schemas()
+    check(name in schemas, "algo.name", name, f"one of {tuple(schemas)}")
+    return schemas[name](name=name, **values)
 
 
 #: How a run's workers collect (``env.collector``; :mod:`dvs_rg.training.collectors`).
@@ -297,7 +303,7 @@ def register_configs() -> None:
     """Store the schemas with Hydra (``conf/config.yaml`` names ``train_schema``)."""
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
-    for schema, key in SCHEMA_KEYS.items():
+    for schema, key in schema_keys().items():
         cs.store(group="algo", name=key, node=schema)
 
 

@@ -6,7 +6,7 @@ A block in a Markdown page::
     ...the file's text...
     <!-- end -->
 
-holds the named file's text. ``python -m dvs_rg.doc_blocks`` rewrites every block of the
+holds the named file's text. ``python -m dvs_rg.core.doc_blocks`` rewrites every block of the
 README and ``docs/`` from its file (after a study is regenerated), ``--check`` lists the
 blocks that differ (``tests/test_headlines.py`` fails on any), so no table in the docs is
 typed by hand or left from an older run.
@@ -56,7 +56,7 @@ def stale(root: Path = ROOT) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m dvs_rg.doc_blocks", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m dvs_rg.core.doc_blocks", description=__doc__.split("\n\n")[0])
     parser.add_argument("--check", action="store_true", help="list the blocks that differ; exit 1 if any")
     args = parser.parse_args(argv)
     if args.check:

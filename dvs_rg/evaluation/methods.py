@@ -17,10 +17,10 @@ from omegaconf import OmegaConf
 from torchrl.envs import EnvBase
 
 from dvs_rg.algorithms.mtfc import MtfcConfig
-from dvs_rg.algorithms.registry import CONTROLLERS, build_eval_actor, make_controller
+from dvs_rg.algorithms.registry import build_eval_actor, make_controller
 from dvs_rg.algorithms.rule import RuleConfig
 from dvs_rg.config import controllers
-from dvs_rg.config.controllers import VARIANTS
+from dvs_rg.config.controllers import CONTROLLERS, VARIANTS
 from dvs_rg.config.schemas import EnvConfig, ModelConfig
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.envs.merge_env import lane_adjacency

@@ -23,7 +23,7 @@ from typing import Any
 
 import torch
 
-from dvs_rg.algorithms.registry import CONTROLLERS
+from dvs_rg.config.controllers import CONTROLLERS
 from dvs_rg.core.files import atomic_path
 from dvs_rg.scenario.network import network_hash
 from dvs_rg.sim.config import SimConfig
