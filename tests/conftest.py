@@ -32,7 +32,7 @@ if os.environ.get("DVS_RG_NO_SUMO"):  # make test-fast: SUMO is off limits, befo
     _binaries.sumo_binary = _binaries.import_libsumo = _binaries.import_traci = _no_sumo
 
 from dvs_rg.scenario.network import build_network  # noqa: E402
-from dvs_rg.scenario.spec import MERGE  # noqa: E402
+from dvs_rg.scenario.road import get_scenario  # noqa: E402
 from dvs_rg.sim.config import SimConfig  # noqa: E402
 
 #: A short window keeps SUMO tests fast: 4 decisions of 30 s, warmed up from 2700 s.
@@ -62,6 +62,7 @@ SUMO_MODULES = frozenset({
     "test_ray",
     "test_recovery",
     "test_replay",
+    "test_roads",
     "test_rule",
     "test_sb3_reference",
     "test_scenario",
@@ -93,7 +94,7 @@ def pytest_collection_modifyitems(config, items):
 
 @pytest.fixture(scope="session")
 def net_file() -> Path:
-    return build_network(MERGE)
+    return build_network(get_scenario("merge"))
 
 
 @pytest.fixture

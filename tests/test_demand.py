@@ -9,7 +9,9 @@ from collections import Counter
 import pytest
 
 from dvs_rg.scenario.demand import build_demand, sample_departures
-from dvs_rg.scenario.spec import MERGE
+from dvs_rg.scenario.road import get_scenario
+
+MERGE = get_scenario("merge")
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -10,7 +10,7 @@ import dvs_rg
 from dvs_rg.core import binaries
 from dvs_rg.core.errors import ConfigError, SumoNotFoundError
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
-from dvs_rg.scenario.spec import get_scenario
+from dvs_rg.scenario.road import get_scenario
 from dvs_rg.sim.config import SimConfig, sim_config
 
 
@@ -19,7 +19,7 @@ from dvs_rg.sim.config import SimConfig, sim_config
     [
         (
             {"scenario": "ring"},
-            r"scenario='ring' is not allowed: known scenarios are \['lanedrop', 'merge'\]",
+            r"scenario='ring' is not allowed: a shipped road \['lanedrop', 'merge'\]",
         ),
         ({"bogus": 1}, r"unknown simulation parameter 'bogus': allowed keys are \[.*'v_min'"),
         ({"v_min": 31.0}, r"v_min=31.0 is not allowed: a speed below v_max=30.76"),

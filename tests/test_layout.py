@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from dvs_rg.scenario.layout import read_layout
-from dvs_rg.scenario.spec import MERGE
+from dvs_rg.scenario.road import get_scenario
+
+MERGE = get_scenario("merge")
 
 
 @pytest.fixture(scope="module")

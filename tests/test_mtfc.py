@@ -15,7 +15,9 @@ from tensordict import TensorDict
 from dvs_rg.algorithms.mtfc import MtfcConfig, MtfcController
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.layout import read_layout
-from dvs_rg.scenario.spec import MERGE
+from dvs_rg.scenario.road import get_scenario
+
+MERGE = get_scenario("merge")
 
 ROOT = Path(__file__).resolve().parents[1]
 V_MIN, V_MAX = 12.88, 30.76

@@ -8,7 +8,9 @@ import torch
 from dvs_rg.algorithms.rule import RuleConfig, RuleController, downstream_lanes
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.layout import read_layout
-from dvs_rg.scenario.spec import MERGE
+from dvs_rg.scenario.road import get_scenario
+
+MERGE = get_scenario("merge")
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,9 @@ import sumolib
 from dvs_rg.core.binaries import sumo_binary
 from dvs_rg.scenario.__main__ import main as scenario_main
 from dvs_rg.scenario.network import build_network
-from dvs_rg.scenario.spec import MERGE
+from dvs_rg.scenario.road import get_scenario
+
+MERGE = get_scenario("merge")
 
 # edge: (lanes, length m) from docs/SCENARIO.md's geometry table
 GEOMETRY = {

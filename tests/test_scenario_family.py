@@ -13,10 +13,12 @@ from hydra import compose, initialize_config_dir
 from dvs_rg.config.schemas import register_configs, to_dataclass
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.demand import build_demand, route_xml, sample_departures
-from dvs_rg.scenario.spec import LANEDROP, MERGE
+from dvs_rg.scenario.road import get_scenario
 from dvs_rg.scenario.variant import scenario_variant
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.session import SumoSession
+
+LANEDROP, MERGE = get_scenario("lanedrop"), get_scenario("merge")
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 

@@ -14,7 +14,9 @@ from dvs_rg.algorithms.switch import SwitchController
 from dvs_rg.config.controller_settings import SwitchConfig
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.scenario.layout import read_layout
-from dvs_rg.scenario.spec import MERGE
+from dvs_rg.scenario.road import get_scenario
+
+MERGE = get_scenario("merge")
 
 V_MIN, V_MAX = 12.88, 30.76
 PLAN = [14.0, 15.0, 16.0, 17.0, 18.0]

@@ -19,12 +19,14 @@ def preset_path(name: str) -> Path:
 
 
 def scenario_preset(name: str, overrides: list[str] = ()) -> tuple[str, SimConfig, dict]:
-    """The preset ``conf/scenario/NAME.yaml`` (or a YAML path) with ``KEY=VALUE`` overrides:
-    its label, its simulation config and the values it sets."""
+    """The preset ``conf/scenario/NAME.yaml`` (or a YAML path; a road file's path: the road
+    with the package's simulation defaults) with ``KEY=VALUE`` overrides: its label (a road
+    file's: its road's name), its simulation config and the values it sets."""
     path = preset_path(name)
-    values = load_option("scenario", path)
+    road = road_name(path)
+    values = {"scenario": str(path.resolve())} if road else load_option("scenario", path)
     allowed = sorted(f.name for f in fields(SimConfig))
-    label = path.stem
+    label = road or path.stem
     for item in overrides:
         key, sep, text = item.partition("=")
         if not sep or key not in allowed:
@@ -37,6 +39,17 @@ def scenario_preset(name: str, overrides: list[str] = ()) -> tuple[str, SimConfi
     merged = OmegaConf.merge(OmegaConf.structured(SimConfig), values)
     sim: SimConfig = OmegaConf.to_object(merged)
     return label, sim, values
+
+
+def road_name(path: Path) -> str | None:
+    """The road's name where ``path`` is a road file (docs/guide/roads.md), else None."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError:
+        return None
+    return str(data.get("name", path.stem)) if isinstance(data, dict) and "network" in data else None
 
 
 def typed_value(text: str):

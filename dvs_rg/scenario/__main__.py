@@ -8,14 +8,14 @@ from pathlib import Path
 
 from dvs_rg.core.errors import ConfigError, check_out_dir
 from dvs_rg.scenario.export import write_scenario
-from dvs_rg.scenario.spec import SCENARIOS, get_scenario
+from dvs_rg.scenario.road import SCENARIOS, get_scenario
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dvs_rg.scenario", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build", help="write the network, the routes of one seed and a .sumocfg")
-    build.add_argument("--scenario", default="merge", help=f"one of {sorted(SCENARIOS)}")
+    build.add_argument("--scenario", default="merge", help=f"a shipped road {sorted(SCENARIOS)} or a road file (.yaml)")
     build.add_argument(
         "--preset", default=None, help="a preset of conf/scenario/ (demand, drivers); overrides --scenario"
     )

@@ -1,4 +1,5 @@
-"""Build a scenario's ``.net.xml`` from its plain-XML sources with netconvert (cached)."""
+"""Build a scenario's ``.net.xml`` from its plain-XML sources with netconvert (cached), or
+take a road's finished ``.net.xml`` as it is (copied into the cache, keyed by its content)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,10 @@ NETCONVERT_OPTIONS = ("--no-turnarounds", "true", "--offset.disable-normalizatio
 
 
 def network_hash(spec: ScenarioSpec) -> str:
-    """Hash of everything the network depends on: sources, options, netconvert's version."""
+    """Hash of everything the network depends on: sources, options, netconvert's version (a
+    finished network: its bytes alone)."""
+    if "net" in spec.files:
+        return content_hash([spec.source("net"), "net-v1"])
     sources = [spec.source(k) for k in ("nodes", "edges", "connections", "types")]
     return content_hash([*sources, " ".join(NETCONVERT_OPTIONS), _netconvert_version()])
 
@@ -27,7 +31,10 @@ def build_network(spec: ScenarioSpec, out: Path | None = None) -> Path:
     cached = cache_dir() / "networks" / network_hash(spec) / f"{spec.name}.net.xml"
     if not cached.exists():
         with atomic_path(cached) as tmp:
-            _netconvert(spec, tmp)
+            if "net" in spec.files:
+                tmp.write_bytes(spec.source("net").read_bytes())
+            else:
+                _netconvert(spec, tmp)
     if out is None:
         return cached
     with atomic_path(Path(out)) as tmp:

@@ -1,15 +1,14 @@
 """What a scenario is made of: its XML sources, its areas, its demand.
 
 A :class:`ScenarioSpec` is plain data; everything else (the network file, the route files,
-the lane layout) is derived from it. New scenarios are added to :data:`SCENARIOS`.
+the lane layout) is derived from it. It is read from a road file (:func:`dvs_rg.scenario.road.get_scenario`):
+the shipped roads' are ``sumo/<name>/road.yaml``, and ``scenario=PATH/road.yaml`` runs any other.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-
-from dvs_rg.core.errors import ConfigError
 
 #: The repository's ``sumo/`` folder, which holds one sub-folder of XML sources per scenario.
 SUMO_SOURCES = Path(__file__).resolve().parents[2] / "sumo"
@@ -86,71 +85,11 @@ class ScenarioSpec:
     def hours(self) -> int:
         return len(self.origins[0].hourly_volumes)
 
+    @property
+    def demand_end(self) -> int:
+        """When the demand ends (s): its first origin's hours, or its grid."""
+        first = self.origins[0]
+        return 3600 * self.hours if first.grid_volumes is None else first.grid_step * len(first.grid_volumes)
+
     def source(self, kind: str) -> Path:
         return self.source_dir / self.files[kind]
-
-
-MERGE = ScenarioSpec(
-    name="merge",
-    source_dir=SUMO_SOURCES / "merge",
-    areas={"MI": ("m4",), "DSA": ("m5",), "AA": ("m6",), "RI": ("rin3",), "MA": ("m7",)},
-    controlled_area="DSA",
-    merge_area="MA",
-    throughput_edges=("m8", "rout1"),
-    origins=(
-        Origin(
-            name="mainline",
-            hourly_volumes=(3999, 7236, 6429, 6702, 6406),
-            routes=(
-                Route("M2M", ("m2", "m3", "m4", "m5", "m6", "m7", "m8", "m9"), 0.75),
-                Route("M2Off", ("m2", "m3", "m4", "m5", "m6", "m7", "rout1", "rout2"), 0.25),
-            ),
-        ),
-        Origin(
-            name="onramp",
-            hourly_volumes=(480, 1153, 1129, 1176, 1095),
-            routes=(Route("On2M", ("rin2", "rin3", "m7", "m8", "m9"), 1.0),),
-        ),
-    ),
-    onramp_origin="onramp",
-    offramp_route="M2Off",
-    heavy_types=("type1", "type2"),
-)
-
-#: A lane-drop bottleneck (after Wu et al. 2020, differential VSL by actor-critic on SUMO):
-#: four lanes, the leftmost ending at the end of MA (``sumo/lanedrop/README.md``).
-LANEDROP = ScenarioSpec(
-    name="lanedrop",
-    source_dir=SUMO_SOURCES / "lanedrop",
-    areas={"MI": ("m4",), "DSA": ("m5",), "AA": ("m6",), "MA": ("m7",)},
-    controlled_area="DSA",
-    merge_area="MA",
-    throughput_edges=("m8",),
-    origins=(
-        Origin(
-            name="mainline",
-            hourly_volumes=(3600, 6300, 5900, 6100, 5800),
-            routes=(Route("M2M", ("m2", "m3", "m4", "m5", "m6", "m7", "m8", "m9"), 1.0),),
-        ),
-    ),
-    heavy_types=("type1", "type2"),
-    files={
-        "nodes": "lanedrop.nod.xml",
-        "edges": "lanedrop.edg.xml",
-        "connections": "lanedrop.con.xml",
-        "types": "lanedrop.typ.xml",
-        "vtypes": "../merge/merge.vtypes.xml",
-    },
-)
-
-SCENARIOS: dict[str, ScenarioSpec] = {"merge": MERGE, "lanedrop": LANEDROP}
-
-
-def get_scenario(name: str) -> ScenarioSpec:
-    """The scenario called ``name``; a clear error lists the known ones."""
-    try:
-        return SCENARIOS[name]
-    except KeyError:
-        raise ConfigError(
-            f"scenario={name!r} is not allowed: known scenarios are {sorted(SCENARIOS)}"
-        ) from None

@@ -101,7 +101,7 @@ class SimConfig:
     demand_step: int = 300
 
     def __post_init__(self) -> None:
-        from dvs_rg.scenario.spec import get_scenario
+        from dvs_rg.scenario.road import get_scenario
 
         for f in fields(self):
             value = getattr(self, f.name)
@@ -134,6 +134,9 @@ class SimConfig:
             self.window_end,
             f"a time after window_begin={self.window_begin}",
         )
+        where = f" ({self.scenario})" if self.scenario.endswith((".yaml", ".yml")) else ""
+        check(self.window_end <= spec.demand_end, "window_end", self.window_end,
+              f"a time within road {spec.name!r}'s demand, which ends at {spec.demand_end} s{where}")  # fmt: skip
         check(
             isinstance(self.control_interval, int) and self.control_interval >= 1,
             "control_interval",
@@ -237,7 +240,7 @@ class SimConfig:
     def spec(self, seed: int | None = None):
         """The scenario of this config: the named one with its demand and driver variant;
         with ``seed``, at that demand seed's level (:meth:`demand_level`)."""
-        from dvs_rg.scenario.spec import get_scenario
+        from dvs_rg.scenario.road import get_scenario
         from dvs_rg.scenario.variant import scenario_variant
 
         scale = self.demand_scale if seed is None else self.demand_level(seed)
