@@ -234,3 +234,50 @@ def test_the_guides_road_builds_trains_evaluates_replays_and_runs_a_headroom_sea
 
     out = replay.main([str(tmp_path / "run" / "policy.pt"), "--seed", "20001", "--no-progress"])
     assert len(out["rows"]) == 8 and all(len(r["limits"]) == 3 for r in out["rows"])  # 240 s of 30-s decisions
+
+
+#: A user's own route file for the guide's road: its types, two routes and two flows.
+OWN_ROUTES = """<routes>
+    <vType id="car" vClass="passenger" carFollowModel="EIDM"/>
+    <route id="through" edges="e1 e2 e3 e4 e5 e6 e7"/>
+    <route id="joining" edges="r1 r2 e5 e6 e7"/>
+    <flow id="main" type="car" route="through" begin="0" end="3300" vehsPerHour="4200" departLane="random" departSpeed="max"/>
+    <flow id="ramp" type="car" route="joining" begin="0" end="3300" vehsPerHour="700" departSpeed="max"/>
+</routes>
+"""
+
+
+def _own_routes_road(folder: Path, routes: str = OWN_ROUTES) -> Path:
+    road = guide_road(folder)
+    (folder / "own.rou.xml").write_text(routes)
+    data = yaml.safe_load(road.read_text())
+    del data["vehicle_types"], data["heavy_types"]
+    data["demand"] = {"route_file": "own.rou.xml"}
+    road.write_text(yaml.safe_dump(data, sort_keys=False))
+    return road
+
+
+def test_a_road_with_its_own_route_file_runs_it_as_it_is(tmp_path):
+    from dvs_rg.envs.merge_env import make_env
+
+    road = _own_routes_road(tmp_path / "myroad")
+    sim = SimConfig(scenario=str(road), window_begin=3000, window_end=3120, warmup_begin=2700)
+    spec = sim.spec()
+    assert spec.own_routes and spec.demand_end == 3300.0 and spec.origins == ()
+    assert build_demand(spec, 1).read_text() == build_demand(spec, 2).read_text() == OWN_ROUTES
+    env = make_env(sim, seed=0)
+    try:
+        td = env.rollout(sim.steps_per_episode)
+        assert td["next", "metrics"][-1]["tts_system"].item() > 0  # its flows drove through
+    finally:
+        env.close()
+    with pytest.raises(ConfigError, match=r"driver='eidm' is not allowed: road 'ramp_drop' brings its own route file"):
+        SimConfig(scenario=str(road), window_begin=3000, window_end=3120, driver="eidm")
+    with pytest.raises(ConfigError, match=r"window_end=3600 is not allowed: .*ends at 3300.0 s"):
+        SimConfig(scenario=str(road), window_begin=3000, window_end=3600)
+
+
+def test_a_route_file_off_the_network_is_refused_with_one_line(tmp_path):
+    road = _own_routes_road(tmp_path / "myroad", OWN_ROUTES.replace('edges="r1 r2 e5', 'edges="r1 e5'))
+    with pytest.raises(RoadError, match=r"demand.route_file route joining.edges=.* is not allowed: a connected route"):
+        SimConfig(scenario=str(road), window_begin=3000, window_end=3120)

@@ -106,7 +106,14 @@ def route_xml(spec: ScenarioSpec, departures: list[Departure]) -> str:
 
 
 def build_demand(spec: ScenarioSpec, seed: int, out: Path | None = None) -> Path:
-    """Path of the route file for ``seed`` (cached by scenario, seed and generator version)."""
+    """Path of the route file for ``seed`` (cached by scenario, seed and generator version); a
+    road with its own route file: that file, the same for every seed (cached by its content)."""
+    if spec.own_routes:
+        key = content_hash([spec.source("routes"), "own-routes-v1"])
+        path = Path(out) if out is not None else cache_dir() / "demand" / key / f"{spec.name}.rou.xml"
+        if out is not None or not path.exists():
+            atomic_write_text(path, spec.source("routes").read_text())
+        return path
     parts = [spec.source("vtypes"), repr(spec.origins), str(seed), DEMAND_VERSION]
     if spec.heavy_share is not None or spec.driver != "paper":  # the paper's keys stay as they were
         parts.append(f"heavy={spec.heavy_share} driver={spec.driver}")

@@ -18,7 +18,7 @@ from dvs_rg.scenario.spec import SUMO_SOURCES, Origin, Route, ScenarioSpec
 
 #: The top-level keys of a road file, and whether each is required.
 KEYS = {
-    "name": True, "network": True, "vehicle_types": True, "areas": True, "controlled_area": True,
+    "name": True, "network": True, "vehicle_types": False, "areas": True, "controlled_area": True,
     "bottleneck_area": True, "throughput_edges": True, "demand": True, "vehicle_type": False,
     "heavy_types": False, "road_speed_limit": False,
 }  # fmt: skip
@@ -135,7 +135,6 @@ class _Road:
         if not isinstance(d["name"], str) or not d["name"].isidentifier():
             self.fail("name", d["name"], "a name of letters, digits and underscores")
         files, edges = self.network()
-        files["vtypes"] = self.file("vehicle_types", d["vehicle_types"])
         areas = d["areas"]
         if not isinstance(areas, dict) or not areas:
             self.fail(
@@ -157,14 +156,22 @@ class _Road:
         if not throughput:
             self.fail("throughput_edges", [], "at least one edge")
         demand = d["demand"]
-        if not isinstance(demand, dict) or "origins" not in demand:
-            self.fail(
-                "demand", demand, "a mapping with origins (and optionally onramp_origin, offramp_route)"
-            )
-        extra = sorted(set(demand) - {"origins", "onramp_origin", "offramp_route"})
-        if extra:
-            self.fail(f"demand.{extra[0]}", demand[extra[0]], "one of origins, onramp_origin, offramp_route")
-        origins = self.origins(demand["origins"], edges)
+        if isinstance(demand, dict) and set(demand) == {"route_file"}:  # the user's own vehicles
+            files["routes"] = self.file("demand.route_file", demand["route_file"])
+            origins, routes_end = (), self.route_file(self.path.parent / files["routes"], edges)
+            if "vehicle_types" in d:
+                self.fail("vehicle_types", d["vehicle_types"], "absent with demand.route_file (its types are the file's)")
+        else:
+            if not isinstance(demand, dict) or "origins" not in demand:
+                self.fail("demand", demand, "a mapping with origins (and optionally onramp_origin, offramp_route), "
+                          "or {route_file: FILE.rou.xml}")  # fmt: skip
+            extra = sorted(set(demand) - {"origins", "onramp_origin", "offramp_route"})
+            if extra:
+                self.fail(f"demand.{extra[0]}", demand[extra[0]], "one of origins, onramp_origin, offramp_route")
+            origins, routes_end = self.origins(demand["origins"], edges), None
+            if "vehicle_types" not in d:
+                self.fail("vehicle_types", None, "a vehicle types file (required with demand.origins)")
+            files["vtypes"] = self.file("vehicle_types", d["vehicle_types"])
         spec = ScenarioSpec(
             name=d["name"],
             source_dir=self.path.parent,
@@ -179,8 +186,10 @@ class _Road:
             heavy_types=tuple(d.get("heavy_types", ())),
             road_speed_limit=d.get("road_speed_limit", 33.33),
             files=files,
+            routes_end=routes_end,
         )
-        self.check_vehicles(spec)
+        if not spec.own_routes:
+            self.check_vehicles(spec)
         return spec
 
     def origins(self, value: Any, edges: dict[str, _Edge]) -> tuple[Origin, ...]:
@@ -241,6 +250,31 @@ class _Road:
         if not isinstance(share, int | float) or isinstance(share, bool) or share <= 0:
             self.fail(f"{key}.share", share, "a share > 0")
         return Route(value["name"], listed, share)
+
+    def route_file(self, file: Path, edges: dict[str, _Edge]) -> float:
+        """Check a user's route file's routes against the network; its last departure (s)."""
+        key, root = "demand.route_file", self._xml("demand.route_file", file)
+        for i, route in enumerate(root.iter("route")):
+            if route.get("edges"):
+                named = {"name": route.get("id"), "share": 1, "edges": route.get("edges").split()}
+                self.route(f"{key} route {route.get('id') or i}", named, edges)
+        ends = []
+        for element in root:
+            if element.tag not in ("vehicle", "trip", "flow"):
+                continue
+            for end in ("from", "to"):
+                if element.get(end) is not None and element.get(end) not in edges:
+                    self.fail(key, file.name, f"a route file over the network's edges ({element.tag} "
+                              f"{element.get('id')!r} has {end}={element.get(end)!r})")  # fmt: skip
+            attribute = "end" if element.tag == "flow" else "depart"
+            try:
+                ends.append(float(element.get(attribute)))
+            except (TypeError, ValueError):
+                self.fail(key, file.name, f"departures in seconds ({element.tag} {element.get('id')!r} has "
+                          f"{attribute}={element.get(attribute)!r})")  # fmt: skip
+        if not ends:
+            self.fail(key, file.name, "a route file with at least one vehicle, trip or flow")
+        return max(ends)
 
     def check_vehicles(self, spec: ScenarioSpec) -> None:
         root = self._xml("vehicle_types", spec.source("vtypes"))

@@ -80,14 +80,26 @@ class ScenarioSpec:
             "vtypes": "merge.vtypes.xml",
         }
     )
+    #: A road with its own route file (``files["routes"]``, no origins): its last departure
+    #: (s), read from the file (not in the repr, which the file's name already keys).
+    routes_end: float | None = field(default=None, repr=False)
+
+    @property
+    def own_routes(self) -> bool:
+        """Whether the road brings its own route file instead of origins to draw from."""
+        return "routes" in self.files
 
     @property
     def hours(self) -> int:
+        if self.own_routes:
+            return max(1, -(-int(self.routes_end or 0) // 3600))
         return len(self.origins[0].hourly_volumes)
 
     @property
-    def demand_end(self) -> int:
-        """When the demand ends (s): its first origin's hours, or its grid."""
+    def demand_end(self) -> float:
+        """When the demand ends (s): its first origin's hours or grid, or the route file's last departure."""
+        if self.own_routes:
+            return float(self.routes_end or 0.0)
         first = self.origins[0]
         return 3600 * self.hours if first.grid_volumes is None else first.grid_step * len(first.grid_volumes)
 

@@ -55,6 +55,15 @@ def scenario_variant(
         )
     if driver not in DRIVERS:
         raise ConfigError(f"driver={driver!r} is not allowed: one of {sorted(DRIVERS)}")
+    if spec.own_routes:  # its vehicles, types and times are the route file's, as they are
+        varied = {"demand_scale": (demand_scale, 1.0), "driver": (driver, "paper")}
+        if profile is not None:
+            varied["peak_level"] = ("set", None)
+        for key, (value, same) in varied.items():
+            if value != same:
+                raise ConfigError(f"{key}={value!r} is not allowed: road {spec.name!r} brings its own route file "
+                                  f"(demand.route_file), which is run as it is (use {same!r})")  # fmt: skip
+        return spec
     origins = tuple(_origin(o, spec, demand_scale, onramp_scale, offramp_share) for o in spec.origins)
     if profile is not None:
         step, scales, hour = profile
