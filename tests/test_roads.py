@@ -281,3 +281,17 @@ def test_a_route_file_off_the_network_is_refused_with_one_line(tmp_path):
     road = _own_routes_road(tmp_path / "myroad", OWN_ROUTES.replace('edges="r1 r2 e5', 'edges="r1 e5'))
     with pytest.raises(RoadError, match=r"demand.route_file route joining.edges=.* is not allowed: a connected route"):
         SimConfig(scenario=str(road), window_begin=3000, window_end=3120)
+
+
+def test_a_roads_own_window_applies_where_the_config_leaves_the_default(tmp_path):
+    road = guide_road(tmp_path / "myroad")
+    data = yaml.safe_load(road.read_text())
+    data["simulation"] = {"window_begin": 3600, "window_end": 7200, "warmup_begin": 3000, "control_interval": 60}
+    road.write_text(yaml.safe_dump(data, sort_keys=False))
+    sim = SimConfig(scenario=str(road))
+    assert (sim.window_begin, sim.window_end, sim.warmup_begin, sim.control_interval) == (3600, 7200, 3000, 60)
+    assert SimConfig(scenario=str(road), window_end=3900).window_end == 3900  # a setting of one's own wins
+    data["simulation"] = {"window_length": 600}
+    road.write_text(yaml.safe_dump(data, sort_keys=False))
+    with pytest.raises(RoadError, match=r"simulation.window_length=600 is not allowed: one of \['window_begin'"):
+        SimConfig(scenario=str(road))

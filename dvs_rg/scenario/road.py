@@ -20,8 +20,10 @@ from dvs_rg.scenario.spec import SUMO_SOURCES, Origin, Route, ScenarioSpec
 KEYS = {
     "name": True, "network": True, "vehicle_types": False, "areas": True, "controlled_area": True,
     "bottleneck_area": True, "throughput_edges": True, "demand": True, "vehicle_type": False,
-    "heavy_types": False, "road_speed_limit": False,
+    "heavy_types": False, "road_speed_limit": False, "simulation": False,
 }  # fmt: skip
+#: The episode settings a road may name (``SimConfig`` fields; the rest stay simulation settings).
+SIMULATION = ("window_begin", "window_end", "warmup_begin", "control_interval")
 #: A network is its plain-XML sources (netconvert builds it) or a finished ``.net.xml``.
 PLAIN = ("nodes", "edges", "connections", "types")
 ORIGIN_KEYS = {"name", "routes", "hourly_volumes", "grid_volumes", "grid_step"}
@@ -187,6 +189,7 @@ class _Road:
             road_speed_limit=d.get("road_speed_limit", 33.33),
             files=files,
             routes_end=routes_end,
+            simulation=self.simulation(d.get("simulation", {})),
         )
         if not spec.own_routes:
             self.check_vehicles(spec)
@@ -250,6 +253,16 @@ class _Road:
         if not isinstance(share, int | float) or isinstance(share, bool) or share <= 0:
             self.fail(f"{key}.share", share, "a share > 0")
         return Route(value["name"], listed, share)
+
+    def simulation(self, value: Any) -> tuple[tuple[str, int], ...]:
+        if not isinstance(value, dict):
+            self.fail("simulation", value, f"a mapping of some of {list(SIMULATION)} to seconds")
+        for key, seconds in value.items():
+            if key not in SIMULATION:
+                self.fail(f"simulation.{key}", seconds, f"one of {list(SIMULATION)} (other settings: env.sim)")
+            if not isinstance(seconds, int) or isinstance(seconds, bool) or seconds < 0:
+                self.fail(f"simulation.{key}", seconds, "a whole number of seconds >= 0")
+        return tuple(value.items())
 
     def route_file(self, file: Path, edges: dict[str, _Edge]) -> float:
         """Check a user's route file's routes against the network; its last departure (s)."""

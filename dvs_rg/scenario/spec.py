@@ -83,6 +83,9 @@ class ScenarioSpec:
     #: A road with its own route file (``files["routes"]``, no origins): its last departure
     #: (s), read from the file (not in the repr, which the file's name already keys).
     routes_end: float | None = field(default=None, repr=False)
+    #: The road's own episode settings (a road file's ``simulation``: window, warm-up, control
+    #: interval), which a ``SimConfig`` takes where it leaves the package's defaults.
+    simulation: tuple[tuple[str, int], ...] = field(default=(), repr=False)
 
     @property
     def own_routes(self) -> bool:

@@ -115,6 +115,9 @@ class SimConfig:
                 f"a value of type {f.type}",
             )
         spec = get_scenario(self.scenario)
+        for key, value in spec.simulation:  # the road's own window: where this config leaves the default
+            if getattr(self, key) == _DEFAULTS[key]:
+                setattr(self, key, value)
         if self.controlled_areas is not None:
             areas = list(spec.areas)
             check(
@@ -324,3 +327,7 @@ SimConfig.__init__ = _checked_init  # type: ignore[method-assign]
 def sim_config(**values: object) -> SimConfig:
     """A :class:`SimConfig` from keyword values; an unknown key is named with the allowed ones."""
     return SimConfig(**values)
+
+
+#: Each field's default, for the road file's own window (``ScenarioSpec.simulation``).
+_DEFAULTS = {f.name: f.default for f in fields(SimConfig) if f.default is not MISSING}
