@@ -75,19 +75,28 @@ def load_run(run_dir: Path, checkpoint: str = "best") -> Method:
     return _method(state["config"], state["actor"], run_dir)
 
 
-def check_policy(path: Path) -> dict:
+def check_policy(path: Path, road: str | None = None, any_road: bool = False) -> dict:
     """A policy file's contents, refused (:class:`CheckpointError`) unless the scenario
-    that its config builds here is the one it was trained on (name, lanes, network hash)."""
+    that its config builds here (``road``: on that road instead) is the one it was trained on
+    (name, lanes, network hash); ``any_road``: another road is let through on purpose where
+    its lane counts fit the actor. The contents' env config is the road's it runs on."""
     state = load_policy(path)
     env_cfg: EnvConfig = typed_section(EnvConfig, state["config"]["env"])
-    check_fingerprint(path, state["fingerprint"], fingerprint(env_cfg.sim))
+    if road is not None:
+        env_cfg = replace(env_cfg, sim=replace(env_cfg.sim, scenario=road))
+        state["config"] = {**state["config"], "env": asdict(env_cfg)}
+    check_fingerprint(path, state["fingerprint"], fingerprint(env_cfg.sim), any_road)
+    if any_road:  # this road's lane graph, not the one the actor saved
+        here = lane_adjacency(env_cfg.sim)
+        state["actor"] = {k: here.to(v.dtype) if k.endswith("adjacency") else v for k, v in state["actor"].items()}
     return state
 
 
-def load_policy_method(path: Path) -> Method:
+def load_policy_method(path: Path, road: str | None = None, any_road: bool = False) -> Method:
     """A policy file's name, experiment, deterministic policy and environment config, as
-    :func:`load_run` gives them for a run; checked against this scenario (:func:`check_policy`)."""
-    state = check_policy(path)
+    :func:`load_run` gives them for a run; checked against this scenario (:func:`check_policy`;
+    ``road``, ``any_road``: on another road)."""
+    state = check_policy(path, road, any_road)
     return _method(state["config"], state["actor"], path)
 
 

@@ -58,8 +58,14 @@ BASELINES = tuple(VARIANTS)
 RUNNING = ("tts_system", "tst", "npc")
 
 
-def resolve(target: str) -> tuple[str, str, object, EnvConfig]:
-    """``(name, experiment, policy, env_cfg)`` of POLICY_OR_RUN (see the module's doc)."""
+def resolve(target: str, road: str | None = None, any_road: bool = False) -> tuple[str, str, object, EnvConfig]:
+    """``(name, experiment, policy, env_cfg)`` of POLICY_OR_RUN (see the module's doc); with
+    ``road``, a policy file on that road (``any_road``: one it was not trained on, on purpose)."""
+    if road is not None:
+        path = Path(target) / POLICY if Path(target).is_dir() else Path(target)
+        if target in VARIANTS or not path.is_file() or path.name in (BEST, "checkpoint.pt"):
+            raise ReplayError(f"--road={road!r} is not allowed with {target!r}: it runs a policy file (policy.pt) on a road")
+        return load_policy_method(path, road, any_road)
     if target in VARIANTS:  # read now: a controller registered after import is one too
         return target, target, variant_policy(target), EnvConfig()
     path = Path(target)
@@ -213,7 +219,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     parser, args = parse(argv, __doc__)
     try:
-        method = resolve(args.target)
+        method = resolve(args.target, args.road, args.any_road)
         faults = None if args.faults is None else fault_profile(args.faults)
     except (ReplayError, CheckpointError, ConfigError) as exc:
         parser.error(str(exc))

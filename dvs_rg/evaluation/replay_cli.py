@@ -22,6 +22,12 @@ def parse(argv: list[str] | None, doc: str | None) -> tuple[argparse.ArgumentPar
     parser.add_argument("--faults", default=None, metavar="PROFILE",
                         help="a sensor-fault profile (conf/faults/*.yaml, default none): the episode that "
                              "python -m dvs_rg.evaluate --faults PROFILE runs on the same seed")  # fmt: skip
+    parser.add_argument("--road", default=None, metavar="ROAD",
+                        help="run a policy file on this road (a shipped name or a road file) instead of its own: "
+                             "refused, both roads named, unless --any-road")  # fmt: skip
+    parser.add_argument("--any-road", action="store_true",
+                        help="with --road: try the policy on a road it was not trained on, on purpose (it "
+                             "needs as many state and controlled lanes as its own road)")  # fmt: skip
     parser.add_argument("--gui", action="store_true", help="watch the episode in sumo-gui")
     parser.add_argument("--snapshot", type=Path, default=None, metavar="DIR",
                         help="run sumo-gui headless under Xvfb; PNG frames and replay.gif into DIR")  # fmt: skip
@@ -33,6 +39,8 @@ def parse(argv: list[str] | None, doc: str | None) -> tuple[argparse.ArgumentPar
     args = parser.parse_args(argv)
     if not 0 <= args.seed < 2**31:
         parser.error(f"--seed={args.seed} is not allowed: a demand seed in [0, 2**31)")
+    if args.any_road and args.road is None:
+        parser.error("--any-road is not allowed without --road: it lets a policy run on the road --road names")
     if args.every < 1:
         parser.error(f"--every={args.every} is not allowed: a number of intervals >= 1")
     if args.delay < 0:

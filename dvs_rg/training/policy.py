@@ -46,12 +46,14 @@ FINGERPRINT: dict[str, type | tuple[type, ...]] = {
 
 
 def fingerprint(sim: SimConfig) -> dict[str, Any]:
-    """The scenario ``sim`` builds here: its name, network hash, state and controlled lanes.
+    """The scenario ``sim`` builds here: its road's name (a shipped road's is its
+    ``scenario``; a road file's, its ``name``, wherever the file lies), network hash, state
+    and controlled lanes.
 
     Reads the (cached) network; SUMO is not started.
     """
     return {
-        "scenario": sim.scenario,
+        "scenario": sim.spec().name,
         "network_hash": network_hash(sim.spec()),
         "lane_ids": list(scenario_layout(sim).lane_ids),
         "controlled_lanes": list(controlled_lanes(sim)),
@@ -131,13 +133,23 @@ def _describe(info: dict) -> str:
     )
 
 
-def check_fingerprint(path: Path, saved: dict, here: dict) -> None:
+def check_fingerprint(path: Path, saved: dict, here: dict, any_road: bool = False) -> None:
     """Refuse a policy whose scenario (``saved``) is not the one its config builds ``here``.
 
     The scenario's name, then its state and controlled lanes, then the network's hash (its
-    sources, netconvert's options and version): the first that differs is named.
+    sources, netconvert's options and version): the first that differs is named. With
+    ``any_road`` (replay's ``--any-road``) another road is let through on purpose, where it
+    has as many state and controlled lanes as the policy's own (its actor's input and output).
     """
     name = Path(path).name
+    if any_road:
+        for key, what in (("lane_ids", "state lanes"), ("controlled_lanes", "controlled lanes")):
+            if len(saved[key]) != len(here[key]):
+                raise CheckpointError(
+                    f"{path}: --any-road runs {name} (trained on {_describe(saved)}) only on a road with as "
+                    f"many {what}, and {_describe(here)} has {len(here[key])}, not {len(saved[key])}"
+                )
+        return
     if saved["scenario"] != here["scenario"]:
         raise CheckpointError(
             f"{path}: {name} was trained on scenario {_describe(saved)} but its config builds "
