@@ -227,7 +227,7 @@ def sumo_runner(name: str, jobs: int, cache_root: Path, overrides: list[str] = (
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.state_dependent", description=__doc__.split("\n\n")[0])
-    parser.add_argument("preset", help="a preset with varying traffic (conf/scenario/)")
+    parser.add_argument("preset", help="a preset with varying traffic (conf/scenario/), or a road file (docs/guide/roads.md)")
     parser.add_argument("--per-condition", type=int, default=6, help="validation seeds per condition")
     parser.add_argument("--validation", type=int, default=4,
                         help="a peak preset: validation seeds, half with an onset in the early half of its range")  # fmt: skip
