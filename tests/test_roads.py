@@ -333,3 +333,16 @@ def test_a_policy_refuses_another_road_naming_both_unless_asked_on_purpose(tmp_p
     with pytest.raises(SystemExit):
         replay.main([policy, "--seed", "20001", "--road", "lanedrop", "--any-road"])
     assert "only on a road with as many state lanes" in capsys.readouterr().err
+
+
+def test_the_gymnasium_env_takes_a_road_file(tmp_path):
+    import gymnasium as gym
+
+    import dvs_rg  # noqa: F401 (registers the env)
+
+    road = guide_road(tmp_path / "myroad")
+    env = gym.make("dvs_rg/Merge-v0", road=str(road), window_begin=3000, window_end=3060)
+    try:
+        assert env.observation_space.shape == (28,) and env.action_space.shape == (3,)  # 14 lanes, 3 limits
+    finally:
+        env.close()

@@ -6,7 +6,7 @@ Observation: ``Box(44,)`` (occupancy, speed / road limit per state lane); action
 ``tst``, ``awt``, ``bt``, ``npc`` and ``delay`` (and backlog, teleports, clipped actions).
 
 ``preset="lanedrop_eidm"`` (a file of ``conf/scenario/``) picks a scenario as the Hydra runs
-do; ``reward`` is one of ``env.reward.form``'s (:mod:`dvs_rg.envs.rewards`, the TorchRL env's
+do, and ``road="PATH/road.yaml"`` a road of one's own (docs/guide/roads.md); ``reward`` is one of ``env.reward.form``'s (:mod:`dvs_rg.envs.rewards`, the TorchRL env's
 too): ``"system"`` is the training reward of the congested experiments (−vehicles in the
 system per interval / ``system_ref``), so an outside library (Stable-Baselines3) trains on
 what DVS-RG trains on; ``"hybrid"`` is TD3LVSL's (``w_efficiency``, ``w_risk``).
@@ -43,6 +43,7 @@ class MergeGymEnv(gym.Env):
         demand_pool: int = DEMAND_POOL,
         *,
         preset: str | None = None,
+        road: str | None = None,
         reward: str = "paper",
         system_ref: float = 200.0,
         w_efficiency: float = 0.5,
@@ -53,6 +54,9 @@ class MergeGymEnv(gym.Env):
         rewards.check_hybrid_weights(w_efficiency, w_risk)
         self._weights = (float(w_efficiency), float(w_risk))
         check(config is None or preset is None, "preset", preset, "None when a config is given")
+        check(road is None or (config is None and preset is None), "road", road, "None when a config or preset is given")
+        if road is not None:  # a road file: its own window where it names one, the package's defaults else
+            preset = road
         if preset is not None:
             from dvs_rg.config.presets import scenario_preset  # the presets of conf/scenario/
 
