@@ -197,9 +197,38 @@ def guide_road(folder: Path) -> Path:
     return folder / "road.yaml"
 
 
-def test_the_guides_road_builds_trains_evaluates_replays_and_runs_a_headroom_search(tmp_path):
+def _policy_on_other_roads(tmp_path: Path, policy: str, capsys) -> None:
+    """replay --road: the same road moved is let through, another is refused with both named
+    unless --any-road, and one with another lane count is refused even then."""
+    from dvs_rg.evaluation import replay
+
+    # the same road, moved: its name and network are the same, so it is let through
+    moved = guide_road(tmp_path / "moved")
+    assert replay.resolve(policy, str(moved))[3].sim.scenario == str(moved)
+
+    # a road with other lane lengths: refused, both named; --any-road lets it run
+    other = guide_road(tmp_path / "other")
+    (other.parent / "ramp.nod.xml").write_text((other.parent / "ramp.nod.xml").read_text().replace('x="700"', 'x="760"'))
+    data = yaml.safe_load(other.read_text())
+    data["name"] = "ramp_drop_long"
+    other.write_text(yaml.safe_dump(data, sort_keys=False))
+    with pytest.raises(SystemExit):
+        replay.main([policy, "--seed", "20001", "--road", str(other)])
+    err = capsys.readouterr().err
+    assert "was trained on scenario 'ramp_drop' (14 state lanes, 3 controlled" in err and "'ramp_drop_long'" in err
+    out = replay.main([policy, "--seed", "20001", "--road", str(other), "--any-road", "--window-end", "3120", "--no-progress"])
+    assert len(out["rows"]) == 4 and all(len(r["limits"]) == 3 for r in out["rows"])
+
+    # a road with another lane count cannot run it even on purpose
+    with pytest.raises(SystemExit):
+        replay.main([policy, "--seed", "20001", "--road", "lanedrop", "--any-road"])
+    assert "only on a road with as many state lanes" in capsys.readouterr().err
+
+
+def test_the_guides_road_builds_trains_evaluates_replays_and_runs_a_headroom_search(tmp_path, capsys):
     """The guide's worked example, every command of it in one process, on short windows: a
-    road that the package does not ship, with no change to the package."""
+    road that the package does not ship, with no change to the package; then its policy on
+    other roads."""
     from hydra import compose, initialize_config_dir
 
     from dvs_rg.config.schemas import register_configs
@@ -234,6 +263,8 @@ def test_the_guides_road_builds_trains_evaluates_replays_and_runs_a_headroom_sea
 
     out = replay.main([str(tmp_path / "run" / "policy.pt"), "--seed", "20001", "--no-progress"])
     assert len(out["rows"]) == 8 and all(len(r["limits"]) == 3 for r in out["rows"])  # 240 s of 30-s decisions
+
+    _policy_on_other_roads(tmp_path, str(tmp_path / "run" / "policy.pt"), capsys)
 
 
 #: A user's own route file for the guide's road: its types, two routes and two flows.
@@ -295,44 +326,6 @@ def test_a_roads_own_window_applies_where_the_config_leaves_the_default(tmp_path
     road.write_text(yaml.safe_dump(data, sort_keys=False))
     with pytest.raises(RoadError, match=r"simulation.window_length=600 is not allowed: one of \['window_begin'"):
         SimConfig(scenario=str(road))
-
-
-def test_a_policy_refuses_another_road_naming_both_unless_asked_on_purpose(tmp_path, capsys):
-    from hydra import compose, initialize_config_dir
-
-    from dvs_rg.config.schemas import register_configs
-    from dvs_rg.evaluation import replay
-    from dvs_rg.training.train import run
-
-    road = guide_road(tmp_path / "myroad")
-    register_configs()
-    conf = Path(__file__).resolve().parents[1] / "conf"
-    with initialize_config_dir(str(conf), version_base="1.3"):
-        overrides = ["+experiment=rg", f"env.sim.scenario={road}", "smoke=true", "algo.iterations=1", f"out_dir={tmp_path / 'run'}"]
-        run(compose("config", overrides))
-    policy = str(tmp_path / "run" / "policy.pt")
-
-    # the same road, moved: its name and network are the same, so it is let through
-    moved = guide_road(tmp_path / "moved")
-    assert replay.resolve(policy, str(moved))[3].sim.scenario == str(moved)
-
-    # a road with other lane lengths: refused, both named; --any-road lets it run
-    other = guide_road(tmp_path / "other")
-    (other.parent / "ramp.nod.xml").write_text((other.parent / "ramp.nod.xml").read_text().replace('x="700"', 'x="760"'))
-    data = yaml.safe_load(other.read_text())
-    data["name"] = "ramp_drop_long"
-    other.write_text(yaml.safe_dump(data, sort_keys=False))
-    with pytest.raises(SystemExit):
-        replay.main([policy, "--seed", "20001", "--road", str(other)])
-    err = capsys.readouterr().err
-    assert "was trained on scenario 'ramp_drop' (14 state lanes, 3 controlled" in err and "'ramp_drop_long'" in err
-    out = replay.main([policy, "--seed", "20001", "--road", str(other), "--any-road", "--window-end", "3120", "--no-progress"])
-    assert len(out["rows"]) == 4 and all(len(r["limits"]) == 3 for r in out["rows"])
-
-    # a road with another lane count cannot run it even on purpose
-    with pytest.raises(SystemExit):
-        replay.main([policy, "--seed", "20001", "--road", "lanedrop", "--any-road"])
-    assert "only on a road with as many state lanes" in capsys.readouterr().err
 
 
 def test_the_gymnasium_env_takes_a_road_file(tmp_path):
