@@ -13,12 +13,15 @@
 defaults:
   - /experiment/shared/system_objective
 model:
-  # start at no control (the shoulders are light) and explore the whole box: at 28 m/s with a
-  # std of 2.7 m/s, 100 episodes left the validation score where it started (290.2 against
-  # 290.0 veh·h, No-VSL 284.8), the lanes within 2 m/s of their start
-  init_limit: 30.0
+  # start as the feedback study's best constant plan (benchmarks/results/state_dependent/
+  # lanedrop_eidm_peak_wide: lanes 1-2 at v_min) and learn a residual around it, with a std
+  # of 0.4 half ranges (3.6 m/s). Measured on the 12 validation seeds (No-VSL 284.77, the
+  # plan 273.05 veh·h): started at 30 m/s with a std of 8.9 m/s, DVS-RG went from 286.5 to
+  # 297-304 by iteration 70; at 28 m/s with 2.7 m/s, 100 episodes left it where it started;
+  # started at the plan, it held 273.6-273.9 through iteration 20
+  init_plan: [30.76, 12.88, 12.88, 30.76]
   squash: clip
-  init_std: 1.0   # half ranges of the limits: 8.9 m/s, about the distance to v_min
+  init_std: 0.4
   state_independent_scale: true
   critic_time: true
 algo:
