@@ -39,7 +39,7 @@ def test_bad_config_values_are_named(values, message):
 
 
 def test_unknown_scenario_and_gym_override():
-    with pytest.raises(ConfigError, match="known scenarios"):
+    with pytest.raises(ConfigError, match=r"scenario=.ring. is not allowed: a shipped road \[.lanedrop., .merge.\] or the path of a road file"):
         get_scenario("ring")
     with pytest.raises(ConfigError, match="unknown simulation parameter 'vmin'"):
         gym.make(dvs_rg.ENV_ID, vmin=10.0)

@@ -30,7 +30,8 @@ def blocks(language: str) -> list[str]:
 
 def commands(block: str) -> list[list[str]]:
     """A bash block's commands as argument lists: continuations joined, comments dropped,
-    and ``VAR=value`` lines substituted into the commands after them."""
+    and ``VAR=value`` lines substituted into the commands after them (a shell's own
+    variable, such as ``$PWD``, stays as written)."""
     variables: dict[str, str] = {}
     out = []
     for line in block.replace("\\\n", " ").splitlines():
@@ -39,7 +40,7 @@ def commands(block: str) -> list[list[str]]:
             key, value = words[0].split("=", 1)
             variables[key] = value
         elif words:
-            out.append([re.sub(r"\$([A-Z_]+)", lambda m: variables[m.group(1)], w) for w in words])
+            out.append([re.sub(r"\$([A-Z_]+)", lambda m: variables.get(m.group(1), m.group(0)), w) for w in words])
     return out
 
 
@@ -119,7 +120,8 @@ def test_readme_commands_name_modules_and_targets_that_exist():
 
 def test_readme_commands_read_only_what_a_fresh_clone_has():
     """A run folder or policy file that a command reads is committed, a placeholder
-    (``<time>``), a controller's name or made by an earlier command of the same block: never
+    (``<time>``), a controller's name or made by an earlier command of the same block (or
+    lies in a folder one made): never
     a run of ``make reproduce`` that a fresh clone lacks."""
     for block in blocks("bash"):
         made: list[str] = []
@@ -128,7 +130,7 @@ def test_readme_commands_read_only_what_a_fresh_clone_has():
                 ok = (
                     "<" in path
                     or path in CONTROLLERS
-                    or any(path.rstrip("/") == m.rstrip("/") for m in made)
+                    or any(path.rstrip("/") == m.rstrip("/") or path.startswith(m.rstrip("/") + "/") for m in made)
                     or tracked(path)
                     or ((ROOT / path).exists() and not ignored(path))
                 )
