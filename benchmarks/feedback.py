@@ -155,6 +155,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--runs", type=Path, default=Path("runs/feedback"))
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/feedback")
     parser.add_argument("--policies", type=Path, default=ROOT / "policies" / PRESET)
+    parser.add_argument("--no-ship", action="store_true",
+                        help="copy no policy to --policies (for runs whose limits do not move within an episode)")
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(STUDY_TEST))
@@ -200,7 +202,7 @@ def main(argv: list[str] | None = None) -> None:
             "state_value": state, "constant_validation_tts_system": bar,
             "time_to_solution": {r.name: time_to_solution(r, bar) for r in runs},
             "training_minutes": run_times(args.runs),
-            "policies": ship_policies(runs, args.policies),
+            "policies": [] if args.no_ship else ship_policies(runs, args.policies),
         }  # fmt: skip
         atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
         text = markdown(summary)
