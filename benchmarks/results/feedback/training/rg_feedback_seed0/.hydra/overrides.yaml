@@ -1,0 +1,4 @@
+- +experiment=rg_feedback
+- seed=0
+- resume=auto
+- logger.progress=false
