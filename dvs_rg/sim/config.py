@@ -101,7 +101,7 @@ class SimConfig:
     demand_step: int = 300
 
     def __post_init__(self) -> None:
-        from dvs_rg.scenario.road import get_scenario
+        from dvs_rg.scenario.road import get_scenario, is_road_file
 
         for f in fields(self):
             value = getattr(self, f.name)
@@ -137,7 +137,7 @@ class SimConfig:
             self.window_end,
             f"a time after window_begin={self.window_begin}",
         )
-        where = f" ({self.scenario})" if self.scenario.endswith((".yaml", ".yml")) else ""
+        where = f" ({self.scenario})" if is_road_file(self.scenario) else ""
         check(self.window_end <= spec.demand_end, "window_end", self.window_end,
               f"a time within road {spec.name!r}'s demand, which ends at {spec.demand_end} s{where}")  # fmt: skip
         check(

@@ -52,9 +52,10 @@ def fingerprint(sim: SimConfig) -> dict[str, Any]:
 
     Reads the (cached) network; SUMO is not started.
     """
+    spec = sim.spec()
     return {
-        "scenario": sim.spec().name,
-        "network_hash": network_hash(sim.spec()),
+        "scenario": spec.name,
+        "network_hash": network_hash(spec),
         "lane_ids": list(scenario_layout(sim).lane_ids),
         "controlled_lanes": list(controlled_lanes(sim)),
     }
