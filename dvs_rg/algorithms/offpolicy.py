@@ -24,6 +24,7 @@ from torchrl.objectives import DDPGLoss, SoftUpdate, TD3Loss
 from dvs_rg.algorithms.ppo import state_input
 from dvs_rg.config.schemas import ModelConfig, OffPolicyConfig
 from dvs_rg.core.errors import check
+from dvs_rg.envs.base_limits import BASE_KEY
 from dvs_rg.models.deterministic import make_actor_qvalue
 
 DONE_KEYS = (("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated"))
@@ -33,6 +34,8 @@ def build_actor_qvalue(model: ModelConfig, env: EnvBase, adjacency: torch.Tensor
     """A deterministic actor and a Q-value critic on ``model.state``."""
     check(model.init_plan is None, "model.init_plan", model.init_plan,
           "null for TD3/DDPG (a PPO setting; use model.init_limit)")  # fmt: skip
+    check(BASE_KEY not in env.observation_spec.keys(True), "env.base.controller", "set",
+          "null for TD3/DDPG (a residual around a base controller is a PPO setting)")  # fmt: skip
     in_key, encoder, features = state_input(model, env, adjacency)
     critic_hidden = model.critic_hidden if model.critic_hidden is not None else model.hidden
     return make_actor_qvalue(

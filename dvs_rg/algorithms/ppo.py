@@ -16,6 +16,7 @@ from torchrl.objectives.value import GAE
 from dvs_rg.config.algo_configs import advantage_scaling
 from dvs_rg.config.schemas import ModelConfig, PPOConfig
 from dvs_rg.core.errors import ConfigError, check
+from dvs_rg.envs.base_limits import BASE_KEY
 from dvs_rg.models.deterministic import ACTIVATIONS
 from dvs_rg.models.diagnostics import saturation
 from dvs_rg.models.exploration import CorrelatedExploration
@@ -74,13 +75,18 @@ def build_actor_critic(
             critic_net = _with_time(mlp(features + 1, 1, critic_hidden, activation), window)
         else:
             critic_net = mlp(features, 1, critic_hidden, activation)
+    base_key = BASE_KEY if BASE_KEY in env.observation_spec.keys(True) else None
     start = list(model.init_plan) if model.init_plan is not None else model.init_limit
+    if base_key is not None:  # the residual starts at zero: the policy is the base controller
+        check(start is None, "model.init_plan" if model.init_plan is not None else "model.init_limit", start,
+              "null with a base controller (env.base): the policy starts as the controller")  # fmt: skip
+        start = [(float(action_spec.space.low.min()) + float(action_spec.space.high.max())) / 2] * act_dim
     _init_mean(actor_net, action_spec, start, scale_rows=not model.state_independent_scale,
-               squash=model.squash)  # fmt: skip
+               squash=model.squash, exact=base_key is not None)  # fmt: skip
     return make_actor_critic(
         actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}",
         state_independent_scale=model.state_independent_scale, init_scale=model.init_std,
-        critic_keys=("time",) if model.critic_time else (), squash=model.squash,
+        critic_keys=("time",) if model.critic_time else (), squash=model.squash, base_key=base_key,
     )  # fmt: skip
 
 
@@ -90,12 +96,14 @@ def _with_time(head: nn.Module, window, encoder: nn.Module | None = None) -> Wit
 
 
 def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | list[float] | None,
-               scale_rows: bool = True, squash: str = "tanh") -> None:  # fmt: skip
+               scale_rows: bool = True, squash: str = "tanh", exact: bool = False) -> None:  # fmt: skip
     """Start the policy's mean at ``init_limit`` (one speed for every lane, or one per lane:
     ``model.init_plan``), nearly independent of the state (``squash``: through tanh, or
     linear in half ranges for "clip", where the box's edges are allowed); with ``scale_rows``
     the scale rows of the last layer shrink alike, so the start's std is ``init_std`` on every
-    state and Adam's first steps do not go to the scale."""
+    state and Adam's first steps do not go to the scale. ``exact``: the mean's rows start at
+    zero instead of shrunk, so the start posts ``init_limit`` on every state, to the bit (a
+    residual around a base controller starts as the controller)."""
     if init_limit is None:
         return
     act_dim = action_spec.shape[-1]
@@ -111,7 +119,7 @@ def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | list[float
     unit = 2 * (torch.tensor(limits, dtype=torch.float32) - low) / (high - low) - 1
     last = [m for m in actor_net.modules() if isinstance(m, nn.Linear)][-1]
     with torch.no_grad():
-        last.weight[:act_dim].mul_(0.01)
+        last.weight[:act_dim].mul_(0.0 if exact else 0.01)
         last.bias[:act_dim].copy_(unit if squash == "clip" else torch.atanh(unit))
         if scale_rows and last.out_features > act_dim:
             last.weight[act_dim:].mul_(0.01)

@@ -105,6 +105,42 @@ class RewardConfig:
 
 
 @dataclass
+class BaseConfig:
+    """A controller that the learner's limits are a residual around (``env.base``; issue 35):
+    the untrained policy posts exactly what it posts (:mod:`dvs_rg.envs.base_limits`)."""
+
+    #: A controller of the registry (``dvs_rg/config/controllers.py``) that posts limits;
+    #: None: no base (the learner posts its limits itself).
+    controller: str | None = None
+    #: Its settings: the fields of its settings class (a switch's on, off, min_hold, plan, ...).
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.controller is None:
+            check(not self.settings, "env.base.settings", dict(self.settings), "empty without env.base.controller")
+            return
+        posting = [name for name, spec in CONTROLLER_SPECS.items() if spec.build is not None]
+        check(self.controller in posting, "env.base.controller", self.controller, f"null or one of {posting}")
+        self.config()
+
+    def config(self) -> Any:
+        """The controller's settings object (None: no base)."""
+        if self.controller is None:
+            return None
+        cls = CONTROLLER_SPECS[self.controller].config_cls
+        if cls is None:
+            check(not self.settings, "env.base.settings", dict(self.settings), f"empty: {self.controller} has none")
+            return None
+        allowed = [f.name for f in fields(cls)]
+        unknown = sorted(set(self.settings) - set(allowed))
+        check(not unknown, "env.base.settings", unknown, f"settings of {self.controller}: {allowed}")
+        try:
+            return cls(**dict(self.settings))
+        except ConfigError as exc:
+            raise ConfigError(f"env.base.settings.{exc}") from None
+
+
+@dataclass
 class EnvConfig:
     """The environment: simulation parameters, workers and demand seeds."""
 
@@ -124,6 +160,8 @@ class EnvConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     #: Sensor faults during training (evaluation takes its own profile).
     faults: FaultConfig = field(default_factory=FaultConfig)
+    #: A controller the learner posts a residual around (none by default).
+    base: BaseConfig = field(default_factory=BaseConfig)
     #: Seconds without an answer after which a worker counts as hung.
     pipe_timeout: float = 120.0
     #: Times a run restarts its SUMO workers after one crashes or hangs, before it stops.
@@ -147,6 +185,8 @@ class EnvConfig:
         check(self.pipe_timeout > 0, "env.pipe_timeout", self.pipe_timeout, "a number of seconds > 0")
         check(self.max_worker_restarts >= 0, "env.max_worker_restarts", self.max_worker_restarts, ">= 0")
         check(self.collector in COLLECTORS, "env.collector", self.collector, f"one of {COLLECTORS}")
+        check(self.base.controller is None or not self.shared_limit, "env.base.controller", self.base.controller,
+              "null with env.shared_limit=true (a base posts one limit per lane)")  # fmt: skip
         if self.action_step is not None:
             span = self.sim.v_max - self.sim.v_min
             check(0 < self.action_step <= span, "env.action_step", self.action_step,

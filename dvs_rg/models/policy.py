@@ -9,6 +9,9 @@ Two action paths (``model.squash``):
   ranges of the limits, sampled unbounded and clipped to ``[v_min, v_max]`` by the env (which
   counts the clipped limits), as Stable-Baselines3 does for Box actions. Its gradient is the
   same everywhere; evaluation posts ``clip(loc)``.
+
+With ``base_key`` (``clip`` only) the mean is ``base + half·u``: a residual around the limits
+that a base controller writes into the observation (:mod:`dvs_rg.envs.base_limits`).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from tensordict.nn import (
     InteractionType,
     NormalParamExtractor,
     TensorDictModule,
+    TensorDictSequential,
 )
 from torch import nn
 from torchrl.data import Bounded
@@ -49,6 +53,17 @@ class InLimits(nn.Module):
         return (self.center + self.span * loc, self.span * scale, *others)
 
 
+class AroundBase(nn.Module):
+    """``(u, σ, base)`` in half ranges of ``[low, high]`` → ``(base + span·u, span·σ)`` in m/s."""
+
+    def __init__(self, low: torch.Tensor, high: torch.Tensor) -> None:
+        super().__init__()
+        self.register_buffer("span", (torch.as_tensor(high) - torch.as_tensor(low)) / 2)
+
+    def forward(self, loc: torch.Tensor, scale: torch.Tensor, base: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return base.to(loc.dtype) + self.span * loc, self.span * scale
+
+
 def make_actor_critic(
     backbone_actor: nn.Module,
     backbone_critic: nn.Module,
@@ -61,6 +76,7 @@ def make_actor_critic(
     init_scale: float = 1.0,
     critic_keys: tuple[str, ...] = (),
     squash: str = "tanh",
+    base_key: str | None = None,
 ) -> tuple[ProbabilisticActor, ValueOperator]:
     """Build the PPO policy and critic on ``in_key`` (``"lane_nodes"`` [.., N, F] or ``"observation"`` [.., 44]).
 
@@ -73,9 +89,12 @@ def make_actor_critic(
     mapped by ``scale_mapping``), or ``action_dim`` with ``state_independent_scale`` (one learnt
     scale per action dimension, mapped by ``exp``, starting at ``init_scale``). ``backbone_critic``
     reads ``in_key`` and then ``critic_keys`` and must output one feature, written as ``state_value``.
-    ``squash="clip"``: a Gaussian in m/s instead (:class:`InLimits`; the module docstring).
+    ``squash="clip"``: a Gaussian in m/s instead (:class:`InLimits`; the module docstring);
+    with ``base_key``, around the observation's base limits (:class:`AroundBase`).
     """
     check(squash in PPO_SQUASHES, "model.squash", squash, f"one of {PPO_SQUASHES} for PPO")
+    check(base_key is None or squash == "clip", "model.squash", squash,
+          "'clip' with a base controller (env.base): the residual is in m/s")  # fmt: skip
     check(
         isinstance(action_spec, Bounded), "action_spec", type(action_spec).__name__, "a torchrl Bounded spec"
     )
@@ -88,14 +107,24 @@ def make_actor_critic(
         )
     else:
         params = nn.Sequential(backbone_actor, NormalParamExtractor(scale_mapping, scale_lb=scale_lb))
+    low, high = action_spec.space.low, action_spec.space.high
+    if base_key is not None:
+        residual = ["residual_loc", "residual_scale"]
+        module = TensorDictSequential(
+            TensorDictModule(params, in_keys=[in_key], out_keys=residual),
+            TensorDictModule(AroundBase(low, high), in_keys=[*residual, base_key], out_keys=list(DIST_KEYS)),
+        )
+    else:
+        if squash == "clip":
+            params.append(InLimits(low, high))
+        module = TensorDictModule(params, in_keys=[in_key], out_keys=list(DIST_KEYS))
     if squash == "clip":
-        params.append(InLimits(action_spec.space.low, action_spec.space.high))
         distribution, kwargs = IndependentNormal, {}
     else:
         distribution = TanhNormal
-        kwargs = {"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False}
+        kwargs = {"low": low, "high": high, "tanh_loc": False}
     actor = ProbabilisticActor(
-        TensorDictModule(params, in_keys=[in_key], out_keys=list(DIST_KEYS)),
+        module,
         in_keys=list(DIST_KEYS),
         spec=action_spec,
         distribution_class=distribution,

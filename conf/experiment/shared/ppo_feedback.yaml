@@ -12,15 +12,20 @@
 # while the batch's KL was 0.005.
 defaults:
   - /experiment/shared/system_objective
+env:
+  # a residual around the feedback study's fitted switch (benchmarks/results/state_dependent/
+  # lanedrop_eidm_peak_wide: its plan while the 16 state lanes' mean occupancy is >= 0.08,
+  # until it falls to 0.056, v_max otherwise). The untrained policy posts exactly the
+  # switch's limits. Started as the study's constant plan instead (rg_feedback_plan), 400
+  # episodes of DVS-RG tied that plan and never found the switch's gain: lanes 1-2 back at
+  # v_max while the bottleneck is unloaded (docs/results/feedback.md). YAML reads a bare on/off
+  # key as true/false: quote them
+  base:
+    controller: switch
+    settings: {"on": 0.08, "off": 0.056, min_hold: 4, plan: [30.76, 12.88, 12.88, 30.76]}
 model:
-  # start as the feedback study's best constant plan (benchmarks/results/state_dependent/
-  # lanedrop_eidm_peak_wide: lanes 1-2 at v_min) and learn a residual around it, with a std
-  # of 0.4 half ranges (3.6 m/s). Measured on the 12 validation seeds (No-VSL 284.77, the
-  # plan 273.05 veh·h): started at 30 m/s with a std of 8.9 m/s, DVS-RG went from 286.5 to
-  # 297-304 by iteration 70; at 28 m/s with 2.7 m/s, 100 episodes left it where it started;
-  # started at the plan, it held 273.6-273.9 through iteration 20
-  init_plan: [30.76, 12.88, 12.88, 30.76]
   squash: clip
+  # the residual's std: 0.4 half ranges (3.6 m/s), as the run around the constant plan
   init_std: 0.4
   state_independent_scale: true
   critic_time: true
