@@ -80,9 +80,8 @@ def build_actor_critic(
     if base_key is not None:  # the residual starts at zero: the policy is the base controller
         check(start is None, "model.init_plan" if model.init_plan is not None else "model.init_limit", start,
               "null with a base controller (env.base): the policy starts as the controller")  # fmt: skip
-        start = [(float(action_spec.space.low.min()) + float(action_spec.space.high.max())) / 2] * act_dim
     _init_mean(actor_net, action_spec, start, scale_rows=not model.state_independent_scale,
-               squash=model.squash, exact=base_key is not None)  # fmt: skip
+               squash=model.squash, residual=base_key is not None)  # fmt: skip
     return make_actor_critic(
         actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}",
         state_independent_scale=model.state_independent_scale, init_scale=model.init_std,
@@ -96,16 +95,32 @@ def _with_time(head: nn.Module, window, encoder: nn.Module | None = None) -> Wit
 
 
 def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | list[float] | None,
-               scale_rows: bool = True, squash: str = "tanh", exact: bool = False) -> None:  # fmt: skip
+               scale_rows: bool = True, squash: str = "tanh", residual: bool = False) -> None:  # fmt: skip
     """Start the policy's mean at ``init_limit`` (one speed for every lane, or one per lane:
     ``model.init_plan``), nearly independent of the state (``squash``: through tanh, or
     linear in half ranges for "clip", where the box's edges are allowed); with ``scale_rows``
     the scale rows of the last layer shrink alike, so the start's std is ``init_std`` on every
-    state and Adam's first steps do not go to the scale. ``exact``: the mean's rows start at
-    zero instead of shrunk, so the start posts ``init_limit`` on every state, to the bit (a
-    residual around a base controller starts as the controller)."""
-    if init_limit is None:
+    state and Adam's first steps do not go to the scale. ``residual`` (``init_limit`` None):
+    the mean's rows start at zero, so that a residual around a base controller is zero on
+    every state and the start posts the controller's limits to the bit."""
+    act_dim = action_spec.shape[-1]
+    last = [m for m in actor_net.modules() if isinstance(m, nn.Linear)][-1]
+    if residual:
+        unit = torch.zeros(act_dim)
+    elif init_limit is None:
         return
+    else:
+        unit = _unit(action_spec, init_limit)
+    with torch.no_grad():
+        last.weight[:act_dim].mul_(0.0 if residual else 0.01)
+        last.bias[:act_dim].copy_(unit if squash == "clip" else torch.atanh(unit))
+        if scale_rows and last.out_features > act_dim:
+            last.weight[act_dim:].mul_(0.01)
+            last.bias[act_dim:].zero_()  # biased_softplus_{init_std}(0) = init_std
+
+
+def _unit(action_spec, init_limit: float | list[float]) -> torch.Tensor:
+    """``init_limit`` (checked) in half ranges of the action range, in [-1, 1]."""
     act_dim = action_spec.shape[-1]
     low, high = float(action_spec.space.low.min()), float(action_spec.space.high.max())
     if isinstance(init_limit, list):
@@ -116,14 +131,7 @@ def _init_mean(actor_net: nn.Module, action_spec, init_limit: float | list[float
     else:
         name, limits = "model.init_limit", [init_limit] * act_dim
         check(low < init_limit < high, name, init_limit, f"a speed inside ({low}, {high}) m/s")
-    unit = 2 * (torch.tensor(limits, dtype=torch.float32) - low) / (high - low) - 1
-    last = [m for m in actor_net.modules() if isinstance(m, nn.Linear)][-1]
-    with torch.no_grad():
-        last.weight[:act_dim].mul_(0.0 if exact else 0.01)
-        last.bias[:act_dim].copy_(unit if squash == "clip" else torch.atanh(unit))
-        if scale_rows and last.out_features > act_dim:
-            last.weight[act_dim:].mul_(0.01)
-            last.bias[act_dim:].zero_()  # biased_softplus_{init_std}(0) = init_std
+    return 2 * (torch.tensor(limits, dtype=torch.float32) - low) / (high - low) - 1
 
 
 @dataclass
