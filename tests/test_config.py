@@ -46,6 +46,7 @@ EXPERIMENTS = {
     "rg_feedback": ("graph", False, "ppo"),
     "ppo_feedback": ("flat", False, "ppo"),
     "td3_feedback": ("flat", False, "td3"),
+    "rg_feedback_plan": ("graph", False, "ppo"),
 }
 
 
@@ -83,7 +84,7 @@ def test_every_experiment_composes(experiment):
     state, shared, algo = EXPERIMENTS[experiment]
     assert cfg.experiment == experiment and cfg.algo.name == algo
     assert cfg.env.shared_limit is shared
-    feedback = experiment.endswith("_feedback")  # the 3-hour window of lanedrop_eidm_peak_wide
+    feedback = "_feedback" in experiment  # the 3-hour window of lanedrop_eidm_peak_wide
     assert cfg.env.sim.steps_per_episode == (360 if feedback else 80)
     if state is not None:  # a learner: the paper's budget of 100 training episodes
         assert cfg.model.state == state

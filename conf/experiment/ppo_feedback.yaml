@@ -3,6 +3,7 @@
 # DVS-RG - DVS-PPO is the graph's value on the preset where feedback pays (issue 35).
 defaults:
   - /experiment/shared/ppo_feedback
+  - /experiment/shared/switch_base
   - override /scenario: lanedrop_eidm_peak_wide
   - override /model: flat
 experiment: ppo_feedback

@@ -3,6 +3,7 @@
 # PPO settings of experiment/shared/ppo_feedback.yaml (issue 35).
 defaults:
   - /experiment/shared/ppo_feedback
+  - /experiment/shared/switch_base
   - override /scenario: lanedrop_eidm_peak_wide
   - override /model: graph
 experiment: rg_feedback

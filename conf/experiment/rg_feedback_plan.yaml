@@ -6,11 +6,9 @@
 # went from 286.5 to 297-304 by iteration 70; at 28 m/s with 2.7 m/s, 100 episodes left it
 # where it started; started at the plan, it tied the plan on the 24 test seeds.
 defaults:
-  - /experiment/rg_feedback
-env:
-  base:
-    controller: null
-    settings: {}
+  - /experiment/shared/ppo_feedback
+  - override /scenario: lanedrop_eidm_peak_wide
+  - override /model: graph
 model:
   init_plan: [30.76, 12.88, 12.88, 30.76]
 experiment: rg_feedback_plan
