@@ -168,8 +168,9 @@ class PPO:
         critic_params = list(critic.parameters())
         shared = {id(p) for p in critic_params}
         actor_params = [p for p in actor.parameters() if id(p) not in shared]
-        optimizer = torch.optim.Adam(
-            [{"params": actor_params, "lr": config.lr}, {"params": critic_params, "lr": config.critic_lr}]
+        optimizer = torch.optim.Adam(  # foreach: the same steps to the bit, in fewer dispatches
+            [{"params": actor_params, "lr": config.lr}, {"params": critic_params, "lr": config.critic_lr}],
+            foreach=True,
         )
         policy = actor
         if config.exploration != "step":
@@ -227,7 +228,8 @@ class PPO:
         critic's large early gradients must not shrink the policy's step). Returns the norms."""
         self.optimizer.zero_grad()
         total.backward()
-        norms = [float(nn.utils.clip_grad_norm_(group["params"], self.config.max_grad_norm)) for group in groups]
+        norms = [float(nn.utils.clip_grad_norm_(group["params"], self.config.max_grad_norm, foreach=True))
+                 for group in groups]  # fmt: skip
         self.optimizer.step()
         return norms
 
@@ -291,6 +293,9 @@ class PPO:
         actor's epochs stop early once a minibatch's KL passes ``kl_stop`` × ``kl_target``."""
         c = self.config
         flat, extra = self.prepare(batch)
+        # the loss's keys only: a minibatch of every collected key ("next", the metrics)
+        # costs more to index than its step (0.6 ms of 1.4)
+        flat = flat.select(*self.loss.in_keys, *self.actor.dist_params_keys, strict=False)
         before = self._explained_variance(flat)
         stats = self.epochs(flat, generator)
         with torch.no_grad():
