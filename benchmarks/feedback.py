@@ -16,7 +16,9 @@ benchmark asks whether the learners find that too:
    training seeds: learner − constant, − clock, − switch, − No-VSL; the graph's value
    (DVS-RG − DVS-PPO) per test seed and over training seeds.
 3. ``state value``: ``python -m dvs_rg.state_value`` of each run (``RUN/state_value.json``):
-   the policy minus its constant projection, and how far its limits move within an episode.
+   the policy minus its constant projection, and how far its limits move within an episode;
+   for a PPO run also the policy sampled with its training noise minus the policy (what
+   training optimised against what is evaluated).
 4. **Time to solution** per run: the episodes and minutes until its validation score first
    matched the best constant plan's on the same validation seeds.
 
@@ -119,6 +121,10 @@ def _cell(e: dict | None) -> str:
             f"({e['tts_system_diff_%']:+.1f} %, {e['tts_system_better']}/{e['seeds']})")  # fmt: skip
 
 
+def _gap(g: dict | None) -> str:
+    return "-" if not g else f"{g['tts_system_diff']:+.2f} [{g['tts_system_lo']:+.2f}, {g['tts_system_hi']:+.2f}]"
+
+
 def markdown(summary: dict) -> str:
     """The table: each learner and run against each reference, in veh·h of ``tts_system``."""
     cmp = summary["comparison"]
@@ -138,14 +144,13 @@ def markdown(summary: dict) -> str:
         lines += ["", f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g)}",
                   "Over training seeds: " + ("-" if a is None else f"{a['diff']:+.2f} [{a['lo']:+.2f}, {a['hi']:+.2f}]")]  # fmt: skip
     lines += ["", "| run | state's value: policy − projection (veh·h) | limit std within an episode (m/s) | "
-              "time to solution |", "|---|---|---|---|"]  # fmt: skip
+              "sampled with its training noise − policy (veh·h) | time to solution |", "|---|---|---|---|---|"]  # fmt: skip
     for name, sv in summary["state_value"].items():
-        g = sv.get("policy_minus_projection")
-        value = "-" if not g else f"{g['tts_system_diff']:+.2f} [{g['tts_system_lo']:+.2f}, {g['tts_system_hi']:+.2f}]"
+        value, noisy = (_gap(sv.get(k)) for k in ("policy_minus_projection", "sampled_minus_policy"))
         std = ", ".join(f"{v:.2f}" for v in sv["limit_std_within_episode"])
         tts = summary["time_to_solution"].get(name)
         when = "not within the budget" if tts is None else f"{tts['episodes']} episodes, {tts['wall_min']} min"
-        lines.append(f"| {name} | {value} | {std} | {when} |")
+        lines.append(f"| {name} | {value} | {std} | {noisy} | {when} |")
     return "\n".join(lines) + "\n"
 
 
@@ -189,9 +194,11 @@ def main(argv: list[str] | None = None) -> None:
         state = {}
         for run in runs:
             out = run / "state_value.json"
+            ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
             if not out.is_file():
+                sampled = ["--sampled"] if ppo else []  # what training optimised, beside the mean
                 record["wall_s"][f"state_value_{run.name}"] = run_command(
-                    [py, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs)])  # fmt: skip
+                    [py, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs), *sampled])  # fmt: skip
             state[run.name] = {k: v for k, v in json.loads(out.read_text()).items() if k != "rows"}
         validation = json.loads((runs[0] / "config.json").read_text())["env"]["eval_demand_seeds"]
         bar = constant_on_validation(study, validation, args.jobs)

@@ -178,3 +178,37 @@ def test_a_bad_init_plan_is_refused_by_name(plan, match):
 def test_init_plan_needs_the_clip_squash():
     with pytest.raises(ConfigError, match="model.init_plan.*'clip'"):
         ModelConfig(init_plan=[20.0, 20.0, 20.0, 20.0])
+
+
+def test_a_sampled_policy_replays_its_noise_each_episode_and_leaves_the_global_generator():
+    """SampledPolicy (state_value --sampled) samples as training did, under any exploration
+    type, the same stream on every episode, and without moving the caller's generator."""
+    from dvs_rg.models.exploration import SampledPolicy
+
+    actor = _actor()
+    sampled = SampledPolicy(actor, "ar1", 0.9, seed=3)
+    obs = torch.randn(6, 1, 4)
+
+    def episode() -> torch.Tensor:
+        out = []
+        for k in range(6):
+            td = TensorDict({"observation": obs[k], "time": torch.full((1, 1), 3600.0 + 30 * k)}, [1])
+            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+                out.append(sampled(td)["action"])
+        return torch.cat(out)
+
+    torch.manual_seed(123)
+    before = torch.get_rng_state()
+    first, second = episode(), episode()
+    assert torch.equal(torch.get_rng_state(), before)
+    assert torch.equal(first, second)  # a new episode (time going back) replays the stream
+    with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+        mean = actor(TensorDict({"observation": obs[:, 0]}, [6]))["action"]
+    assert (first - mean).abs().min() > 1e-4  # sampled, not the mean
+    with torch.no_grad():
+        loc = sampled.explore.actor.module[0](TensorDict({"observation": obs[:, 0]}, [6]))["loc"]
+    noise = _noise(TensorDict({"action": first, "loc": loc, "scale": torch.full((6, 3), 0.7)}, [6]))
+    lag1 = float(torch.corrcoef(torch.stack([noise[:-1].flatten(), noise[1:].flatten()]))[0, 1])
+    assert lag1 > 0.5  # AR(1) with ρ = 0.9: consecutive draws correlate
+    with pytest.raises(ConfigError, match="exploration='gaussian'"):
+        SampledPolicy(actor, "gaussian")

@@ -50,3 +50,15 @@ def test_the_command_names_a_bad_target_and_a_bad_job_count(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["no_vsl", "--jobs", "0"])
     assert "--jobs 0 is not allowed" in capsys.readouterr().err
+
+
+def test_sampled_needs_a_ppo_run_config(tmp_path):
+    with pytest.raises(SystemExit, match="--sampled is not allowed for 'no_vsl': no run config.json"):
+        main(["no_vsl", "--sampled"])
+    from dvs_rg.evaluation.state_value import run_exploration
+
+    (tmp_path / "config.json").write_text('{"algo": {"name": "td3"}}')
+    with pytest.raises(Exception, match="a PPO run's \\(this one is 'td3'\\)"):
+        run_exploration(tmp_path)
+    (tmp_path / "config.json").write_text('{"algo": {"name": "ppo", "exploration": "ar1", "exploration_rho": 0.8}}')
+    assert run_exploration(tmp_path / "policy.pt") == ("ar1", 0.8)

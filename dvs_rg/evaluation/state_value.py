@@ -1,6 +1,6 @@
 """What reading the state is worth to a policy: the policy minus its own constant projection.
 
-``python -m dvs_rg.state_value POLICY_OR_RUN [--validation S ...] [--test-seeds S ...] [--jobs 2] [--out FILE]``
+``python -m dvs_rg.state_value POLICY_OR_RUN [--validation S ...] [--test-seeds S ...] [--sampled] [--jobs 2] [--out FILE]``
 
 A policy whose limits do not move is an open-loop plan, whatever its state. This tool
 
@@ -10,6 +10,10 @@ A policy whose limits do not move is an open-loop plan, whatever its state. This
 2. scores the policy and the projection, held all episode, on the test seeds, paired:
    ``policy_minus_projection`` (``tts_system`` and the other metrics, 95 % CIs). Below zero:
    the state is worth something; a tie: the state did nothing.
+3. with ``--sampled`` (a PPO run: its ``config.json`` gives the noise), scores the policy as
+   training collected with it, sampled with the run's exploration noise
+   (:class:`~dvs_rg.models.exploration.SampledPolicy`), on the same test seeds:
+   ``sampled_minus_policy`` is what the evaluated mean differs from what training optimised.
 
 Writes ``--out`` (default ``RUN/state_value.json`` beside a run or policy file) atomically.
 POLICY_OR_RUN is what :mod:`dvs_rg.evaluation.replay` takes.
@@ -57,19 +61,40 @@ def projection(limits: list[np.ndarray]) -> tuple[float, ...]:
     return tuple(round(float(np.round(v / LIMIT_RESOLUTION) * LIMIT_RESOLUTION), 2) for v in mean)
 
 
-def state_value(method: tuple, validation: list[int], test_seeds: list[int], jobs: int = 1) -> dict:
-    """The record of the module's two steps for ``method`` = ``(name, experiment, policy, env_cfg)``."""
+def run_exploration(target: Path) -> tuple[str, float]:
+    """``(mode, rho)`` of the PPO run that holds ``target`` (a run folder or a file in one),
+    read from its ``config.json``."""
+    folder = target if target.is_dir() else target.parent
+    path = folder / "config.json"
+    if not path.is_file():
+        raise ConfigError(f"--sampled is not allowed for {str(target)!r}: no run config.json beside it to give "
+                          "the training's exploration noise (pass a run folder or a file inside one)")  # fmt: skip
+    algo = json.loads(path.read_text())["algo"]
+    if algo.get("name") != "ppo":
+        raise ConfigError(f"--sampled is not allowed for {str(target)!r}: a PPO run's (this one is {algo.get('name')!r})")
+    return algo.get("exploration", "step"), float(algo.get("exploration_rho", 0.9))
+
+
+def state_value(method: tuple, validation: list[int], test_seeds: list[int], jobs: int = 1,
+                sampled: tuple[str, float] | None = None) -> dict:  # fmt: skip
+    """The record of the module's steps for ``method`` = ``(name, experiment, policy, env_cfg)``;
+    ``sampled``: the training's ``(mode, rho)`` noise, for the third."""
     name, experiment, policy, env_cfg = method
     limits = posted_limits(method, validation)
     plan = projection(limits)
     sim = env_cfg.sim
     constant = PiecewisePlan((plan,), sim.window_begin, sim.window_end)
     methods = [("policy", experiment, policy, env_cfg), ("projection", "projection", constant, env_cfg)]
+    if sampled is not None:
+        from dvs_rg.models.exploration import SampledPolicy
+
+        methods.append(("sampled", experiment, SampledPolicy(policy, *sampled), env_cfg))
     results = run_all(methods, test_seeds, None, jobs=jobs)
     rows = [{**row, "method": m[0], "seed": s}
             for (row, _), (m, s) in zip(results, [(m, s) for m in methods for s in test_seeds], strict=True)]  # fmt: skip
     metrics = tuple(m for m in COLUMNS if all(m in r for r in rows))
-    gap = paired_differences(rows, metrics, baseline="projection")
+    gap = paired_differences([r for r in rows if r["method"] != "sampled"], metrics, baseline="projection")
+    noisy = paired_differences([r for r in rows if r["method"] != "projection"], metrics, baseline="policy")
     return {
         "policy": name,
         "experiment": experiment,
@@ -79,6 +104,8 @@ def state_value(method: tuple, validation: list[int], test_seeds: list[int], job
         "limit_std_within_episode": [float(np.mean([a[:, j].std() for a in limits])) for j in range(len(plan))],
         "limit_range_within_episode": [float(np.max([np.ptp(a[:, j]) for a in limits])) for j in range(len(plan))],
         "policy_minus_projection": gap[0] if gap else None,
+        **({"sampled": {"mode": sampled[0], "rho": sampled[1]},
+            "sampled_minus_policy": noisy[0] if noisy else None} if sampled is not None else {}),
         "rows": rows,
     }
 
@@ -88,6 +115,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("target", metavar="POLICY_OR_RUN")
     parser.add_argument("--validation", type=int, nargs="+", default=list(first_validation(VALIDATION)))
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(STUDY_TEST))
+    parser.add_argument("--sampled", action="store_true",
+                        help="also score the policy sampled with its run's training noise")  # fmt: skip
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
@@ -97,9 +126,10 @@ def main(argv: list[str] | None = None) -> dict:
 
     try:
         method = resolve(args.target)
+        sampled = run_exploration(Path(args.target)) if args.sampled else None
     except (ReplayError, ConfigError) as exc:
         sys.exit(f"error: {exc}")
-    record = state_value(method, args.validation, args.test_seeds, args.jobs)
+    record = state_value(method, args.validation, args.test_seeds, args.jobs, sampled)
     path = Path(args.target)
     out = args.out or ((path if path.is_dir() else path.parent) / "state_value.json")
     atomic_write_text(out, json.dumps(record, indent=1))
@@ -109,6 +139,10 @@ def main(argv: list[str] | None = None) -> dict:
     if g:
         print(f"policy - projection on {len(args.test_seeds)} test seeds: tts_system {g['tts_system_diff']:+.2f} "
               f"veh·h [{g['tts_system_lo']:+.2f}, {g['tts_system_hi']:+.2f}]; wrote {out}")  # fmt: skip
+    n = record.get("sampled_minus_policy")
+    if n:
+        print(f"sampled with its training noise ({record['sampled']['mode']}) - policy: tts_system "
+              f"{n['tts_system_diff']:+.2f} veh·h [{n['tts_system_lo']:+.2f}, {n['tts_system_hi']:+.2f}]")  # fmt: skip
     return record
 
 

@@ -24,7 +24,7 @@ import math
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
-from torchrl.envs.utils import ExplorationType, exploration_type
+from torchrl.envs.utils import ExplorationType, exploration_type, set_exploration_type
 from torchrl.modules import ProbabilisticActor
 
 from dvs_rg.core.errors import check
@@ -96,3 +96,38 @@ class CorrelatedExploration(TensorDictModuleBase):
             tensordict.set("action", action)
             tensordict.set("action_log_prob", dist.log_prob(action))
         return tensordict
+
+
+class SampledPolicy(TensorDictModuleBase):
+    """``actor`` as training collected with it: sampled, with ``mode`` noise (``step``: fresh
+    each decision; ``episode``; ``ar1`` with ``rho``), whatever exploration type the caller
+    sets, so that evaluation's runner can score what training optimised beside the mean.
+
+    Each episode (``time`` going back) replays the same noise stream from ``seed``, drawn
+    from its own generator state (the caller's global one is left as it was), so an episode
+    is the same in any process and order.
+    """
+
+    def __init__(self, actor: ProbabilisticActor, mode: str, rho: float = 0.9, seed: int = 0) -> None:
+        check(mode in ("step", "episode", "ar1"), "exploration", mode, "'step', 'episode' or 'ar1'")
+        super().__init__()
+        # step noise is AR(1) with ρ = 0: a fresh ε every decision
+        self.explore = CorrelatedExploration(actor, "ar1" if mode == "step" else mode, 0.0 if mode == "step" else rho)
+        self.seed = int(seed)
+        self.in_keys = list(self.explore.in_keys)
+        self.out_keys = list(self.explore.out_keys)
+        self._rng: torch.Tensor | None = None
+        self._time: torch.Tensor | None = None
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        time = tensordict.get("time").reshape(-1)
+        if self._rng is None or self._time is None or self._time.shape != time.shape or bool((time <= self._time).any()):
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(self.seed)
+                self._rng = torch.get_rng_state()
+        self._time = time.clone()
+        with torch.random.fork_rng(devices=[]), set_exploration_type(ExplorationType.RANDOM):
+            torch.set_rng_state(self._rng)
+            out = self.explore(tensordict)
+            self._rng = torch.get_rng_state()
+        return out
