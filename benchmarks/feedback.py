@@ -20,7 +20,9 @@ benchmark asks whether the learners find that too:
    for a PPO run also the policy sampled with its training noise minus the policy (what
    training optimised against what is evaluated).
 4. **Time to solution** per run: the episodes and minutes until its validation score first
-   matched the best constant plan's on the same validation seeds.
+   matched the best constant plan's on the same validation seeds; and until it first beat
+   its own start by the selection's paired margin (for a run around a base controller, the
+   start is the controller).
 
 Writes ``--out/summary.json``, ``table.md``, ``eval/`` and ``provenance.json``.
 """
@@ -87,6 +89,18 @@ def compare(rows: list[dict], experiments: list[str]) -> dict:
 def time_to_solution(run: Path, constant_validation: float) -> dict | None:
     """The first validation of ``run`` whose ``tts_system`` is at most the best constant
     plan's on the same seeds: its iteration, episodes and wall minutes (None: none did)."""
+    return _first(run, lambda r: r["eval"]["tts_system"] <= constant_validation,
+                  {"constant_validation_tts_system": constant_validation})  # fmt: skip
+
+
+def time_to_beat_start(run: Path) -> dict | None:
+    """The first validation after the start that the run selected (it beat the best so far
+    by the paired margin, the start included): when learning first added to where it began
+    (a run around a base controller starts as that controller). None: it never did."""
+    return _first(run, lambda r: r["iteration"] > 0 and r.get("selected", False), {})
+
+
+def _first(run: Path, found, extra: dict) -> dict | None:
     history = json.loads((run / "history.json").read_text())
     config = json.loads((run / "config.json").read_text())
     per_iteration = config["algo"]["episodes_per_iteration"] * config["env"]["num_workers"]
@@ -94,10 +108,9 @@ def time_to_solution(run: Path, constant_validation: float) -> dict | None:
     for r in history:
         t = r.get("timing", {})
         wall += t.get("collect_s", 0.0) + t.get("update_s", 0.0) + t.get("validation_s", 0.0)
-        if "eval" in r and r["eval"]["tts_system"] <= constant_validation:
+        if "eval" in r and found(r):
             return {"iteration": r["iteration"], "episodes": r["iteration"] * per_iteration,
-                    "wall_min": round(wall / 60, 1), "validation_tts_system": r["eval"]["tts_system"],
-                    "constant_validation_tts_system": constant_validation}  # fmt: skip
+                    "wall_min": round(wall / 60, 1), "validation_tts_system": r["eval"]["tts_system"], **extra}  # fmt: skip
     return None
 
 
@@ -119,6 +132,10 @@ def _cell(e: dict | None) -> str:
         return "-"
     return (f"{e['tts_system_diff']:+.2f} [{e['tts_system_lo']:+.2f}, {e['tts_system_hi']:+.2f}] "
             f"({e['tts_system_diff_%']:+.1f} %, {e['tts_system_better']}/{e['seeds']})")  # fmt: skip
+
+
+def _when(t: dict | None) -> str:
+    return "not within the budget" if t is None else f"{t['episodes']} episodes, {t['wall_min']} min"
 
 
 def _gap(g: dict | None) -> str:
@@ -144,13 +161,13 @@ def markdown(summary: dict) -> str:
         lines += ["", f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g)}",
                   "Over training seeds: " + ("-" if a is None else f"{a['diff']:+.2f} [{a['lo']:+.2f}, {a['hi']:+.2f}]")]  # fmt: skip
     lines += ["", "| run | state's value: policy − projection (veh·h) | limit std within an episode (m/s) | "
-              "sampled with its training noise − policy (veh·h) | time to solution |", "|---|---|---|---|---|"]  # fmt: skip
+              "sampled with its training noise − policy (veh·h) | time to solution | first beat its start |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
     for name, sv in summary["state_value"].items():
         value, noisy = (_gap(sv.get(k)) for k in ("policy_minus_projection", "sampled_minus_policy"))
         std = ", ".join(f"{v:.2f}" for v in sv["limit_std_within_episode"])
-        tts = summary["time_to_solution"].get(name)
-        when = "not within the budget" if tts is None else f"{tts['episodes']} episodes, {tts['wall_min']} min"
-        lines.append(f"| {name} | {value} | {std} | {noisy} | {when} |")
+        when = [_when(summary.get(k, {}).get(name)) for k in ("time_to_solution", "time_to_beat_start")]
+        lines.append(f"| {name} | {value} | {std} | {noisy} | {when[0]} | {when[1]} |")
     return "\n".join(lines) + "\n"
 
 
@@ -208,6 +225,7 @@ def main(argv: list[str] | None = None) -> None:
             "constant_plan": study["constant"]["plan"], "comparison": compare(rows, args.experiments),
             "state_value": state, "constant_validation_tts_system": bar,
             "time_to_solution": {r.name: time_to_solution(r, bar) for r in runs},
+            "time_to_beat_start": {r.name: time_to_beat_start(r) for r in runs},
             "training_minutes": run_times(args.runs),
             "policies": [] if args.no_ship else ship_policies(runs, args.policies),
         }  # fmt: skip

@@ -59,3 +59,13 @@ def test_time_to_solution_is_the_first_validation_at_the_constant_plans_level(tm
     found = feedback.time_to_solution(tmp_path, 280.0)
     assert found["iteration"] == 20 and found["episodes"] == 80 and found["wall_min"] == 4.0
     assert feedback.time_to_solution(tmp_path, 270.0) is None
+    # beating its start: the first selected validation after iteration 0 (the start is selected too)
+    history[0]["selected"] = True
+    history[2]["selected"] = False
+    history[3]["selected"] = True
+    (tmp_path / "history.json").write_text(json.dumps(history))
+    beat = feedback.time_to_beat_start(tmp_path)
+    assert beat["iteration"] == 20 and beat["validation_tts_system"] == 279.0
+    history[3]["selected"] = False
+    (tmp_path / "history.json").write_text(json.dumps(history))
+    assert feedback.time_to_beat_start(tmp_path) is None
