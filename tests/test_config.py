@@ -47,6 +47,8 @@ EXPERIMENTS = {
     "ppo_feedback": ("flat", False, "ppo"),
     "td3_feedback": ("flat", False, "td3"),
     "rg_feedback_plan": ("graph", False, "ppo"),
+    "rg_congested_plan": ("graph", False, "ppo"),
+    "ppo_congested_plan": ("flat", False, "ppo"),
 }
 
 
@@ -90,7 +92,8 @@ def test_every_experiment_composes(experiment):
         assert cfg.model.state == state
         # but DVS-RG on the congested preset: 300, whose antithetic pairs need more episodes
         # (issue 20), and 400 where feedback pays (issue 35's budget)
-        budget = 300 if experiment in ("rg_congested", "ppo_congested", "rg_signal") else 400 if feedback else 100
+        congested = ("rg_congested", "ppo_congested", "rg_signal", "rg_congested_plan", "ppo_congested_plan")
+        budget = 300 if experiment in congested else 400 if feedback else 100
         assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == budget
 
 
