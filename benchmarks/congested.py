@@ -33,6 +33,8 @@ from dvs_rg.core.files import atomic_write_text
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "lanedrop_eidm"
 EXPERIMENTS = ("rg_congested", "ppo_congested", "td3_congested")
+#: Issue 35's learners started as the whole-box plan (``--experiments`` takes them too).
+PLAN_EXPERIMENTS = ("rg_congested_plan", "ppo_congested_plan")
 SEEDS = (0, 1, 2)
 TEST_SEEDS = STUDY_TEST
 #: The best constant plan known on this preset until the whole-box headroom search lands
@@ -220,7 +222,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--runs", type=Path, default=Path("runs/congested"))
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/congested")
     parser.add_argument("--policies", type=Path, default=ROOT / "policies" / SCENARIO)
-    parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=EXPERIMENTS)
+    parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS),
+                        choices=(*EXPERIMENTS, *PLAN_EXPERIMENTS))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(TEST_SEEDS))
     parser.add_argument("--jobs", type=int, default=2, help="parallel evaluation processes")
