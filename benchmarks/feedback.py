@@ -155,6 +155,15 @@ def markdown(summary: dict) -> str:
             group = cmp["mean_over_runs"][ref] + cmp["per_run"][ref]
             cells.append(_cell(next((e for e in group if e["method"] == name), None)))
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    for metric, unit in (("tst", "veh·s"), ("awt", "s")):  # beside tts_system: holding traffic outside games them
+        lines += ["", f"| learner − reference: {metric} ({unit}) | " + " | ".join(REFERENCES) + " |",
+                  "|" + "---|" * (len(REFERENCES) + 1)]  # fmt: skip
+        for name in names:
+            cells = []
+            for ref in REFERENCES:
+                e = next((e for e in cmp["mean_over_runs"][ref] + cmp["per_run"][ref] if e["method"] == name), None)
+                cells.append("-" if not e else f"{e[metric + '_diff']:+.2f} [{e[metric + '_lo']:+.2f}, {e[metric + '_hi']:+.2f}]")
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
     if "graph_value" in cmp:
         g = next(iter(cmp["graph_value"]), None)
         a = cmp["graph_value_over_training_seeds"]
@@ -166,7 +175,7 @@ def markdown(summary: dict) -> str:
     for name, sv in summary["state_value"].items():
         value, noisy = (_gap(sv.get(k)) for k in ("policy_minus_projection", "sampled_minus_policy"))
         std = ", ".join(f"{v:.2f}" for v in sv["limit_std_within_episode"])
-        when = [_when(summary.get(k, {}).get(name)) for k in ("time_to_solution", "time_to_beat_start")]
+        when = [_when(summary[k].get(name)) if k in summary else "-" for k in ("time_to_solution", "time_to_beat_start")]
         lines.append(f"| {name} | {value} | {std} | {noisy} | {when[0]} | {when[1]} |")
     return "\n".join(lines) + "\n"
 
