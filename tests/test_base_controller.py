@@ -136,3 +136,17 @@ def test_a_base_needs_a_ppo_residual_in_metres_per_second():
             build_actor_qvalue(ModelConfig(), env, adjacency)
     finally:
         env.close()
+
+
+def test_the_env_layer_refuses_a_base_that_was_not_built():
+    """envs.setup.configure takes the controller built above it (algorithms.base_controller)."""
+    from dvs_rg.envs.merge_env import make_env
+    from dvs_rg.envs.setup import configure
+
+    _, sim, _ = scenario_preset("lanedrop_eidm_peak_wide")
+    env = make_env(sim, demand_seeds=[20001])
+    try:
+        with pytest.raises(ConfigError, match=r"env.base.controller='switch'.*configure\(base=\.\.\.\)"):
+            configure(env, EnvConfig(sim=sim, base=BaseConfig("switch", dict(SWITCH))), training=False)
+    finally:
+        env.close()

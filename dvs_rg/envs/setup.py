@@ -7,15 +7,16 @@ evaluated through exactly the action path (shared limit, 5-mph steps) it was tra
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from torchrl.envs import TransformedEnv
 
-from dvs_rg.config.controllers import CONTROLLERS
-from dvs_rg.config.schemas import BaseConfig, EnvConfig, FaultConfig
+from dvs_rg.config.schemas import EnvConfig, FaultConfig
+from dvs_rg.core.errors import check
 from dvs_rg.envs.base_limits import BaseLimits
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import with_faults, with_shared_limit
 from dvs_rg.envs.transforms import HybridReward, QuantizeLimits, SystemTimeReward
-from dvs_rg.sim.layouts import scenario_layout
 
 
 def fault_transform(faults: FaultConfig) -> LaneSensorFaults | None:
@@ -25,27 +26,22 @@ def fault_transform(faults: FaultConfig) -> LaneSensorFaults | None:
     return LaneSensorFaults(faults.kind, faults.rate, faults.lanes, faults.noise_std, faults.seed)
 
 
-def base_transform(env: TransformedEnv, base: BaseConfig, sim) -> BaseLimits | None:
-    """The transform that writes ``base``'s limits into the observation, or None without one."""
-    if base.controller is None:
-        return None
-    space = env.full_action_spec_unbatched["action"].space
-    low, high = float(space.low.min()), float(space.high.max())
-    controller = CONTROLLERS[base.controller].builder()(scenario_layout(sim), low, high, base.config())
-    return BaseLimits(controller, space.low, space.high)
-
-
 def configure(
-    env: TransformedEnv, cfg: EnvConfig, *, training: bool, faults: FaultConfig | None = None
+    env: TransformedEnv, cfg: EnvConfig, *, training: bool, faults: FaultConfig | None = None,
+    base: Callable | None = None,
 ) -> TransformedEnv:
     """``env`` with the run's transforms. ``faults`` overrides ``cfg.faults``; the hybrid
-    and system rewards apply in training only (evaluation scores every method by the paper's reward)."""
+    and system rewards apply in training only (evaluation scores every method by the paper's
+    reward). ``base``: the controller of ``cfg.base``, built above this layer
+    (:func:`dvs_rg.algorithms.base_controller.configure` builds it and calls this)."""
+    check((base is None) == (cfg.base.controller is None), "env.base.controller", cfg.base.controller,
+          "built and passed as configure(base=...) (dvs_rg.algorithms.base_controller.configure)")  # fmt: skip
     corrupt = fault_transform(faults if faults is not None else cfg.faults)
     if corrupt is not None:
         with_faults(env, corrupt)
-    base = base_transform(env, cfg.base, cfg.sim)
     if base is not None:  # it reads the readings as the policy does: after the faults
-        env.append_transform(base)
+        space = env.full_action_spec_unbatched["action"].space
+        env.append_transform(BaseLimits(base, space.low, space.high))
     if cfg.shared_limit:
         with_shared_limit(env)
     if cfg.action_step is not None:

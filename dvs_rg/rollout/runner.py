@@ -15,13 +15,13 @@ import torch
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from dvs_rg.algorithms.base_controller import configure
 from dvs_rg.algorithms.baselines import no_control_policy
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.schemas import EnvConfig, FaultConfig
 from dvs_rg.core.distributed import TaskRunner
 from dvs_rg.envs.faults import LaneSensorFaults
 from dvs_rg.envs.merge_env import make_env
-from dvs_rg.envs.setup import configure
 from dvs_rg.rollout.action_path import exact_actor
 from dvs_rg.rollout.journal import EpisodeJournal, episode_key
 from dvs_rg.sim.jams import jam_fields

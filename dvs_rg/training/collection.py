@@ -17,11 +17,11 @@ import torch
 from torchrl.collectors import Collector
 from tqdm import tqdm
 
+from dvs_rg.algorithms.base_controller import configure
 from dvs_rg.config.schemas import TrainConfig
 from dvs_rg.core.errors import WorkerFailure
 from dvs_rg.envs.merge_env import make_parallel_env
 from dvs_rg.envs.parallel import failed_workers
-from dvs_rg.envs.setup import configure
 from dvs_rg.training.collectors import WorkerCollectors, worker_env
 from dvs_rg.training.seeding import IterationSeeds
 

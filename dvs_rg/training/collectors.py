@@ -25,9 +25,9 @@ from functools import partial
 import torch
 from torchrl.collectors import Collector, MultiSyncCollector
 
+from dvs_rg.algorithms.base_controller import configure
 from dvs_rg.config.schemas import EnvConfig
 from dvs_rg.envs.merge_env import make_env
-from dvs_rg.envs.setup import configure
 from dvs_rg.training.seeding import IterationSeeds
 
 
