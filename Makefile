@@ -197,7 +197,8 @@ state-dependent-peak-wide: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak_wide --validation 4 --sobol 4 --cmaes 8
 
 # DVS-RG, DVS-PPO and DVS-TD3 on that preset (rg_feedback, ppo_feedback, td3_feedback: 400
-# episodes a run, ~1.3 h a PPO run here), 3 training seeds each, then their best.pt on the
+# episodes a run, ~1.3 h a PPO run here; the PPO learners post a residual around the study's
+# switch), 3 training seeds each, then their best.pt on the
 # 24 test seeds against the feedback study's constant, clock, switch, oracle and lane MTFC,
 # their state's value and time to solution: benchmarks/results/feedback/ and
 # policies/lanedrop_eidm_peak_wide/.
