@@ -101,7 +101,8 @@ def run_times(runs: Path) -> dict[str, float]:
     return out
 
 
-def _entry(entries: list[dict], method: str) -> dict | None:
+def method_entry(entries: list[dict], method: str) -> dict | None:
+    """The entry of ``method`` among paired ``entries``, or None."""
     return next((e for e in entries if e["method"] == method), None)
 
 
@@ -116,7 +117,7 @@ def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
     from dvs_rg.evaluation.paired import paired_differences
 
     pair = [r for r in rows if r["method"] in (method, baseline)]
-    return _entry(paired_differences(pair, COLUMNS, baseline=baseline), method)
+    return method_entry(paired_differences(pair, COLUMNS, baseline=baseline), method)
 
 
 def time_to_solution(runs: list[Path], share: float = 0.05) -> dict[str, dict]:
@@ -168,7 +169,7 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     if graph:  # both learners evaluated
         atomic_write_text(folder / "graph_value.csv", csv_text(graph))
         atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline="ppo_congested"))
-    rg = _entry(entries, "rg_congested")
+    rg = method_entry(entries, "rg_congested")
     plan_name = "fixed[" + ",".join(f"{v:g}" for v in plan) + "]"
     trips_base = sum(r["trips"] for r in rows if r["method"] == "no_vsl") / max(
         1, sum(r["method"] == "no_vsl" for r in rows)
@@ -192,7 +193,7 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
         lines.append(
             f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |"
         )
-    g = _entry(graph, "rg_congested")
+    g = method_entry(graph, "rg_congested")
     across = across_runs(rows, "rg_congested", "ppo_congested")
     lines += [
         "",

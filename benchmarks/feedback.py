@@ -35,7 +35,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.common import load_record, run_command
-from benchmarks.congested import finished, run_times, ship_policies, train
+from benchmarks.congested import finished, method_entry, run_times, ship_policies, train
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
 from dvs_rg.core.files import atomic_write_text
@@ -138,8 +138,8 @@ def _when(t: dict | None) -> str:
     return "not within the budget" if t is None else f"{t['episodes']} episodes, {t['wall_min']} min"
 
 
-def _gap(g: dict | None) -> str:
-    return "-" if not g else f"{g['tts_system_diff']:+.2f} [{g['tts_system_lo']:+.2f}, {g['tts_system_hi']:+.2f}]"
+def _gap(g: dict | None, metric: str = "tts_system") -> str:
+    return "-" if not g else f"{g[metric + '_diff']:+.2f} [{g[metric + '_lo']:+.2f}, {g[metric + '_hi']:+.2f}]"
 
 
 def markdown(summary: dict) -> str:
@@ -149,21 +149,15 @@ def markdown(summary: dict) -> str:
     lines = [head, "|" + "---|" * (len(REFERENCES) + 1)]
     names = [e["method"] for e in cmp["mean_over_runs"]["constant"]]
     names += [e["method"] for e in cmp["per_run"]["constant"] if e["method"] not in names]
+    entry = {(name, ref): method_entry(cmp["mean_over_runs"][ref] + cmp["per_run"][ref], name)
+             for name in names for ref in REFERENCES}  # fmt: skip
     for name in names:
-        cells = []
-        for ref in REFERENCES:
-            group = cmp["mean_over_runs"][ref] + cmp["per_run"][ref]
-            cells.append(_cell(next((e for e in group if e["method"] == name), None)))
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(_cell(entry[name, ref]) for ref in REFERENCES) + " |")
     for metric, unit in (("tst", "veh·s"), ("awt", "s")):  # beside tts_system: holding traffic outside games them
         lines += ["", f"| learner − reference: {metric} ({unit}) | " + " | ".join(REFERENCES) + " |",
                   "|" + "---|" * (len(REFERENCES) + 1)]  # fmt: skip
         for name in names:
-            cells = []
-            for ref in REFERENCES:
-                e = next((e for e in cmp["mean_over_runs"][ref] + cmp["per_run"][ref] if e["method"] == name), None)
-                cells.append("-" if not e else f"{e[metric + '_diff']:+.2f} [{e[metric + '_lo']:+.2f}, {e[metric + '_hi']:+.2f}]")
-            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+            lines.append(f"| {name} | " + " | ".join(_gap(entry[name, ref], metric) for ref in REFERENCES) + " |")
     if "graph_value" in cmp:
         g = next(iter(cmp["graph_value"]), None)
         a = cmp["graph_value_over_training_seeds"]
@@ -220,8 +214,8 @@ def main(argv: list[str] | None = None) -> None:
         state = {}
         for run in runs:
             out = run / "state_value.json"
-            ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
             if not out.is_file():
+                ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
                 sampled = ["--sampled"] if ppo else []  # what training optimised, beside the mean
                 record["wall_s"][f"state_value_{run.name}"] = run_command(
                     [py, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs), *sampled])  # fmt: skip
