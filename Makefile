@@ -203,7 +203,7 @@ state-dependent-peak-wide: $(STAMP)
 # their state's value and time to solution: benchmarks/results/feedback/ and
 # policies/lanedrop_eidm_peak_wide/.
 feedback: $(STAMP)
-	$(PY) -m benchmarks.feedback --runs benchmarks/results/feedback/training
+	$(PY) -m benchmarks.feedback --runs benchmarks/results/feedback/training --keep-episodes
 
 # Every committed result, one study after another (docs/RESULTS.md). Each is resumable:
 # finished runs, episodes and searches are kept, so stopping and rerunning loses nothing and

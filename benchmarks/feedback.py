@@ -186,6 +186,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--test-seeds", type=int, nargs="+", default=list(STUDY_TEST))
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--keep-episodes", action="store_true",
+                        help="keep the evaluation's episodes (OUT/eval/episodes.partial.jsonl, not committed) "
+                             "so that a later evaluation with more runs runs only the new ones")  # fmt: skip
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for every training run")
     args = parser.parse_args(argv)
     for seed in args.seeds:
@@ -206,6 +209,8 @@ def main(argv: list[str] | None = None) -> None:
         py = sys.executable
         evaluate = [py, "-m", "dvs_rg.evaluate", *map(str, runs), "--out", str(args.out / "eval"),
                     "--jobs", str(args.jobs), "--seeds", *map(str, args.test_seeds)]  # fmt: skip
+        if args.keep_episodes:
+            evaluate.append("--keep-episodes")
         record["wall_s"]["evaluate"] = run_command(evaluate)
         from dvs_rg.evaluation.paired import read_episodes
 
