@@ -11,7 +11,7 @@ import pytest
 from dvs_rg.algorithms.baselines import PiecewisePlan
 from dvs_rg.config.schemas import EnvConfig
 from dvs_rg.evaluation.methods import variant_policy
-from dvs_rg.evaluation.state_value import main, projection, state_value
+from dvs_rg.evaluation.state_value import main, posted_limits, projection, state_value
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.sim.layouts import controlled_lanes
 
@@ -36,6 +36,20 @@ def test_a_feedback_controller_moves_its_limits_and_is_scored_against_its_projec
     assert max(record["limit_range_within_episode"]) > 1.0  # it reads the traffic: its limits move
     assert record["policy_minus_projection"]["tts_system_diff"] != 0.0
     assert len(record["rows"]) == 4
+
+
+def test_the_replays_in_processes_post_what_they_post_here():
+    from dvs_rg.core.distributed import TaskRunner
+
+    method = ("mtfc_lanes", "mtfc_lanes", variant_policy("mtfc_lanes"), ENV)
+    here = posted_limits(method, [10001, 10002])
+    pool = TaskRunner(2)
+    try:
+        there = posted_limits(method, [10001, 10002], pool)
+    finally:
+        pool.close()
+    assert len(there) == 2 and all((a == b).all() for a, b in zip(here, there, strict=True))
+    assert (here[0] != here[1]).any()  # two seeds, two episodes: the order is kept
 
 
 def test_projection_is_the_mean_on_the_limit_grid():

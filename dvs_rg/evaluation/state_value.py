@@ -33,6 +33,7 @@ import numpy as np
 from dvs_rg.algorithms.baselines import PiecewisePlan
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST, first_validation
+from dvs_rg.core.distributed import TaskRunner
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.core.files import atomic_write_text
 from dvs_rg.evaluation.paired import paired_differences
@@ -43,16 +44,20 @@ from dvs_rg.rollout.runner import run_all
 VALIDATION = 12
 
 
-def posted_limits(method: tuple, seeds: list[int]) -> list[np.ndarray]:
-    """The limits ``method`` posts on each of ``seeds``: one ``[intervals, lanes]`` array each."""
+def posted_limits(method: tuple, seeds: list[int], runner: TaskRunner | None = None) -> list[np.ndarray]:
+    """The limits ``method`` posts on each of ``seeds``: one ``[intervals, lanes]`` array each,
+    replayed wherever ``runner`` runs tasks (default: here, one after another)."""
+    return (runner or TaskRunner()).map(_posted, [(method, seed) for seed in seeds])
+
+
+def _posted(task: tuple) -> np.ndarray:
+    """One replay's posted limits (a picklable unit of work for a :class:`TaskRunner`)."""
     from dvs_rg.evaluation.replay import replay
 
-    out = []
-    for seed in seeds:
-        with contextlib.redirect_stdout(io.StringIO()):  # replay's line per interval
-            result = replay(method, seed, progress=False)
-        out.append(np.array([r["limits"] for r in result["rows"]], dtype=float))
-    return out
+    method, seed = task
+    with contextlib.redirect_stdout(io.StringIO()):  # replay's line per interval
+        result = replay(method, seed, progress=False)
+    return np.array([r["limits"] for r in result["rows"]], dtype=float)
 
 
 def projection(limits: list[np.ndarray]) -> tuple[float, ...]:
@@ -78,9 +83,19 @@ def run_exploration(target: Path) -> tuple[str, float]:
 def state_value(method: tuple, validation: list[int], test_seeds: list[int], jobs: int = 1,
                 sampled: tuple[str, float] | None = None) -> dict:  # fmt: skip
     """The record of the module's steps for ``method`` = ``(name, experiment, policy, env_cfg)``;
-    ``sampled``: the training's ``(mode, rho)`` noise, for the third."""
+    ``sampled``: the training's ``(mode, rho)`` noise, for the third. The replays and
+    episodes run in ``jobs`` processes."""
+    runner = TaskRunner(jobs)  # one pool for the replays and the scored episodes
+    try:
+        return _record(method, validation, test_seeds, runner, sampled)
+    finally:
+        runner.close()
+
+
+def _record(method: tuple, validation: list[int], test_seeds: list[int], runner: TaskRunner,
+            sampled: tuple[str, float] | None) -> dict:  # fmt: skip
     name, experiment, policy, env_cfg = method
-    limits = posted_limits(method, validation)
+    limits = posted_limits(method, validation, runner)
     plan = projection(limits)
     sim = env_cfg.sim
     constant = PiecewisePlan((plan,), sim.window_begin, sim.window_end)
@@ -89,7 +104,7 @@ def state_value(method: tuple, validation: list[int], test_seeds: list[int], job
         from dvs_rg.models.exploration import SampledPolicy
 
         methods.append(("sampled", experiment, SampledPolicy(policy, *sampled), env_cfg))
-    results = run_all(methods, test_seeds, None, jobs=jobs)
+    results = run_all(methods, test_seeds, None, runner=runner)
     rows = [{**row, "method": m[0], "seed": s}
             for (row, _), (m, s) in zip(results, [(m, s) for m in methods for s in test_seeds], strict=True)]  # fmt: skip
     metrics = tuple(m for m in COLUMNS if all(m in r for r in rows))
