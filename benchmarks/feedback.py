@@ -142,6 +142,14 @@ def _gap(g: dict | None, metric: str = "tts_system") -> str:
     return "-" if not g else f"{g[metric + '_diff']:+.2f} [{g[metric + '_lo']:+.2f}, {g[metric + '_hi']:+.2f}]"
 
 
+def _over(a: dict | None) -> str:
+    """An ``across_runs`` cell: the mean over training seeds and its CI (none for one run)."""
+    if not a:
+        return "-"
+    ci = "" if a["lo"] != a["lo"] else f" [{a['lo']:+.2f}, {a['hi']:+.2f}]"  # NaN: one run
+    return f"{a['diff']:+.2f}{ci}"
+
+
 def markdown(summary: dict) -> str:
     """The table: each learner and run against each reference, in veh·h of ``tts_system``."""
     cmp = summary["comparison"]
@@ -158,11 +166,18 @@ def markdown(summary: dict) -> str:
                   "|" + "---|" * (len(REFERENCES) + 1)]  # fmt: skip
         for name in names:
             lines.append(f"| {name} | " + " | ".join(_gap(entry[name, ref], metric) for ref in REFERENCES) + " |")
+    over = cmp.get("over_training_seeds", {})
+    lines += ["", "| over training seeds: each run's mean − reference (veh·h) | " + " | ".join(REFERENCES) + " |",
+              "|" + "---|" * (len(REFERENCES) + 1)]  # fmt: skip
+    for e in cmp["mean_over_runs"]["constant"]:
+        a = [over.get(ref, {}).get(e["method"]) for ref in REFERENCES]
+        lines.append(f"| {e['method']} (runs: {len((a[0] or {}).get('training_seeds', []))}) | "
+                     + " | ".join(_over(x) for x in a) + " |")  # fmt: skip
     if "graph_value" in cmp:
         g = next(iter(cmp["graph_value"]), None)
         a = cmp["graph_value_over_training_seeds"]
         lines += ["", f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g)}",
-                  "Over training seeds: " + ("-" if a is None else f"{a['diff']:+.2f} [{a['lo']:+.2f}, {a['hi']:+.2f}]")]  # fmt: skip
+                  "Over training seeds: " + _over(a)]  # fmt: skip
     lines += ["", "| run | state's value: policy − projection (veh·h) | limit std within an episode (m/s) | "
               "sampled with its training noise − policy (veh·h) | time to solution | first beat its start |",
               "|---|---|---|---|---|---|"]  # fmt: skip
@@ -174,9 +189,23 @@ def markdown(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def retable(out: Path) -> None:
+    """``summary.json``'s comparison and ``table.md`` again from ``out``'s evaluated episodes."""
+    from dvs_rg.evaluation.paired import read_episodes
+
+    summary = json.loads((out / "summary.json").read_text())
+    rows = joined(read_episodes(out / "eval" / "episodes.csv"), study_rows()[0])
+    summary["comparison"] = compare(rows, summary["experiments"])
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(out / "table.md", markdown(summary))
+    print(markdown(summary))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.feedback", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--stage", choices=("all", "train", "evaluate"), default="all")
+    parser.add_argument("--stage", choices=("all", "train", "evaluate", "table"), default="all",
+                        help="table: the comparison and table again from the committed OUT/eval/episodes.csv "
+                             "and OUT/summary.json, running no episode")  # fmt: skip
     parser.add_argument("--runs", type=Path, default=Path("runs/feedback"))
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/feedback")
     parser.add_argument("--policies", type=Path, default=ROOT / "policies" / PRESET)
@@ -198,6 +227,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--jobs {args.jobs} is not allowed: a number >= 1")
     args.out.mkdir(parents=True, exist_ok=True)
     record = load_record(args.out / "feedback.json")
+    if args.stage == "table":
+        return retable(args.out)
     if args.stage in ("all", "train"):
         for name, wall in train(args.runs, args.experiments, args.seeds, args.overrides).items():
             record["wall_s"][name] = record["wall_s"].get(name, 0.0) + wall

@@ -85,3 +85,21 @@ def test_the_command_rewrites_paired_tables_from_an_evaluation_folder(tmp_path, 
     with pytest.raises(SystemExit):
         main([str(tmp_path), "--relabel", "td3*=x"])
     assert "matches no run" in capsys.readouterr().err
+
+
+def test_across_runs_pairs_runs_by_training_seed_and_shares_a_reference_without_seeds():
+    from dvs_rg.evaluation.paired import across_runs
+
+    def rows(method, run, values):
+        return [{"method": method, "run": run, "seed": s, "tts_system": v} for s, v in enumerate(values)]
+
+    constant = rows("constant", "constant", [100.0, 110.0])  # one row per test seed, no training seed
+    rg = rows("rg", "rg_seed0", [90.0, 100.0]) + rows("rg", "rg_seed1", [96.0, 106.0])
+    ppo = rows("ppo", "ppo_seed0", [95.0, 105.0]) + rows("ppo", "ppo_seed1", [95.0, 105.0])
+    a = across_runs(constant + rg, "rg", "constant")
+    assert a["training_seeds"] == ["0", "1"] and a["diff"] == pytest.approx(-7.0)
+    assert a["lo"] < -7.0 < a["hi"]
+    one = across_runs(constant + rows("rg", "rg_seed0", [90.0, 100.0]), "rg", "constant")
+    assert one["diff"] == pytest.approx(-10.0) and math.isnan(one["lo"])  # one run: no interval
+    g = across_runs(rg + ppo, "rg", "ppo")  # run k against run k
+    assert g["training_seeds"] == ["0", "1"] and g["diff"] == pytest.approx(-2.0)

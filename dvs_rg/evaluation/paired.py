@@ -96,7 +96,7 @@ def across_runs(rows: list[dict], method: str, baseline: str, metric: str = "tts
         return {k: float(np.mean(v)) for k, v in runs.items()}
 
     a, b = means(method), means(baseline)
-    if len(b) == 1 and len(a) > 1:  # a baseline without training seeds: the same for every run
+    if len(b) == 1 and not set(a) & set(b):  # a baseline without training seeds: the same for every run
         b = dict.fromkeys(a, next(iter(b.values())))
     common = sorted(set(a) & set(b))
     if not common:
