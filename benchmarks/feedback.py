@@ -252,9 +252,11 @@ def main(argv: list[str] | None = None) -> None:
             out = run / "state_value.json"
             if not out.is_file():
                 ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
-                sampled = ["--sampled"] if ppo else []  # what training optimised, beside the mean
+                extra = ["--sampled"] if ppo else []  # what training optimised, beside the mean
+                if args.keep_episodes:  # the policy's test episodes are the evaluation's
+                    extra += ["--episodes", str(args.out / "eval" / "episodes.partial.jsonl")]
                 record["wall_s"][f"state_value_{run.name}"] = run_command(
-                    [py, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs), *sampled])  # fmt: skip
+                    [py, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs), *extra])  # fmt: skip
             state[run.name] = {k: v for k, v in json.loads(out.read_text()).items() if k != "rows"}
         validation = json.loads((runs[0] / "config.json").read_text())["env"]["eval_demand_seeds"]
         bar = constant_on_validation(study, validation, args.jobs)

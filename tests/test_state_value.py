@@ -4,6 +4,7 @@ its limits within an episode."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import pytest
@@ -76,3 +77,18 @@ def test_sampled_needs_a_ppo_run_config(tmp_path):
         run_exploration(tmp_path)
     (tmp_path / "config.json").write_text('{"algo": {"name": "ppo", "exploration": "ar1", "exploration_rho": 0.8}}')
     assert run_exploration(tmp_path / "policy.pt") == ("ar1", 0.8)
+
+
+def test_episodes_in_a_journal_are_not_run_again(tmp_path, monkeypatch):
+    import dvs_rg.rollout.runner as runner
+    from dvs_rg.rollout.journal import EpisodeJournal
+
+    method = ("mtfc_lanes", "mtfc_lanes", variant_policy("mtfc_lanes"), ENV)
+    first = state_value(method, [10001], [20001], journal=EpisodeJournal(tmp_path / "episodes.jsonl"))
+
+    def no_episode(*args, **kwargs):
+        raise AssertionError("an episode ran although the journal holds it")
+
+    monkeypatch.setattr(runner, "run_episodes", no_episode)
+    again = state_value(method, [10001], [20001], journal=EpisodeJournal(tmp_path / "episodes.jsonl"))
+    assert json.dumps(again) == json.dumps(first)  # NaN where one seed gives no interval

@@ -1,6 +1,6 @@
 """What reading the state is worth to a policy: the policy minus its own constant projection.
 
-``python -m dvs_rg.state_value POLICY_OR_RUN [--validation S ...] [--test-seeds S ...] [--sampled] [--jobs 2] [--out FILE]``
+``python -m dvs_rg.state_value POLICY_OR_RUN [--validation S ...] [--test-seeds S ...] [--sampled] [--jobs 2] [--episodes JOURNAL] [--out FILE]``
 
 A policy whose limits do not move is an open-loop plan, whatever its state. This tool
 
@@ -38,6 +38,7 @@ from dvs_rg.core.errors import ConfigError
 from dvs_rg.core.files import atomic_write_text
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.rollout.action_path import LIMIT_RESOLUTION
+from dvs_rg.rollout.journal import EpisodeJournal
 from dvs_rg.rollout.runner import run_all
 
 #: Validation seeds replayed for the projection by default (issue 35: at least 12).
@@ -81,19 +82,20 @@ def run_exploration(target: Path) -> tuple[str, float]:
 
 
 def state_value(method: tuple, validation: list[int], test_seeds: list[int], jobs: int = 1,
-                sampled: tuple[str, float] | None = None) -> dict:  # fmt: skip
+                sampled: tuple[str, float] | None = None, journal: EpisodeJournal | None = None) -> dict:  # fmt: skip
     """The record of the module's steps for ``method`` = ``(name, experiment, policy, env_cfg)``;
     ``sampled``: the training's ``(mode, rho)`` noise, for the third. The replays and
-    episodes run in ``jobs`` processes."""
+    episodes run in ``jobs`` processes; the scored episodes that ``journal`` holds (an
+    evaluation's, of the same policy) are not run again, and the others are added to it."""
     runner = TaskRunner(jobs)  # one pool for the replays and the scored episodes
     try:
-        return _record(method, validation, test_seeds, runner, sampled)
+        return _record(method, validation, test_seeds, runner, sampled, journal)
     finally:
         runner.close()
 
 
 def _record(method: tuple, validation: list[int], test_seeds: list[int], runner: TaskRunner,
-            sampled: tuple[str, float] | None) -> dict:  # fmt: skip
+            sampled: tuple[str, float] | None, journal: EpisodeJournal | None) -> dict:  # fmt: skip
     name, experiment, policy, env_cfg = method
     limits = posted_limits(method, validation, runner)
     plan = projection(limits)
@@ -104,7 +106,7 @@ def _record(method: tuple, validation: list[int], test_seeds: list[int], runner:
         from dvs_rg.models.exploration import SampledPolicy
 
         methods.append(("sampled", experiment, SampledPolicy(policy, *sampled), env_cfg))
-    results = run_all(methods, test_seeds, None, runner=runner)
+    results = run_all(methods, test_seeds, None, runner=runner, journal=journal)
     rows = [{**row, "method": m[0], "seed": s}
             for (row, _), (m, s) in zip(results, [(m, s) for m in methods for s in test_seeds], strict=True)]  # fmt: skip
     metrics = tuple(m for m in COLUMNS if all(m in r for r in rows))
@@ -133,6 +135,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--sampled", action="store_true",
                         help="also score the policy sampled with its run's training noise")  # fmt: skip
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--episodes", type=Path, default=None, metavar="JOURNAL",
+                        help="an evaluation's kept episodes (its OUT/episodes.partial.jsonl, --keep-episodes): "
+                             "the policy's test episodes it holds are not run again; the new ones are added")  # fmt: skip
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     if args.jobs < 1:
@@ -144,7 +149,11 @@ def main(argv: list[str] | None = None) -> dict:
         sampled = run_exploration(Path(args.target)) if args.sampled else None
     except (ReplayError, ConfigError) as exc:
         sys.exit(f"error: {exc}")
-    record = state_value(method, args.validation, args.test_seeds, args.jobs, sampled)
+    try:
+        journal = None if args.episodes is None else EpisodeJournal(args.episodes)
+    except ConfigError as exc:  # episodes of another action path
+        sys.exit(f"error: --episodes: {exc}")
+    record = state_value(method, args.validation, args.test_seeds, args.jobs, sampled, journal)
     path = Path(args.target)
     out = args.out or ((path if path.is_dir() else path.parent) / "state_value.json")
     atomic_write_text(out, json.dumps(record, indent=1))
