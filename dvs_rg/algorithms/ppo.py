@@ -21,7 +21,7 @@ from dvs_rg.models.deterministic import ACTIVATIONS
 from dvs_rg.models.diagnostics import saturation
 from dvs_rg.models.exploration import CorrelatedExploration
 from dvs_rg.models.graph import GraphStateEncoder
-from dvs_rg.models.heads import GraphMLP, WithEpisodeTime, mlp
+from dvs_rg.models.heads import GraphMLP, WithBase, WithEpisodeTime, mlp
 from dvs_rg.models.policy import make_actor_critic
 from dvs_rg.objectives.ppo import AdaptiveKLClipPPOLoss, explained_variance
 
@@ -60,22 +60,31 @@ def build_actor_critic(
     activation = ACTIVATIONS[model.activation]
     critic_hidden = model.critic_hidden if model.critic_hidden is not None else model.hidden
     in_key, encoder, features = state_input(model, env, adjacency)
+    base_key = BASE_KEY if BASE_KEY in env.observation_spec.keys(True) else None
+    check(not model.actor_base or base_key is not None, "model.actor_base", True,
+          "false without a base controller (env.base.controller): there are no base limits to read")  # fmt: skip
+    low, high = action_spec.space.low, action_spec.space.high
     if encoder is not None:
         actor_encoder = encoder()
         critic_encoder = actor_encoder if model.share_encoder else encoder()
-        actor_net: nn.Module = GraphMLP(actor_encoder, model.hidden, outputs, activation)
+        if model.actor_base:
+            head = mlp(actor_encoder.flat_features + act_dim, outputs, model.hidden, activation)
+            actor_net: nn.Module = WithBase(head, low, high, actor_encoder)
+        else:
+            actor_net = GraphMLP(actor_encoder, model.hidden, outputs, activation)
         if model.critic_time:
             head = mlp(critic_encoder.flat_features + 1, 1, critic_hidden, activation)
             critic_net: nn.Module = _with_time(head, window, critic_encoder)
         else:
             critic_net = GraphMLP(critic_encoder, critic_hidden, 1, activation)
     else:
-        actor_net = mlp(features, outputs, model.hidden, activation)
+        actor_net = mlp(features + act_dim * model.actor_base, outputs, model.hidden, activation)
+        if model.actor_base:
+            actor_net = WithBase(actor_net, low, high)
         if model.critic_time:
             critic_net = _with_time(mlp(features + 1, 1, critic_hidden, activation), window)
         else:
             critic_net = mlp(features, 1, critic_hidden, activation)
-    base_key = BASE_KEY if BASE_KEY in env.observation_spec.keys(True) else None
     start = list(model.init_plan) if model.init_plan is not None else model.init_limit
     if base_key is not None:  # the residual starts at zero: the policy is the base controller
         check(start is None, "model.init_plan" if model.init_plan is not None else "model.init_limit", start,
@@ -86,6 +95,7 @@ def build_actor_critic(
         actor_net, critic_net, in_key, action_spec, scale_mapping=f"biased_softplus_{model.init_std}",
         state_independent_scale=model.state_independent_scale, init_scale=model.init_std,
         critic_keys=("time",) if model.critic_time else (), squash=model.squash, base_key=base_key,
+        actor_keys=(base_key,) if model.actor_base else (),
     )  # fmt: skip
 
 

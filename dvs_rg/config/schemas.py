@@ -232,6 +232,10 @@ class ModelConfig:
     state_independent_scale: bool = False
     #: PPO: the critic also reads the time of the episode (as a fraction of the window).
     critic_time: bool = False
+    #: PPO around a base controller (``env.base``): the actor also reads the base's limits
+    #: (in half ranges), so that its residual can depend on whether the base is on where
+    #: the state alone cannot tell (the switch's hysteresis band). False: the state only.
+    actor_base: bool = False
 
     def __post_init__(self) -> None:
         check(self.state in ("graph", "flat", "density"), "model.state", self.state,

@@ -64,3 +64,23 @@ class WithEpisodeTime(nn.Module):
             x = self.encoder(x).flatten(-2)
         frac = (time.to(x.dtype) - self.begin) / self.span
         return self.head(torch.cat([x, frac.expand(*x.shape[:-1], 1)], -1))
+
+
+class WithBase(nn.Module):
+    """``(x, base)`` → ``head([features(x), base in half ranges of [low, high]])``: an actor
+    that also reads the limits its base controller posts (``model.actor_base``). ``encoder``
+    (optional) maps ``x`` to features before flattening; it is registered before ``head``,
+    so that the last ``Linear`` of this module is the head's output layer."""
+
+    def __init__(self, head: nn.Module, low: torch.Tensor, high: torch.Tensor, encoder: nn.Module | None = None) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.head = head
+        low, high = torch.as_tensor(low, dtype=torch.float32), torch.as_tensor(high, dtype=torch.float32)
+        self.register_buffer("middle", (high + low) / 2)
+        self.register_buffer("half_range", (high - low) / 2)
+
+    def forward(self, x: torch.Tensor, base: torch.Tensor) -> torch.Tensor:
+        if self.encoder is not None:
+            x = self.encoder(x).flatten(-2)
+        return self.head(torch.cat([x, (base.to(x.dtype) - self.middle) / self.half_range], -1))

@@ -64,6 +64,17 @@ class AroundBase(nn.Module):
         return base.to(loc.dtype) + self.span * loc, self.span * scale
 
 
+class _Chain(nn.Sequential):
+    """``nn.Sequential`` whose first module takes several inputs (the same state-dict keys)."""
+
+    def forward(self, *inputs: torch.Tensor):
+        first, *rest = self
+        out = first(*inputs)
+        for module in rest:
+            out = module(out)
+        return out
+
+
 def make_actor_critic(
     backbone_actor: nn.Module,
     backbone_critic: nn.Module,
@@ -77,6 +88,7 @@ def make_actor_critic(
     critic_keys: tuple[str, ...] = (),
     squash: str = "tanh",
     base_key: str | None = None,
+    actor_keys: tuple[str, ...] = (),
 ) -> tuple[ProbabilisticActor, ValueOperator]:
     """Build the PPO policy and critic on ``in_key`` (``"lane_nodes"`` [.., N, F] or ``"observation"`` [.., 44]).
 
@@ -88,7 +100,8 @@ def make_actor_critic(
     ``backbone_actor`` must output ``2 * action_dim`` features (split into loc and the raw scale,
     mapped by ``scale_mapping``), or ``action_dim`` with ``state_independent_scale`` (one learnt
     scale per action dimension, mapped by ``exp``, starting at ``init_scale``). ``backbone_critic``
-    reads ``in_key`` and then ``critic_keys`` and must output one feature, written as ``state_value``.
+    reads ``in_key`` and then ``critic_keys`` and must output one feature, written as ``state_value``;
+    ``backbone_actor`` reads ``in_key`` and then ``actor_keys`` (e.g. the base's limits).
     ``squash="clip"``: a Gaussian in m/s instead (:class:`InLimits`; the module docstring);
     with ``base_key``, around the observation's base limits (:class:`AroundBase`).
     """
@@ -100,24 +113,26 @@ def make_actor_critic(
     )
     check(len(action_spec.shape) == 1, "action_spec.shape", tuple(action_spec.shape), "1-D (action_dim,)")
     if state_independent_scale:
-        params = nn.Sequential(
+        params = (_Chain if actor_keys else nn.Sequential)(
             backbone_actor, AddStateIndependentNormalScale(
                 action_spec.shape[-1], scale_lb=scale_lb, init_value=math.log(init_scale)
             ),
         )
     else:
-        params = nn.Sequential(backbone_actor, NormalParamExtractor(scale_mapping, scale_lb=scale_lb))
+        params = (_Chain if actor_keys else nn.Sequential)(
+            backbone_actor, NormalParamExtractor(scale_mapping, scale_lb=scale_lb)
+        )
     low, high = action_spec.space.low, action_spec.space.high
     if base_key is not None:
         residual = ["residual_loc", "residual_scale"]
         module = TensorDictSequential(
-            TensorDictModule(params, in_keys=[in_key], out_keys=residual),
+            TensorDictModule(params, in_keys=[in_key, *actor_keys], out_keys=residual),
             TensorDictModule(AroundBase(low, high), in_keys=[*residual, base_key], out_keys=list(DIST_KEYS)),
         )
     else:
         if squash == "clip":
             params.append(InLimits(low, high))
-        module = TensorDictModule(params, in_keys=[in_key], out_keys=list(DIST_KEYS))
+        module = TensorDictModule(params, in_keys=[in_key, *actor_keys], out_keys=list(DIST_KEYS))
     if squash == "clip":
         distribution, kwargs = IndependentNormal, {}
     else:
