@@ -56,11 +56,16 @@ def _offset_batch(ppo: PPO, n: int = 200) -> TensorDict:
     sign = torch.where(torch.rand(n, 1, 1) < 0.5, -1.0, 1.0)
     obs = torch.cat([sign, 0.1 * torch.randn(n, 1, 2)], -1)
     base = _bases(sign)
+    return _scored_batch(ppo, obs, base, base + torch.tensor([4.0, -3.0]))
+
+
+def _scored_batch(ppo: PPO, obs: torch.Tensor, base: torch.Tensor, best: torch.Tensor) -> TensorDict:
+    """The actor's one-step episodes on ``obs`` around ``base``, rewarded by their distance to ``best``."""
+    n = obs.shape[0]
     td = TensorDict({"observation": obs, BASE_KEY: base, "demand_seed": torch.zeros(n, 1, 1, dtype=torch.int64)},
                     [n, 1])  # fmt: skip
     with torch.no_grad():
         td = ppo.actor(td)
-    best = base + torch.tensor([4.0, -3.0])
     reward = -((td["action"] - best) ** 2).sum(-1, keepdim=True) / 100
     flag = torch.ones(n, 1, 1, dtype=torch.bool)
     td["next"] = TensorDict(
@@ -95,18 +100,7 @@ def _hidden_branch_batch(ppo: PPO, n: int = 200) -> TensorDict:
     sign = torch.where(torch.rand(n, 1, 1) < 0.5, -1.0, 1.0)
     obs = 0.1 * torch.randn(n, 1, 3)
     base = _bases(sign)
-    td = TensorDict({"observation": obs, BASE_KEY: base, "demand_seed": torch.zeros(n, 1, 1, dtype=torch.int64)},
-                    [n, 1])  # fmt: skip
-    with torch.no_grad():
-        td = ppo.actor(td)
-    best = base + torch.where(sign > 0, torch.tensor([4.0, -3.0]), torch.tensor([-3.0, 4.0]))
-    reward = -((td["action"] - best) ** 2).sum(-1, keepdim=True) / 100
-    flag = torch.ones(n, 1, 1, dtype=torch.bool)
-    td["next"] = TensorDict(
-        {"observation": obs, BASE_KEY: base, "reward": reward, "done": flag, "terminated": flag,
-         "truncated": ~flag}, [n, 1],
-    )  # fmt: skip
-    return td
+    return _scored_batch(ppo, obs, base, base + torch.where(sign > 0, torch.tensor([4.0, -3.0]), torch.tensor([-3.0, 4.0])))
 
 
 def _probe_hidden(ppo: PPO) -> torch.Tensor:
