@@ -95,3 +95,70 @@ def test_every_controller_can_be_sent_to_a_worker_process(name):
     copy = pickle.loads(pickle.dumps(controller))
     td = env.full_observation_spec.zero()
     assert torch.equal(copy(td.clone())["action"], controller(td.clone())["action"])
+
+
+def test_the_runs_one_parallel_collector_gives_the_batches_of_one_built_each_iteration():
+    """``parallel`` keeps one torchrl Collector for the run; its batches must be those of a
+    collector built anew each iteration (how every committed run was collected): the same
+    demand in each worker and the same sampling stream, with weights that change between
+    iterations. Without :meth:`_RunCollector.as_if_built` the demand seeds and the noise move."""
+    from dvs_rg.config.schemas import TrainConfig
+    from dvs_rg.training.collection import Collection, spec_env
+
+    cfg = TrainConfig(env=ENV, seed=3, out_dir="unused")
+    seeds = IterationSeeds(seed=3, demand_pool=ENV.demand_pool)
+    policy = _policy()
+    frames = ENV.sim.steps_per_episode * ENV.num_workers
+    want = []
+    env = make_parallel_env(ENV.sim, ENV.num_workers, demand_pool=ENV.demand_pool, seed=3)
+    try:
+        for i in range(3):
+            with torch.no_grad():
+                policy.module.limit.fill_(20.0 + i)
+            torch.manual_seed(seeds.sampling(i))
+            env.set_seed(seeds.demand(i), static_seed=ENV.paired_demand)
+            collector = Collector(env, policy, frames_per_batch=frames, total_frames=-1,
+                                  reset_at_each_iter=True, auto_register_policy_transforms=False)  # fmt: skip
+            want.append(next(iter(collector)))
+            collector.shutdown(close_env=False)
+    finally:
+        env.close()
+    collection = Collection(cfg, spec_env(cfg), policy, seeds, lambda *_: None, lambda *_: "")
+    got = []
+    try:
+        for i in range(3):
+            with torch.no_grad():
+                policy.module.limit.fill_(20.0 + i)
+            got.append(collection.collect(i)[1])
+        calls = collection.collector.policy_calls
+    finally:
+        collection.close()
+    assert calls >= 1  # the construction's policy calls are what the later iterations repeat
+    for i, (w, g) in enumerate(zip(want, got, strict=True)):
+        assert g["demand_seed"].tolist() == w["demand_seed"].tolist(), i
+        assert torch.equal(g["action"], w["action"]), i
+        assert torch.equal(g["next", "reward"], w["next", "reward"]), i
+        assert torch.equal(g["next", "lane_occupancy"], w["next", "lane_occupancy"]), i  # the last step's too
+    assert want[0]["demand_seed"].tolist() != want[1]["demand_seed"].tolist()  # a new demand each iteration
+
+
+def test_a_reset_after_the_iterations_episodes_is_a_placeholder_that_starts_no_sumo():
+    """The collector resets each env after an iteration's last episode; nobody steps that
+    episode, so it returns the spec's zeros without a SUMO start (and the next ``set_seed``
+    runs real episodes again)."""
+    env = worker_env(ENV, 0)
+    try:
+        env.base_env.placeholder_resets_after(1)
+        env.set_seed(5)
+        first = env.reset()  # the schedule's episode 0 (a collector's construction)
+        second = env.reset()  # episode 1, the iteration's
+        episode = env.base_env.session.metrics  # a SUMO start begins a new episode's metrics
+        third = env.reset()
+        assert float(second["lane_occupancy"].sum()) > 0 and float(first["v_ma"]) >= 0
+        assert float(third["lane_occupancy"].abs().sum()) == 0 and int(third["demand_seed"]) == 0
+        assert env.base_env.session.metrics is episode  # SUMO did not start
+        env.set_seed(5)
+        again = env.reset()
+        assert torch.equal(again["lane_occupancy"], first["lane_occupancy"])  # real again
+    finally:
+        env.close()

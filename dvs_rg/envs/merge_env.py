@@ -60,6 +60,8 @@ class MergeEnv(EnvBase):
         self.layout = self.session.layout
         self.schedule = DemandSchedule(demand_seeds, demand_pool, seed)
         self.demand_seed: int | None = None
+        #: Resets after this many of the schedule's episodes since ``set_seed`` are placeholders.
+        self.episodes_used: int | None = None
         self._make_specs()
 
     def _make_specs(self) -> None:
@@ -114,7 +116,10 @@ class MergeEnv(EnvBase):
         )
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        placeholder = self.episodes_used is not None and self.schedule.episode > self.episodes_used
         self.demand_seed = self.schedule.next_seed()
+        if placeholder:  # nobody reads it: no SUMO start
+            return self.observation_spec.zero().update(self._done(False))
         readings = self.session.reset(self.demand_seed)
         out = self._observation(readings, 0.0, 1.0)
         out.update(self._done(False))
@@ -143,6 +148,23 @@ class MergeEnv(EnvBase):
     def _set_seed(self, seed: int | None) -> None:
         if seed is not None:
             self.schedule.reseed(seed)
+
+    def placeholder_resets_after(self, episodes: int | None) -> None:
+        """Resets after ``episodes`` of the schedule's episodes since ``set_seed`` return the
+        observation spec's zeros and start no SUMO (None: every reset runs).
+
+        A training iteration runs the schedule's episodes 1 to ``episodes_per_iteration``
+        (:mod:`dvs_rg.training.collection`); the collector resets each env again after its
+        last one, and that episode is never stepped: the next iteration reseeds first."""
+        self.episodes_used = episodes
+
+    def skip_episode(self) -> int:
+        """Pass over the schedule's next episode without running it (its demand seed).
+
+        A training iteration's episodes are the schedule's second onwards after ``set_seed``:
+        the first went to a reset that a collector's construction made and discarded
+        (:mod:`dvs_rg.training.collection`), and skipping it keeps every batch the same."""
+        return self.schedule.next_seed()
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         self.session.close()

@@ -1,7 +1,7 @@
 """One iteration's batch from a run's workers, whichever kind, with the recovery written once.
 
-``env.collector=parallel`` steps a ParallelEnv of SUMO workers from here (a fresh torchrl
-``Collector`` each iteration); ``processes`` and ``ray`` hand the iteration to workers that
+``env.collector=parallel`` steps a ParallelEnv of SUMO workers from here (one torchrl
+``Collector`` for the run); ``processes`` and ``ray`` hand the iteration to workers that
 run their own policy copy (:class:`~dvs_rg.training.collectors.WorkerCollectors`). Either way a
 crashed or hung worker restarts the workers and repeats the iteration, which comes out the
 same (its seeds depend only on the run's seed, the iteration and the worker's index), until
@@ -59,6 +59,7 @@ class Collection:
         self.explain = explain
         self.restarts = 0
         self.workers: WorkerCollectors | None = None
+        self.collector: _RunCollector | None = None
         if cfg.env.collector != "parallel":
             self.workers = self._make_workers()
 
@@ -95,6 +96,7 @@ class Collection:
             if self.workers is not None:
                 self.workers.shutdown()
                 self.workers = None
+            self._drop_collector()
         finally:
             self.env.close(raise_if_closed=False)
 
@@ -102,19 +104,25 @@ class Collection:
     def _once(self, i: int):
         if self.workers is not None:
             return self.workers.collect(i)
-        collector = None
+        # demand repeats every demand_pool iterations: a bounded number of warm-ups
+        # paired_demand: every worker gets the same seed (torchrl's static_seed)
+        self.env.set_seed(self.seeds.demand(i), static_seed=self.cfg.env.paired_demand)
+        if self.collector is None:
+            self.collector = _RunCollector(
+                self.env, self.policy, self.frames_per_iteration, self.cfg.algo.episodes_per_iteration
+            )
+        else:
+            self.collector.as_if_built()
         try:
-            # demand repeats every demand_pool iterations: a bounded number of warm-ups
-            # paired_demand: every worker gets the same seed (torchrl's static_seed)
-            self.env.set_seed(self.seeds.demand(i), static_seed=self.cfg.env.paired_demand)
-            collector = Collector(
-                self.env, self.policy, frames_per_batch=self.frames_per_iteration,
-                total_frames=-1, reset_at_each_iter=True, auto_register_policy_transforms=False,
-            )  # fmt: skip
-            return next(iter(collector))
-        finally:
-            if collector is not None:
-                collector.shutdown(close_env=False)
+            return self.collector.collect()
+        except BaseException:
+            self._drop_collector()  # an interrupted rollout leaves the collector mid-episode
+            raise
+
+    def _drop_collector(self) -> None:
+        if self.collector is not None:
+            collector, self.collector = self.collector, None
+            collector.shutdown()
 
     def _failure(self, exc: BaseException) -> tuple[str, str] | None:
         """What failed and a detail, worded for the log; None when ``exc`` is not a worker's failure."""
@@ -156,6 +164,8 @@ class Collection:
             self.workers = self._make_workers()
         else:
             try:
+                with contextlib.suppress(Exception):  # its env is being replaced anyway
+                    self._drop_collector()
                 self.env.base_env.kill_workers()
             finally:
                 self.env.close(raise_if_closed=False)
@@ -165,3 +175,51 @@ class Collection:
         c = self.cfg
         per_worker = c.env.sim.steps_per_episode * c.algo.episodes_per_iteration
         return WorkerCollectors(c.env.collector, c.env, self.policy, per_worker, self.seeds, c.env.ray_address)
+
+
+class _RunCollector:
+    """The ``parallel`` path's one torchrl ``Collector``, built on a run's first iteration
+    (or after a restart) and kept, whose batches are those of a collector built anew for
+    every iteration, as the run's records were made with.
+
+    A fresh ``Collector`` resets the env and calls the policy on that observation while it
+    is built, before the rollout's own reset. So each later iteration, after ``set_seed``,
+    skips the schedule's first episode in every worker (:meth:`MergeEnv.skip_episode`: no
+    SUMO start, about 0.2 s an iteration) and calls the policy as often as the construction
+    did, on the first construction's observation: the sampling stream is then where a fresh
+    collector would leave it. The observation's values do not matter: the policies that keep
+    state (exploration noise, MTFC, the switch) start over at the rollout's first step, whose
+    time is 0 again. And the reset that torchrl makes after each worker's last episode of an
+    iteration, which nobody steps, is a placeholder (:meth:`MergeEnv.placeholder_resets_after`):
+    no SUMO start either."""
+
+    def __init__(self, env, policy, frames: int, episodes: int) -> None:
+        self.env, self.policy = env, policy
+        # the construction's reset is the schedule's episode 0, then the rollout's 1..episodes
+        env.base_env.placeholder_resets_after(episodes)
+        seen: list = []
+        hook = policy.register_forward_pre_hook(lambda module, args: seen.append(args[0].copy()))
+        try:
+            self.collector = Collector(
+                env, policy, frames_per_batch=frames, total_frames=-1,
+                reset_at_each_iter=True, auto_register_policy_transforms=False,
+            )  # fmt: skip
+        finally:
+            hook.remove()
+        self.policy_calls = len(seen)
+        self.observation = seen[0] if seen else None
+        self.batches = iter(self.collector)
+
+    def as_if_built(self) -> None:
+        """What building a new collector would have done to the workers' schedules and to
+        the sampling stream, without its reset."""
+        self.env.base_env.skip_episode()
+        with torch.no_grad():
+            for _ in range(self.policy_calls):
+                self.policy(self.observation.copy())
+
+    def collect(self):
+        return next(self.batches)
+
+    def shutdown(self) -> None:
+        self.collector.shutdown(close_env=False)

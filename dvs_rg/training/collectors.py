@@ -42,10 +42,10 @@ class WorkerCollector(Collector):
 
     ``set_seed(i)`` picks this worker's demand and action-sampling seeds for iteration
     ``i``; both are applied when the next rollout starts, as the same seeds would be on a
-    ParallelEnv's worker. The ParallelEnv path builds a fresh collector each iteration,
-    whose construction resets the env once before the rollout's own reset: its episodes are
-    the schedule's second after ``set_seed``, so one seed is drawn here too. (torchrl's
-    worker loop also reseeds torch right after ``set_seed``: one more reason to wait.)
+    ParallelEnv's worker. The ParallelEnv path's episodes are the schedule's second after
+    ``set_seed`` (:class:`~dvs_rg.training.collection.Collection`), so one seed is skipped
+    here too. (torchrl's worker loop also reseeds torch right after ``set_seed``: one more
+    reason to wait.)
     """
 
     def __init__(self, *args, seeds: IterationSeeds, **kwargs) -> None:
@@ -61,7 +61,7 @@ class WorkerCollector(Collector):
         if self._iteration is not None:
             i, worker = self._iteration, self.worker_idx or 0
             self.env.set_seed(self.seeds.worker_demand(i, worker), static_seed=True)
-            self.env.base_env.schedule.next_seed()  # the episode the ParallelEnv path skips
+            self.env.base_env.skip_episode()  # the episode the ParallelEnv path skips
             torch.manual_seed(self.seeds.worker_sampling(i, worker))
             self._iteration = None
         return super().rollout()
