@@ -116,7 +116,8 @@ class Collection:
         try:
             return self.collector.collect()
         except BaseException:
-            self._drop_collector()  # an interrupted rollout leaves the collector mid-episode
+            with contextlib.suppress(Exception):  # the rollout's own error is the one to raise
+                self._drop_collector()  # an interrupted rollout leaves the collector mid-episode
             raise
 
     def _drop_collector(self) -> None:
