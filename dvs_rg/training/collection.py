@@ -107,12 +107,13 @@ class Collection:
         # demand repeats every demand_pool iterations: a bounded number of warm-ups
         # paired_demand: every worker gets the same seed (torchrl's static_seed)
         self.env.set_seed(self.seeds.demand(i), static_seed=self.cfg.env.paired_demand)
-        if self.collector is None:
+        if self.collector is not None and self.collector.reusable:
+            self.collector.as_if_built()
+        else:
+            self._drop_collector()
             self.collector = _RunCollector(
                 self.env, self.policy, self.frames_per_iteration, self.cfg.algo.episodes_per_iteration
             )
-        else:
-            self.collector.as_if_built()
         try:
             return self.collector.collect()
         except BaseException:
@@ -199,14 +200,18 @@ class _RunCollector:
         # the construction's reset is the schedule's episode 0, then the rollout's 1..episodes
         env.base_env.placeholder_resets_after(episodes)
         seen: list = []
-        hook = policy.register_forward_pre_hook(lambda module, args: seen.append(args[0].copy()))
+        #: A policy that is not a torch module (no_vsl's constant limits) cannot be counted:
+        #: its collector is built anew each iteration, as before.
+        self.reusable = isinstance(policy, torch.nn.Module)
+        hook = policy.register_forward_pre_hook(lambda _, args: seen.append(args[0].copy())) if self.reusable else None
         try:
             self.collector = Collector(
                 env, policy, frames_per_batch=frames, total_frames=-1,
                 reset_at_each_iter=True, auto_register_policy_transforms=False,
             )  # fmt: skip
         finally:
-            hook.remove()
+            if hook is not None:
+                hook.remove()
         self.policy_calls = len(seen)
         self.observation = seen[0] if seen else None
         self.batches = iter(self.collector)
