@@ -10,7 +10,8 @@ The congested preset is ``lanedrop_eidm``, the headroom study's pick (lane MTFC 
 2. ``evaluate``: every run's ``best.pt`` (picked on the validation seeds), No-VSL, DVS-Rule,
    lane MTFC and the best constant plan known (:data:`CONSTANT_PLAN`), on the 24 test seeds,
    paired against No-VSL (``--out/eval/paired.csv``); the graph's value, DVS-RG − DVS-PPO
-   paired per seed; the learning curves (``dvs_rg.report``).
+   paired per seed; the learning curves (``dvs_rg.report``); each run's state's value
+   (``python -m dvs_rg.state_value``: its policy minus its constant projection).
 3. ``policies``: each run's selected policy copied to ``policies/lanedrop_eidm/<method>_seed<k>.pt``.
 
 ``--out/congested.json`` records the commands, seeds, configs, wall times and the targets.
@@ -74,6 +75,26 @@ def finished(run: Path) -> bool:
         return False
     iterations = json.loads(config.read_text())["algo"]["iterations"]
     return json.loads(history.read_text())[-1].get("iteration", 0) >= iterations
+
+
+def state_values(runs: list[Path], args: argparse.Namespace, record: dict) -> dict[str, dict]:
+    """Each run's state's value (``python -m dvs_rg.state_value RUN``, kept in
+    ``RUN/state_value.json``; a run that has one is not replayed again): its policy minus its
+    constant projection on the test seeds, the std of each lane's limit within an episode,
+    and for a PPO run its sampled policy minus the evaluated one."""
+    out = {}
+    for run in runs:
+        path = run / "state_value.json"
+        if not path.is_file():
+            ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
+            extra = ["--sampled"] if ppo else []  # what training optimised, beside the mean
+            if args.keep_episodes:  # the policy's test episodes are the evaluation's
+                extra += ["--episodes", str(args.out / "eval" / "episodes.partial.jsonl")]
+            command = [sys.executable, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs),
+                       "--test-seeds", *map(str, args.test_seeds), *extra]  # fmt: skip
+            record["wall_s"][f"state_value_{run.name}"] = run_command(command)
+        out[run.name] = {k: v for k, v in json.loads(path.read_text()).items() if k != "rows"}
+    return out
 
 
 def ship_policies(runs: list[Path], dest: Path) -> list[str]:
@@ -146,10 +167,19 @@ def time_to_solution(runs: list[Path], share: float = 0.05) -> dict[str, dict]:
     return out
 
 
-def write_targets(folder: Path, plan: list[float]) -> dict:
+def learners(experiments: list[str]) -> tuple[str, str]:
+    """The DVS-RG and DVS-PPO experiments the targets name: issue 35's plan-started pair when
+    they were asked for, else issue 20's."""
+    if "rg_congested_plan" in experiments or "ppo_congested_plan" in experiments:
+        return PLAN_EXPERIMENTS
+    return EXPERIMENTS[0], EXPERIMENTS[1]
+
+
+def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_congested", "ppo_congested")) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
-    (DVS-RG − DVS-PPO per test seed and over training seeds), DVS-RG against lane MTFC and
-    the constant plan, and whether each target of issue 20 holds."""
+    (DVS-RG − DVS-PPO per test seed and over training seeds, ``pair`` naming the two),
+    DVS-RG against lane MTFC and the constant plan, and whether each target of issues 20
+    and 35 holds."""
     from dvs_rg.evaluation.paired import (
         across_runs,
         paired_differences,
@@ -164,19 +194,26 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     per_run = per_run_differences(rows, COLUMNS)
     atomic_write_text(folder / "paired_per_run.csv", csv_text(per_run))
     atomic_write_text(folder / "paired_per_run.md", paired_markdown(per_run, COLUMNS))
-    pair = [r for r in rows if r["method"] in ("rg_congested", "ppo_congested")]
-    graph = paired_differences(pair, COLUMNS, baseline="ppo_congested")
+    rg_name, ppo_name = pair
+    both = [r for r in rows if r["method"] in pair]
+    graph = paired_differences(both, COLUMNS, baseline=ppo_name)
     if graph:  # both learners evaluated
         atomic_write_text(folder / "graph_value.csv", csv_text(graph))
-        atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline="ppo_congested"))
-    rg = method_entry(entries, "rg_congested")
+        atomic_write_text(folder / "graph_value.md", paired_markdown(graph, COLUMNS, baseline=ppo_name))
+    rg = method_entry(entries, rg_name)
     plan_name = "fixed[" + ",".join(f"{v:g}" for v in plan) + "]"
     trips_base = sum(r["trips"] for r in rows if r["method"] == "no_vsl") / max(
         1, sum(r["method"] == "no_vsl" for r in rows)
     )
-    rg_runs = [e for e in per_run if e["method"].startswith("rg_congested_seed")]
-    vs_mtfc = _pair(rows, "rg_congested", "mtfc_lanes")
-    vs_plan = _pair(rows, "rg_congested", plan_name)
+    rg_runs = [e for e in per_run if e["method"].startswith(f"{rg_name}_seed")]
+    vs_mtfc = _pair(rows, rg_name, "mtfc_lanes")
+    vs_plan = _pair(rows, rg_name, plan_name)
+    # issue 35: each training run against lane MTFC, paired per test seed
+    runs_vs_mtfc = {
+        e["method"]: _pair([{**r, "method": r["run"]} for r in rows if r["run"] in (e["method"], "mtfc_lanes")],
+                           e["method"], "mtfc_lanes")
+        for e in rg_runs
+    }  # fmt: skip
     targets: dict = {}
     if rg is not None:
         targets = {
@@ -187,22 +224,34 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
             "DVS-RG − lane MTFC CI below 0": None if vs_mtfc is None else vs_mtfc["tts_system_hi"] < 0,
             "DVS-RG − constant plan CI below 0 (stretch)": None if vs_plan is None else vs_plan["tts_system_hi"] < 0,
         }
+        if rg_name in PLAN_EXPERIMENTS:  # issue 35's targets for the runs started as the plan
+            targets["DVS-RG − constant plan <= +1 veh·h (mean over training seeds)"] = (
+                None if vs_plan is None else vs_plan["tts_system_diff"] <= 1.0
+            )
+            targets["DVS-RG training seeds worse than lane MTFC (mean difference > 0)"] = sum(
+                e is not None and e["tts_system_diff"] > 0 for e in runs_vs_mtfc.values()
+            )
     lines = ["| method − No-VSL | tts_system (veh·h) | trips | NPC |", "|---|---|---|---|"]
     methods = {e["method"] for e in entries}
     for e in entries + [e for e in per_run if e["method"] not in methods]:  # then each training run
         lines.append(
             f"| {e['method']} | {_cell(e, 'tts_system')} | {_cell(e, 'trips')} | {_cell(e, 'npc')} |"
         )
-    g = method_entry(graph, "rg_congested")
-    across = across_runs(rows, "rg_congested", "ppo_congested")
+    g = method_entry(graph, rg_name)
+    across = across_runs(rows, rg_name, ppo_name)
+    lines += ["", f"DVS-RG is {rg_name}, DVS-PPO {ppo_name}.", ""] if rg_name != EXPERIMENTS[0] else [""]
     lines += [
-        "",
         f"DVS-RG − lane MTFC per test seed: tts_system {_cell(vs_mtfc, 'tts_system')}",
         f"DVS-RG − constant plan {plan_name} per test seed: tts_system {_cell(vs_plan, 'tts_system')}",
         f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g, 'tts_system')}",
         "Graph's value over training seeds: "
         + ("-" if across is None else f"{across['diff']:+.2f} [{across['lo']:+.2f}, {across['hi']:+.2f}] "
            f"(seeds {','.join(across['training_seeds'])})"),
+    ]  # fmt: skip
+    if rg_name in PLAN_EXPERIMENTS:
+        lines += [f"{name} − lane MTFC per test seed: tts_system {_cell(e, 'tts_system')}"
+                  for name, e in runs_vs_mtfc.items()]  # fmt: skip
+    lines += [
         "", "| target | holds |", "|---|---|",
     ]  # fmt: skip
     lines += [
@@ -214,6 +263,7 @@ def write_targets(folder: Path, plan: list[float]) -> dict:
     targets["rg_minus_mtfc"] = vs_mtfc
     targets["rg_minus_constant_plan"] = vs_plan
     targets["graph_value_over_training_seeds"] = across
+    targets["runs_minus_mtfc"] = runs_vs_mtfc
     return targets
 
 
@@ -280,9 +330,10 @@ def main(argv: list[str] | None = None) -> None:
                                                "--metric", "tts_system"])  # fmt: skip
         record["wall_s"]["evaluate"] = run_command(evaluate)
         record["evaluate_command"] = " ".join(evaluate[1:])
-        record["targets"] = write_targets(args.out / "eval", plan)
+        record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments))
         if runs:
             record["time_to_solution"] = time_to_solution([Path(r) for r in runs])
+            record["state_value"] = state_values([Path(r) for r in runs], args, record)
             record["policies"] = ship_policies([Path(r) for r in runs], args.policies)
         record["evaluated_runs"] = runs or [str(p) for p in args.policy]
     record.update(

@@ -41,3 +41,36 @@ def test_the_congested_table_takes_the_whole_box_searchs_plan_once_it_is_there(t
     summary.write_text(json.dumps([old | {"scenario": "paper"}, new]))
     assert fitted_plan(summary) == [30.76, 13.0, 12.88, 14.2]
     assert fitted_plan(tmp_path / "absent.json") == list(CONSTANT_PLAN)
+
+
+def test_the_plan_started_runs_are_held_to_issue_35s_targets(tmp_path):
+    """rg_congested_plan's targets: the mean over runs against the plan (<= +1 veh·h) and
+    each run against lane MTFC, from a planted episodes.csv where seed 2 loses to MTFC."""
+    import csv
+
+    from benchmarks.congested import learners, write_targets
+
+    plan = [24.0941, 14.8441, 13.625, 15.7186]
+    plan_name = "fixed[24.0941,14.8441,13.625,15.7186]"
+    offsets = {"rg_congested_plan_seed0": -0.5, "rg_congested_plan_seed1": +0.5, "rg_congested_plan_seed2": +3.0}
+    rows = []
+    for s in range(20001, 20009):
+        wobble = (s % 3) * 0.1
+        rows.append(_row("no_vsl", "no_vsl", s, 130.0 + wobble))
+        rows.append(_row("mtfc_lanes", "mtfc_lanes", s, 122.0 + wobble + (s % 2) * 0.2))
+        rows.append(_row(plan_name, plan_name, s, 120.0 + wobble))
+        for run, offset in offsets.items():
+            rows.append(_row("rg_congested_plan", run, s, 120.0 + offset + wobble + (s % 2) * 0.1))
+    with (tmp_path / "episodes.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    assert learners(["rg_congested_plan"]) == ("rg_congested_plan", "ppo_congested_plan")
+    assert learners(["rg_congested", "ppo_congested"]) == ("rg_congested", "ppo_congested")
+    targets = write_targets(tmp_path, plan, learners(["rg_congested_plan"]))
+    assert targets["rg_minus_constant_plan"]["tts_system_diff"] == pytest.approx(1.0 + 0.05)
+    assert targets["DVS-RG − constant plan <= +1 veh·h (mean over training seeds)"] is False
+    assert targets["DVS-RG training seeds worse than lane MTFC (mean difference > 0)"] == 1
+    assert targets["runs_minus_mtfc"]["rg_congested_plan_seed2"]["tts_system_diff"] > 0
+    text = (tmp_path / "targets.md").read_text()
+    assert "DVS-RG is rg_congested_plan" in text and "rg_congested_plan_seed2 − lane MTFC" in text
