@@ -14,12 +14,20 @@ then runs deterministically on the test seeds, and No-VSL on the same seeds thro
 same env; the rows go to ``--out/episodes.csv`` and the paired table to ``--out/paired.md``.
 A finished run (its ``model.zip`` and rows) is skipped on a rerun; ``--out/sb3.json``
 records the commands, seeds, sizes and wall times.
+
+A run saves a checkpoint every :data:`CHUNK` episodes (``checkpoint.zip``, TD3's
+``replay_buffer.pkl`` and ``progress.json``, each replaced whole), so a stopped one goes on
+from its last checkpoint when the same command runs again. Trained in one go, the chunks
+give the weights of one uninterrupted ``learn``; a resumed run starts SB3's random streams
+afresh, so it is a different draw of the same run: ``progress.json`` and the run's
+``rows.json`` list the episodes at which it resumed.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -38,6 +46,8 @@ ALGOS = ("ppo", "td3")
 #: preset: the 400 of issue 35's budget).
 BUDGET = {"ppo": 300, "td3": 100}
 OTHER_BUDGET = 400
+#: Training episodes between two checkpoints (a multiple of PPO's two-episode rollout).
+CHUNK = 20
 
 
 def make_env(seed: int, demand_seeds=None, preset: str = PRESET, **overrides):
@@ -68,6 +78,55 @@ def build(algo: str, env, seed: int, steps_per_episode: int):
                verbose=0, device="cpu")  # fmt: skip
 
 
+def _save(model, folder: Path, progress: dict) -> None:
+    """The checkpoint of ``progress["episodes"]`` episodes: each file written beside its
+    place and moved there whole, ``progress.json`` last (a crash leaves the previous one)."""
+    tmp = folder / "checkpoint.tmp.zip"
+    model.save(tmp)
+    os.replace(tmp, folder / "checkpoint.zip")
+    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
+        tmp = folder / "replay_buffer.tmp.pkl"
+        model.save_replay_buffer(tmp)
+        os.replace(tmp, folder / "replay_buffer.pkl")
+    atomic_write_text(folder / "progress.json", json.dumps(progress, indent=1))
+
+
+def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = CHUNK):
+    """Train ``algo`` for ``episodes`` on ``env``, checkpointed every ``chunk`` episodes into
+    ``folder``, going on from a checkpoint there; the model and ``progress.json``'s record
+    (episodes, training wall s over every session, the episodes it resumed at)."""
+    from stable_baselines3 import PPO, TD3
+
+    if chunk < 2 or chunk % 2:
+        raise ValueError(f"chunk={chunk} is not allowed: an even number of episodes (PPO collects two a rollout)")
+    steps = env.unwrapped.config.steps_per_episode
+    folder.mkdir(parents=True, exist_ok=True)
+    progress_file = folder / "progress.json"
+    progress = {"episodes": 0, "train_wall_s": 0.0, "resumed_at": []}
+    if progress_file.is_file():
+        progress = json.loads(progress_file.read_text())
+    if progress["episodes"] > episodes:
+        sys.exit(f"error: {folder} holds a checkpoint of {progress['episodes']} episodes, more than the "
+                 f"{episodes} asked: use another --out")  # fmt: skip
+    if progress["episodes"] > 0:
+        model = (PPO if algo == "ppo" else TD3).load(folder / "checkpoint.zip", env=env, device="cpu")
+        if algo == "td3":
+            model.load_replay_buffer(folder / "replay_buffer.pkl")
+        progress["resumed_at"].append(progress["episodes"])
+        print(f"[sb3] {folder.name}: going on from its checkpoint at {progress['episodes']} episodes",
+              file=sys.stderr, flush=True)  # fmt: skip
+    else:
+        model = build(algo, env, seed, steps)
+    while progress["episodes"] < episodes:
+        n = min(chunk, episodes - progress["episodes"])
+        start = time.perf_counter()
+        model.learn(total_timesteps=n * steps, reset_num_timesteps=False)
+        progress["train_wall_s"] += time.perf_counter() - start
+        progress["episodes"] += n
+        _save(model, folder, progress)
+    return model, progress
+
+
 def episode(env, policy, seed: int) -> dict:
     """One deterministic episode on demand seed ``seed``; its final metrics."""
     obs, _ = env.reset(options={"demand_seed": seed})
@@ -93,13 +152,14 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
         return saved["rows"], saved["train_wall_s"]
     folder.mkdir(parents=True, exist_ok=True)
     env = make_env(seed, **overrides)
-    steps = env.unwrapped.config.steps_per_episode
-    start = time.perf_counter()
-    model = build(algo, env, seed, steps)
-    model.learn(total_timesteps=episodes * steps)
-    wall = time.perf_counter() - start
-    model.save(folder / "model.zip")
-    env.close()
+    try:
+        model, progress = train(algo, env, seed, episodes, folder)
+    finally:
+        env.close()
+    wall = progress["train_wall_s"]
+    tmp = folder / "model.tmp.zip"
+    model.save(tmp)
+    os.replace(tmp, folder / "model.zip")
     model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
     test_env = make_env(0, **overrides)
     try:
@@ -107,7 +167,8 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
                 for s in test_seeds]  # fmt: skip
     finally:
         test_env.close()
-    atomic_write_text(rows_file, json.dumps({"rows": rows, "train_wall_s": wall, "episodes": episodes}, indent=1))
+    saved = {"rows": rows, "train_wall_s": wall, "episodes": episodes, "resumed_at": progress["resumed_at"]}
+    atomic_write_text(rows_file, json.dumps(saved, indent=1))
     return rows, wall
 
 

@@ -33,3 +33,38 @@ def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path):
     stamp = model.stat().st_mtime_ns
     sb3_reference.main(argv)
     assert model.stat().st_mtime_ns == stamp
+
+
+def test_chunked_training_gives_one_learns_weights_and_a_stopped_run_goes_on(tmp_path):
+    """Checkpoints every 2 episodes leave PPO's weights those of one uninterrupted learn; a
+    run asked for more episodes than its checkpoint holds goes on from it, TD3 with its
+    replay buffer (its transitions are those of every episode, not of the new ones only)."""
+    import torch
+
+    for algo in ("ppo", "td3"):
+        whole_env = sb3_reference.make_env(0, window_end=3120)
+        steps = whole_env.unwrapped.config.steps_per_episode
+        try:
+            whole = sb3_reference.build(algo, whole_env, 0, steps)
+            whole.learn(total_timesteps=4 * steps)
+        finally:
+            whole_env.close()
+        env = sb3_reference.make_env(0, window_end=3120)
+        try:
+            chunked, progress = sb3_reference.train(algo, env, 0, 4, tmp_path / f"{algo}_chunked", chunk=2)
+        finally:
+            env.close()
+        assert progress["episodes"] == 4 and progress["resumed_at"] == []
+        pairs = zip(whole.policy.state_dict().items(), chunked.policy.state_dict().values(), strict=True)
+        assert all(torch.equal(a, b) for (_, a), b in pairs), algo
+    folder = tmp_path / "td3"
+    for episodes in (2, 4):  # the second call finds the first's checkpoint
+        env = sb3_reference.make_env(0, window_end=3120)
+        try:
+            model, progress = sb3_reference.train("td3", env, 0, episodes, folder, chunk=2)
+        finally:
+            env.close()
+    assert progress["episodes"] == 4 and progress["resumed_at"] == [2]
+    assert model.replay_buffer.size() == 4 * steps
+    assert json.loads((folder / "progress.json").read_text()) == progress
+    assert sorted(p.name for p in folder.iterdir()) == ["checkpoint.zip", "progress.json", "replay_buffer.pkl"]
