@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested paper-merge state-dependent state-dependent-peak state-dependent-peak-wide feedback clean
+.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested congested-plan paper-merge state-dependent state-dependent-peak state-dependent-peak-wide feedback clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -158,6 +158,15 @@ congested: $(STAMP)
 	$(PY) -m benchmarks.congested --stage train --experiments rg_congested ppo_congested
 	$(PY) -m benchmarks.congested --stage evaluate --experiments rg_congested ppo_congested \
 		--policy policies/lanedrop_eidm/td3_seed0.pt policies/lanedrop_eidm/td3_seed1.pt policies/lanedrop_eidm/td3_seed2.pt
+
+# Issue 35 on the congested preset: DVS-RG and DVS-PPO started as the whole-box plan, a
+# residual around it (rg_congested_plan, ppo_congested_plan: 300 episodes a run, ~20-60 min
+# here), 3 training seeds each, then their best.pt on the 24 test seeds against No-VSL, lane
+# MTFC and the plan, with each run's state's value: benchmarks/results/congested_plan/ and
+# policies/lanedrop_eidm/{rg,ppo}_plan_seed<k>.pt.
+congested-plan: $(STAMP)
+	$(PY) -m benchmarks.congested --runs benchmarks/results/congested_plan/training \
+		--out benchmarks/results/congested_plan --experiments rg_congested_plan ppo_congested_plan --keep-episodes
 
 # Do issue 20's congested PPO settings hold? A 6-trial Optuna study on the validation seeds,
 # each trial trained on training seeds 0 and 1 and scored by their mean, 180 training
