@@ -94,7 +94,26 @@ def state_values(runs: list[Path], args: argparse.Namespace, record: dict) -> di
                        "--test-seeds", *map(str, args.test_seeds), *extra]  # fmt: skip
             record["wall_s"][f"state_value_{run.name}"] = run_command(command)
         out[run.name] = {k: v for k, v in json.loads(path.read_text()).items() if k != "rows"}
+    atomic_write_text(args.out / "eval" / "state_value.md", state_value_markdown(out))
     return out
+
+
+def state_value_markdown(state: dict[str, dict]) -> str:
+    """A row per run: its constant projection, its policy minus the projection and its sampled
+    policy minus the evaluated one (``tts_system``, veh·h, paired per test seed), and the
+    std of each lane's limit within an episode."""
+    def gap(e: dict | None) -> str:
+        return "-" if not e else f"{e['tts_system_diff']:+.2f} [{e['tts_system_lo']:+.2f}, {e['tts_system_hi']:+.2f}]"
+
+    lines = ["| run | constant projection (m/s) | state's value: policy − projection (veh·h) | "
+             "limit std within an episode (m/s) | sampled with its training noise − policy (veh·h) |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    for name, sv in state.items():
+        plan = ", ".join(f"{v:.2f}" for v in sv["projection"])
+        std = ", ".join(f"{v:.2f}" for v in sv["limit_std_within_episode"])
+        lines.append(f"| {name} | {plan} | {gap(sv.get('policy_minus_projection'))} | {std} | "
+                     f"{gap(sv.get('sampled_minus_policy'))} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
 
 
 def ship_policies(runs: list[Path], dest: Path) -> list[str]:
