@@ -228,11 +228,12 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     vs_mtfc = _pair(rows, rg_name, "mtfc_lanes")
     vs_plan = _pair(rows, rg_name, plan_name)
     # issue 35: each training run against lane MTFC, paired per test seed
-    runs_vs_mtfc = {
-        e["method"]: _pair([{**r, "method": r["run"]} for r in rows if r["run"] in (e["method"], "mtfc_lanes")],
-                           e["method"], "mtfc_lanes")
-        for e in rg_runs
-    }  # fmt: skip
+    def each_run_against(baseline: str) -> dict[str, dict | None]:
+        return {e["method"]: _pair([{**r, "method": r["run"]} for r in rows if r["run"] in (e["method"], baseline)],
+                                   e["method"], baseline)
+                for e in rg_runs}  # fmt: skip
+
+    runs_vs_mtfc, runs_vs_plan = each_run_against("mtfc_lanes"), each_run_against(plan_name)
     targets: dict = {}
     if rg is not None:
         targets = {
@@ -270,6 +271,8 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     if rg_name in PLAN_EXPERIMENTS:
         lines += [f"{name} − lane MTFC per test seed: tts_system {_cell(e, 'tts_system')}"
                   for name, e in runs_vs_mtfc.items()]  # fmt: skip
+        lines += [f"{name} − constant plan per test seed: tts_system {_cell(e, 'tts_system')}"
+                  for name, e in runs_vs_plan.items()]  # fmt: skip
     lines += [
         "", "| target | holds |", "|---|---|",
     ]  # fmt: skip
@@ -283,6 +286,7 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     targets["rg_minus_constant_plan"] = vs_plan
     targets["graph_value_over_training_seeds"] = across
     targets["runs_minus_mtfc"] = runs_vs_mtfc
+    targets["runs_minus_constant_plan"] = runs_vs_plan
     return targets
 
 

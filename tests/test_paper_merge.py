@@ -72,5 +72,6 @@ def test_the_plan_started_runs_are_held_to_issue_35s_targets(tmp_path):
     assert targets["DVS-RG − constant plan <= +1 veh·h (mean over training seeds)"] is False
     assert targets["DVS-RG training seeds worse than lane MTFC (mean difference > 0)"] == 1
     assert targets["runs_minus_mtfc"]["rg_congested_plan_seed2"]["tts_system_diff"] > 0
+    assert targets["runs_minus_constant_plan"]["rg_congested_plan_seed0"]["tts_system_diff"] == pytest.approx(-0.45)
     text = (tmp_path / "targets.md").read_text()
     assert "DVS-RG is rg_congested_plan" in text and "rg_congested_plan_seed2 − lane MTFC" in text
