@@ -25,6 +25,7 @@ SECTIONS = [
     ("docs/results/learning.md", "## Learning with the defaults"),
     ("docs/results/table2.md", "### Robustness to sensor faults (`make robustness`)"),
     ("docs/results/congested.md", "### Results on the 24 test seeds"),
+    ("docs/results/congested.md", "### Started as the whole-box plan (issue 35, `make congested-plan`)"),
     ("docs/results/congested.md", "### Tuning (`python -m dvs_rg.tune`)"),
     ("docs/results/congested.md", "### Robustness to sensor faults on the congested preset"),
     ("docs/results/paper_merge.md", "## The congested settings on the paper's merge"),
