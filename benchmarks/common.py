@@ -119,3 +119,24 @@ def load_record(path: Path) -> dict:
     record = json.loads(path.read_text()) if path.exists() else {}
     record.setdefault("wall_s", {})
     return record
+
+
+def state_values(runs: Sequence[Path], jobs: int, test_seeds: Sequence[int], journal: Path | None,
+                 walls: dict) -> dict[str, dict]:
+    """Each run's state's value (``python -m dvs_rg.state_value RUN``, kept in
+    ``RUN/state_value.json``; a run that has one is not replayed again), without its rows;
+    a PPO run's also sampled with its training noise. ``journal``: the evaluation's kept
+    episodes, which hold the policy's test episodes; ``walls`` gets each replay's wall s."""
+    out = {}
+    for run in runs:
+        path = run / "state_value.json"
+        if not path.is_file():
+            ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
+            extra = ["--sampled"] if ppo else []  # what training optimised, beside the mean
+            if journal is not None:
+                extra += ["--episodes", str(journal)]
+            walls[f"state_value_{run.name}"] = run_command(
+                [sys.executable, "-m", "dvs_rg.state_value", str(run), "--jobs", str(jobs),
+                 "--test-seeds", *map(str, test_seeds), *extra])  # fmt: skip
+        out[run.name] = {k: v for k, v in json.loads(path.read_text()).items() if k != "rows"}
+    return out

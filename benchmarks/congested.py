@@ -25,7 +25,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from benchmarks.common import load_record, run_command
+from benchmarks.common import load_record, run_command, state_values
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -77,25 +77,6 @@ def finished(run: Path) -> bool:
     return json.loads(history.read_text())[-1].get("iteration", 0) >= iterations
 
 
-def state_values(runs: list[Path], args: argparse.Namespace, record: dict) -> dict[str, dict]:
-    """Each run's state's value (``python -m dvs_rg.state_value RUN``, kept in
-    ``RUN/state_value.json``; a run that has one is not replayed again): its policy minus its
-    constant projection on the test seeds, the std of each lane's limit within an episode,
-    and for a PPO run its sampled policy minus the evaluated one."""
-    out = {}
-    for run in runs:
-        path = run / "state_value.json"
-        if not path.is_file():
-            ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
-            extra = ["--sampled"] if ppo else []  # what training optimised, beside the mean
-            if args.keep_episodes:  # the policy's test episodes are the evaluation's
-                extra += ["--episodes", str(args.out / "eval" / "episodes.partial.jsonl")]
-            command = [sys.executable, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs),
-                       "--test-seeds", *map(str, args.test_seeds), *extra]  # fmt: skip
-            record["wall_s"][f"state_value_{run.name}"] = run_command(command)
-        out[run.name] = {k: v for k, v in json.loads(path.read_text()).items() if k != "rows"}
-    atomic_write_text(args.out / "eval" / "state_value.md", state_value_markdown(out))
-    return out
 
 
 def state_value_markdown(state: dict[str, dict]) -> str:
@@ -356,7 +337,10 @@ def main(argv: list[str] | None = None) -> None:
         record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments))
         if runs:
             record["time_to_solution"] = time_to_solution([Path(r) for r in runs])
-            record["state_value"] = state_values([Path(r) for r in runs], args, record)
+            journal = args.out / "eval" / "episodes.partial.jsonl" if args.keep_episodes else None
+            record["state_value"] = state_values([Path(r) for r in runs], args.jobs, args.test_seeds, journal,
+                                                 record["wall_s"])  # fmt: skip
+            atomic_write_text(args.out / "eval" / "state_value.md", state_value_markdown(record["state_value"]))
             record["policies"] = ship_policies([Path(r) for r in runs], args.policies)
         record["evaluated_runs"] = runs or [str(p) for p in args.policy]
     record.update(

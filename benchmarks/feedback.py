@@ -34,7 +34,7 @@ import json
 import sys
 from pathlib import Path
 
-from benchmarks.common import load_record, run_command
+from benchmarks.common import load_record, run_command, state_values
 from benchmarks.congested import finished, method_entry, run_times, ship_policies, train
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -247,17 +247,8 @@ def main(argv: list[str] | None = None) -> None:
 
         references, study = study_rows()
         rows = joined(read_episodes(args.out / "eval" / "episodes.csv"), references)
-        state = {}
-        for run in runs:
-            out = run / "state_value.json"
-            if not out.is_file():
-                ppo = json.loads((run / "config.json").read_text())["algo"]["name"] == "ppo"
-                extra = ["--sampled"] if ppo else []  # what training optimised, beside the mean
-                if args.keep_episodes:  # the policy's test episodes are the evaluation's
-                    extra += ["--episodes", str(args.out / "eval" / "episodes.partial.jsonl")]
-                record["wall_s"][f"state_value_{run.name}"] = run_command(
-                    [py, "-m", "dvs_rg.state_value", str(run), "--jobs", str(args.jobs), *extra])  # fmt: skip
-            state[run.name] = {k: v for k, v in json.loads(out.read_text()).items() if k != "rows"}
+        journal = args.out / "eval" / "episodes.partial.jsonl" if args.keep_episodes else None
+        state = state_values(runs, args.jobs, args.test_seeds, journal, record["wall_s"])
         validation = json.loads((runs[0] / "config.json").read_text())["env"]["eval_demand_seeds"]
         bar = constant_on_validation(study, validation, args.jobs)
         summary = {
