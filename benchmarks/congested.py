@@ -77,8 +77,6 @@ def finished(run: Path) -> bool:
     return json.loads(history.read_text())[-1].get("iteration", 0) >= iterations
 
 
-
-
 def state_value_markdown(state: dict[str, dict]) -> str:
     """A row per run: its constant projection, its policy minus the projection and its sampled
     policy minus the evaluated one (``tts_system``, veh·h, paired per test seed), and the
@@ -208,7 +206,7 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     rg_runs = [e for e in per_run if e["method"].startswith(f"{rg_name}_seed")]
     vs_mtfc = _pair(rows, rg_name, "mtfc_lanes")
     vs_plan = _pair(rows, rg_name, plan_name)
-    # issue 35: each training run against lane MTFC, paired per test seed
+    # issue 35: each training run against lane MTFC and the plan, paired per test seed
     def each_run_against(baseline: str) -> dict[str, dict | None]:
         return {e["method"]: _pair([{**r, "method": r["run"]} for r in rows if r["run"] in (e["method"], baseline)],
                                    e["method"], baseline)
