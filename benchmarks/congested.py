@@ -243,11 +243,11 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
         f"DVS-RG − lane MTFC per test seed: tts_system {_cell(vs_mtfc, 'tts_system')}",
         f"DVS-RG − constant plan {plan_name} per test seed: tts_system {_cell(vs_plan, 'tts_system')}",
         f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g, 'tts_system')}",
-        "Graph's value over training seeds: "
-        + ("-" if across is None else f"{across['diff']:+.2f} [{across['lo']:+.2f}, {across['hi']:+.2f}] "
-           f"(seeds {','.join(across['training_seeds'])})"),
-    ]  # fmt: skip
+        "Graph's value over training seeds: " + _over_seeds(across),
+    ]
+    plan_across = across_runs(rows, rg_name, plan_name) if rg_name in PLAN_EXPERIMENTS else None
     if rg_name in PLAN_EXPERIMENTS:
+        lines.append("DVS-RG − constant plan over training seeds: " + _over_seeds(plan_across))
         lines += [f"{name} − lane MTFC per test seed: tts_system {_cell(e, 'tts_system')}"
                   for name, e in runs_vs_mtfc.items()]  # fmt: skip
         lines += [f"{name} − constant plan per test seed: tts_system {_cell(e, 'tts_system')}"
@@ -266,7 +266,15 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     targets["graph_value_over_training_seeds"] = across
     targets["runs_minus_mtfc"] = runs_vs_mtfc
     targets["runs_minus_constant_plan"] = runs_vs_plan
+    targets["rg_minus_constant_plan_over_training_seeds"] = plan_across
     return targets
+
+
+def _over_seeds(across: dict | None) -> str:
+    """``diff [95 % CI over training seeds] (seeds …)``, or ``-`` where no run pairs."""
+    if across is None:
+        return "-"
+    return f"{across['diff']:+.2f} [{across['lo']:+.2f}, {across['hi']:+.2f}] (seeds {','.join(across['training_seeds'])})"
 
 
 def main(argv: list[str] | None = None) -> None:

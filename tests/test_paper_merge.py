@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from benchmarks.paper_merge import markdown, summarise
@@ -73,5 +74,11 @@ def test_the_plan_started_runs_are_held_to_issue_35s_targets(tmp_path):
     assert targets["DVS-RG training seeds worse than lane MTFC (mean difference > 0)"] == 1
     assert targets["runs_minus_mtfc"]["rg_congested_plan_seed2"]["tts_system_diff"] > 0
     assert targets["runs_minus_constant_plan"]["rg_congested_plan_seed0"]["tts_system_diff"] == pytest.approx(-0.45)
+    over_seeds = targets["rg_minus_constant_plan_over_training_seeds"]  # the runs' means: -0.45, +0.55, +3.05
+    assert over_seeds["training_seeds"] == ["0", "1", "2"]
+    assert over_seeds["diff"] == pytest.approx(1.05)
+    half = 4.302653 * np.std([-0.45, 0.55, 3.05], ddof=1) / np.sqrt(3)
+    assert (over_seeds["lo"], over_seeds["hi"]) == pytest.approx((1.05 - half, 1.05 + half), abs=1e-4)
     text = (tmp_path / "targets.md").read_text()
     assert "DVS-RG is rg_congested_plan" in text and "rg_congested_plan_seed2 − lane MTFC" in text
+    assert f"DVS-RG − constant plan over training seeds: +1.05 [{1.05 - half:+.2f}, {1.05 + half:+.2f}] (seeds 0,1,2)" in text
