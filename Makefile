@@ -27,11 +27,12 @@ train: $(STAMP)
 # Two pytest workers, each test file on one (its module fixtures are built once): the suite
 # waits on SUMO and imports as much as on a core, so two overlap well on two cores. The files
 # go out in the order tests/conftest.py gives them, the slowest first (xdist's default order,
-# by number of tests, left the few-test, minutes-long files to the end).
+# by number of tests, left the few-test, minutes-long files to the end). The 25 slowest tests
+# are listed at the end, so that a CI log says where its minutes went.
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder --durations=25
 
 # The tests that start no SUMO (272 of 516 now; under 5 min here with two studies beside): SUMO's entry points
 # raise there, so a test that needs SUMO and is not marked `sumo` fails rather than passes slowly.
