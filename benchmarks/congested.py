@@ -245,8 +245,9 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
         f"Graph's value, DVS-RG − DVS-PPO per test seed: tts_system {_cell(g, 'tts_system')}",
         "Graph's value over training seeds: " + _over_seeds(across),
     ]
-    plan_across = across_runs(rows, rg_name, plan_name) if rg_name in PLAN_EXPERIMENTS else None
+    plan_across = None
     if rg_name in PLAN_EXPERIMENTS:
+        plan_across = across_runs(rows, rg_name, plan_name)
         lines.append("DVS-RG − constant plan over training seeds: " + _over_seeds(plan_across))
         lines += [f"{name} − lane MTFC per test seed: tts_system {_cell(e, 'tts_system')}"
                   for name, e in runs_vs_mtfc.items()]  # fmt: skip
