@@ -68,6 +68,7 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.train_iteration --force
 	$(PY) -m benchmarks.worker_faults --force
 	$(PY) -m benchmarks.error_latency --force
+	$(PY) -m benchmarks.worker_start --force
 
 # The scaling record (benchmarks/results/scaling.json) needs Ray: the [ray] extra is installed first.
 scaling: $(STAMP)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-# Set before any dvs_rg import so that ParallelEnv workers (spawned) inherit it.
+# Set before any dvs_rg import so that ParallelEnv workers (and their forkserver) inherit it.
 os.environ.setdefault("DVS_RG_CACHE", str(Path(__file__).resolve().parents[1] / ".cache" / "dvs-rg-test"))
 # One intra-op thread per process, inherited by the subprocesses and workers a test starts:
 # make test runs two pytest workers on two cores, and torch's default of one thread per core

@@ -27,9 +27,9 @@ def _command(out: Path, *overrides: str) -> list[str]:
     return [sys.executable, "-m", "dvs_rg.train", *SHORT_RUN, f"hydra.run.dir={out}", *overrides]
 
 
-def _workers(pid: int) -> list[int]:
-    """The ParallelEnv workers (spawned children) of process ``pid``."""
-    found = []
+def _children(pid: int) -> dict[int, bytes]:
+    """``{pid: command line}`` of the children of process ``pid``."""
+    found = {}
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
@@ -38,8 +38,20 @@ def _workers(pid: int) -> list[int]:
             cmdline = (entry / "cmdline").read_bytes()
         except (OSError, IndexError, ValueError):
             continue
-        if ppid == pid and b"spawn_main" in cmdline:
-            found.append(int(entry.name))
+        if ppid == pid:
+            found[int(entry.name)] = cmdline
+    return found
+
+
+def _workers(pid: int) -> list[int]:
+    """The ParallelEnv workers of process ``pid``: the children of its forkserver (the
+    default start method, :mod:`dvs_rg.core.processes`), or its spawned children."""
+    found = []
+    for child, cmdline in _children(pid).items():
+        if b"spawn_main" in cmdline:
+            found.append(child)
+        elif b"forkserver" in cmdline:
+            found.extend(_children(child))
     return sorted(found)
 
 

@@ -9,8 +9,7 @@ so the three give the same rows in the same order. Ray is an optional extra
 
 from __future__ import annotations
 
-import multiprocessing
-import signal
+import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -18,6 +17,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from dvs_rg.core.errors import ConfigError, WorkerFailure
+from dvs_rg.core.processes import pool_initializer, worker_context
 
 LOCAL = "local"
 
@@ -52,8 +52,8 @@ def init_ray(address: str | None) -> None:
 
 
 class TaskRunner:
-    """Runs independent tasks, in order: serially, in ``jobs`` spawned processes kept across
-    calls (spawning them, each importing torch, costs seconds a call), or as Ray tasks of
+    """Runs independent tasks, in order: serially, in ``jobs`` worker processes kept across
+    calls (:mod:`dvs_rg.core.processes`; starting them costs seconds), or as Ray tasks of
     ``cpus`` CPUs each on the cluster at ``ray_address``.
 
     ``cpus=0`` is for tasks that run while the caller's own Ray actors hold the CPUs and
@@ -106,7 +106,7 @@ class TaskRunner:
         while done < len(tasks):
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(
-                    self.jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_interrupt
+                    self.jobs, mp_context=worker_context(), initializer=pool_initializer, initargs=(dict(os.environ),)
                 )
             futures = [self._pool.submit(fn, t) for t in tasks[done:]]
             try:
@@ -141,9 +141,4 @@ class TaskRunner:
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
-
-
-def _ignore_interrupt() -> None:
-    """A pool process leaves Ctrl-C to its parent, which stops the pool (no traceback per process)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 

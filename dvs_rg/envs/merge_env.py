@@ -18,6 +18,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import Compose, EnvBase, TransformedEnv
 
 from dvs_rg.config.seeds import DEMAND_POOL
+from dvs_rg.core.processes import worker_call
 from dvs_rg.envs.console import plain_torchrl_logs
 from dvs_rg.envs.episodes import DemandSchedule, clip_limits
 from dvs_rg.envs.faults import LaneSensorFaults, SanitizeReadings
@@ -220,7 +221,7 @@ def make_parallel_env(
     factories = []
     for i in range(num_workers):
         seeds = None if demand_seeds is None else list(demand_seeds)[i::num_workers] or list(demand_seeds)
-        factories.append(partial(make_worker_env, config, seeds, demand_pool, seed + i))
+        factories.append(worker_call(make_worker_env, config, seeds, demand_pool, seed + i))
     parallel = SumoParallelEnv(num_workers, factories, daemon=True)
     if pipe_timeout is not None:
         parallel.pipe_timeout = float(pipe_timeout)

@@ -8,6 +8,7 @@ import time
 from torchrl.envs import ParallelEnv
 
 from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.core.processes import start_method, worker_context
 
 #: The messages of a dead worker (torchrl's) and of a hung one (ours, below).
 _WORKER_FAILURE = re.compile(r"worker (\d+(?:, \d+)*) (dead|hung)")
@@ -30,12 +31,18 @@ class SumoParallelEnv(ParallelEnv):
     of milliseconds, so sleeping ``poll_interval`` between polls costs under 1 %.
     A dead worker is detected within ``liveness_every`` polls (about 10 ms), and a hung one
     after ``BATCHED_PIPE_TIMEOUT`` seconds (torchrl's default is 10000 s; a control interval
-    takes well under a second and a reset with a cold warm-up a few seconds).
+    takes well under a second and a reset with a cold warm-up a few seconds). The workers
+    start as :mod:`dvs_rg.core.processes` says (a forkserver by default).
     """
 
     poll_interval: float = 0.0005
     liveness_every: int = 20
     pipe_timeout: float = EnvConfig.pipe_timeout  # the one home of its default
+
+    def __init__(self, *args, **kwargs) -> None:
+        worker_context()  # the forkserver's preload, set before its first worker starts
+        kwargs.setdefault("mp_start_method", start_method())
+        super().__init__(*args, **kwargs)
 
     def _start_workers(self) -> None:
         super()._start_workers()

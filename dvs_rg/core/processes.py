@@ -1,0 +1,79 @@
+"""How dvs-rg starts its worker processes: forked from a server that imported torch once.
+
+A ``spawn``ed worker starts a fresh interpreter and imports torch and torchrl again: about
+6 s of CPU per worker here, so a two-worker ParallelEnv took 13 s to start and reset, and
+every restart paid it again (``python -m benchmarks.worker_start``). A ``forkserver`` imports
+them once, in its server, and forks each worker from it: the first ParallelEnv of a process
+then starts in about half the time, and every later one (a restart, a validation pool) in
+about a second. Python 3.14 made it the default start method on Linux.
+
+A forked worker inherits the server's environment variables, not the parent's at the time
+the worker starts; :func:`adopt_environment` (called first in every worker) brings the
+parent's back, so that a variable set after the server started (``DVS_RG_READINGS``,
+``DVS_RG_CACHE``) reaches the worker as it did with ``spawn``.
+
+``DVS_RG_START_METHOD=spawn`` goes back to ``spawn`` (where ``forkserver`` is missing, as on
+Windows, ``spawn`` is used anyway).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from collections.abc import Callable
+from typing import Any
+
+METHODS = ("forkserver", "spawn")
+#: What the server imports before it forks: the script (as ``spawn`` re-imports it, so that
+#: its functions unpickle) and the environment, which brings torch, torchrl and tensordict.
+PRELOAD = ("__main__", "dvs_rg.envs.merge_env")
+
+
+def start_method() -> str:
+    """``DVS_RG_START_METHOD`` (default ``forkserver``), checked; ``spawn`` where the
+    platform has no forkserver."""
+    method = os.environ.get("DVS_RG_START_METHOD", "forkserver")
+    if method not in METHODS:
+        raise ValueError(f"DVS_RG_START_METHOD={method!r}: expected one of {', '.join(METHODS)}")
+    if method == "forkserver" and "forkserver" not in multiprocessing.get_all_start_methods():
+        return "spawn"
+    return method
+
+
+def worker_context() -> multiprocessing.context.BaseContext:
+    """The multiprocessing context of dvs-rg's workers (:func:`start_method`)."""
+    method = start_method()
+    if method == "forkserver":
+        multiprocessing.set_forkserver_preload(list(PRELOAD))  # read when the server starts
+    return multiprocessing.get_context(method)
+
+
+def adopt_environment(environ: dict[str, str]) -> None:
+    """Make this process's environment variables ``environ`` (the parent's, taken when the
+    worker was made)."""
+    for key in set(os.environ) - set(environ):
+        del os.environ[key]
+    os.environ.update(environ)
+
+
+def in_worker(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """``fn(*args, **kwargs)`` in a worker, with the environment of the parent that pickled
+    this call (``functools.partial(in_worker, ...)`` is made with :func:`worker_call`)."""
+    environ = kwargs.pop("_environ")
+    adopt_environment(environ)
+    return fn(*args, **kwargs)
+
+
+def worker_call(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Callable[[], Any]:
+    """A picklable call of ``fn`` that first takes on this process's environment variables."""
+    from functools import partial
+
+    return partial(in_worker, fn, *args, _environ=dict(os.environ), **kwargs)
+
+
+def pool_initializer(environ: dict[str, str]) -> None:
+    """A process pool's worker: the parent's environment variables, and Ctrl-C left to the
+    parent (which shuts the pool down)."""
+    adopt_environment(environ)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -1,0 +1,52 @@
+"""Worker processes forked from a forkserver that imported torch once, with the parent's
+environment variables as they are when each worker is made."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import pytest
+
+from dvs_rg.core.distributed import TaskRunner
+from dvs_rg.core.processes import start_method, worker_call, worker_context
+
+
+def _read(name: str) -> tuple[str | None, bool]:
+    """A worker's value of variable ``name``, and whether torch was imported before the task."""
+    return os.environ.get(name), "torch" in sys.modules
+
+
+def test_the_default_is_a_forkserver_and_a_bad_method_is_named(monkeypatch):
+    monkeypatch.delenv("DVS_RG_START_METHOD", raising=False)
+    assert start_method() == "forkserver" and worker_context().get_start_method() == "forkserver"
+    monkeypatch.setenv("DVS_RG_START_METHOD", "spawn")
+    assert worker_context().get_start_method() == "spawn"
+    monkeypatch.setenv("DVS_RG_START_METHOD", "fork")
+    with pytest.raises(ValueError, match="DVS_RG_START_METHOD='fork': expected one of forkserver, spawn"):
+        start_method()
+
+
+def test_a_variable_set_after_the_server_started_reaches_the_next_workers(monkeypatch):
+    monkeypatch.delenv("DVS_RG_START_METHOD", raising=False)
+    monkeypatch.delenv("DVS_RG_PROBE", raising=False)
+    runner = TaskRunner(jobs=2)
+    try:
+        first = runner.map(_read, ["DVS_RG_PROBE"] * 2)  # the forkserver starts here, if not before
+    finally:
+        runner.close()
+    assert first == [(None, True)] * 2  # torch came with the server's preload
+    monkeypatch.setenv("DVS_RG_PROBE", "after")
+    runner = TaskRunner(jobs=2)
+    try:
+        assert runner.map(_read, ["DVS_RG_PROBE"] * 2) == [("after", True)] * 2
+    finally:
+        runner.close()
+
+
+def test_a_worker_call_takes_on_the_environment_it_was_made_in(monkeypatch):
+    monkeypatch.setenv("DVS_RG_PROBE", "made")
+    call = worker_call(_read, "DVS_RG_PROBE")
+    monkeypatch.setenv("DVS_RG_PROBE", "changed")
+    monkeypatch.setenv("DVS_RG_OTHER", "gone")
+    assert call()[0] == "made" and "DVS_RG_OTHER" not in os.environ
