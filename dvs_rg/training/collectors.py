@@ -7,7 +7,8 @@
   :mod:`dvs_rg.envs.parallel`).
 - ``processes``: torchrl's ``MultiSyncCollector``. Each worker process holds one SUMO
   environment and a copy of the policy and collects its episodes alone; the parent only
-  receives the batch, so nothing waits on a step's round trip.
+  receives the batch, so nothing waits on a step's round trip. The processes start as
+  :mod:`dvs_rg.core.processes` says, unless the program set a start method of its own.
 - ``ray``: torchrl's ``RayCollector`` with the same workers as Ray actors of one CPU each,
   on a local instance or on a cluster (``env.ray_address``).
 
@@ -20,6 +21,7 @@ so its batches differ from theirs in the exploration noise only.
 
 from __future__ import annotations
 
+import multiprocessing
 from functools import partial
 
 import torch
@@ -27,6 +29,7 @@ from torchrl.collectors import Collector, MultiSyncCollector
 
 from dvs_rg.algorithms.base_controller import configure
 from dvs_rg.config.schemas import EnvConfig
+from dvs_rg.core.processes import start_method, worker_call, worker_context
 from dvs_rg.envs.merge_env import make_env
 from dvs_rg.training.seeding import IterationSeeds
 
@@ -87,6 +90,12 @@ class WorkerCollectors:
         n = env_cfg.num_workers
         factories = [partial(worker_env, env_cfg, seeds.seed + w) for w in range(n)]
         if kind == "processes":
+            # local processes take on this one's environment variables (not so a Ray node's)
+            factories = [worker_call(worker_env, env_cfg, seeds.seed + w) for w in range(n)]
+            # torchrl's collector takes the global start method, and sets ``spawn`` if none is set
+            if multiprocessing.get_start_method(allow_none=True) is None:
+                worker_context()  # the forkserver's preload
+                multiprocessing.set_start_method(start_method())
             self.collector = MultiSyncCollector(
                 factories, policy, frames_per_batch=frames_per_worker * n, cat_results="stack",
                 collector_class=partial(WorkerCollector, seeds=seeds), total_frames=-1, reset_at_each_iter=True,
