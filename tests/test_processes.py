@@ -12,9 +12,10 @@ from dvs_rg.core.distributed import TaskRunner
 from dvs_rg.core.processes import start_method, worker_call, worker_context
 
 
-def _read(name: str) -> tuple[str | None, bool]:
-    """A worker's value of variable ``name``, and whether torch was imported before the task."""
-    return os.environ.get(name), "torch" in sys.modules
+def _read(name: str) -> tuple[str | None, bool, str]:
+    """A worker's value of variable ``name``, whether torch was imported before the task, and
+    its working folder."""
+    return os.environ.get(name), "torch" in sys.modules, os.getcwd()
 
 
 def test_the_default_is_a_forkserver_and_a_bad_method_is_named(monkeypatch):
@@ -27,7 +28,7 @@ def test_the_default_is_a_forkserver_and_a_bad_method_is_named(monkeypatch):
         start_method()
 
 
-def test_a_variable_set_after_the_server_started_reaches_the_next_workers(monkeypatch):
+def test_a_variable_set_after_the_server_started_reaches_the_next_workers(monkeypatch, tmp_path):
     monkeypatch.delenv("DVS_RG_START_METHOD", raising=False)
     monkeypatch.delenv("DVS_RG_PROBE", raising=False)
     runner = TaskRunner(jobs=2)
@@ -35,18 +36,21 @@ def test_a_variable_set_after_the_server_started_reaches_the_next_workers(monkey
         first = runner.map(_read, ["DVS_RG_PROBE"] * 2)  # the forkserver starts here, if not before
     finally:
         runner.close()
-    assert first == [(None, True)] * 2  # torch came with the server's preload
+    assert first == [(None, True, os.getcwd())] * 2  # torch came with the server's preload
     monkeypatch.setenv("DVS_RG_PROBE", "after")
+    monkeypatch.chdir(tmp_path)
     runner = TaskRunner(jobs=2)
     try:
-        assert runner.map(_read, ["DVS_RG_PROBE"] * 2) == [("after", True)] * 2
+        assert runner.map(_read, ["DVS_RG_PROBE"] * 2) == [("after", True, str(tmp_path))] * 2
     finally:
         runner.close()
 
 
-def test_a_worker_call_takes_on_the_environment_it_was_made_in(monkeypatch):
+def test_a_worker_call_takes_on_the_environment_it_was_made_in(monkeypatch, tmp_path):
     monkeypatch.setenv("DVS_RG_PROBE", "made")
+    made_in = os.getcwd()
     call = worker_call(_read, "DVS_RG_PROBE")
     monkeypatch.setenv("DVS_RG_PROBE", "changed")
     monkeypatch.setenv("DVS_RG_OTHER", "gone")
-    assert call()[0] == "made" and "DVS_RG_OTHER" not in os.environ
+    monkeypatch.chdir(tmp_path)
+    assert call()[::2] == ("made", made_in) and "DVS_RG_OTHER" not in os.environ

@@ -9,7 +9,6 @@ so the three give the same rows in the same order. Ray is an optional extra
 
 from __future__ import annotations
 
-import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -17,7 +16,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from dvs_rg.core.errors import ConfigError, WorkerFailure
-from dvs_rg.core.processes import pool_initializer, worker_context
+from dvs_rg.core.processes import environment, pool_initializer, worker_context
 
 LOCAL = "local"
 
@@ -106,7 +105,7 @@ class TaskRunner:
         while done < len(tasks):
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(
-                    self.jobs, mp_context=worker_context(), initializer=pool_initializer, initargs=(dict(os.environ),)
+                    self.jobs, mp_context=worker_context(), initializer=pool_initializer, initargs=environment()
                 )
             futures = [self._pool.submit(fn, t) for t in tasks[done:]]
             try:

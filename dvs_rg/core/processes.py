@@ -7,10 +7,10 @@ them once, in its server, and forks each worker from it: the first ParallelEnv o
 then starts in about half the time, and every later one (a restart, a validation pool) in
 about a second. Python 3.14 made it the default start method on Linux.
 
-A forked worker inherits the server's environment variables, not the parent's at the time
-the worker starts; :func:`adopt_environment` (called first in every worker) brings the
-parent's back, so that a variable set after the server started (``DVS_RG_READINGS``,
-``DVS_RG_CACHE``) reaches the worker as it did with ``spawn``.
+A forked worker inherits the server's environment variables and working folder, not the
+parent's at the time the worker starts; :func:`adopt_environment` (called first in every
+worker) brings the parent's back, so that a variable set after the server started
+(``DVS_RG_READINGS``, ``DVS_RG_CACHE``) or a ``chdir`` reaches the worker as with ``spawn``.
 
 ``DVS_RG_START_METHOD=spawn`` goes back to ``spawn`` (where ``forkserver`` is missing, as on
 Windows, ``spawn`` is used anyway).
@@ -49,31 +49,36 @@ def worker_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context(method)
 
 
-def adopt_environment(environ: dict[str, str]) -> None:
-    """Make this process's environment variables ``environ`` (the parent's, taken when the
-    worker was made)."""
+def environment() -> tuple[dict[str, str], str]:
+    """This process's environment variables and working folder, for :func:`adopt_environment`."""
+    return dict(os.environ), os.getcwd()
+
+
+def adopt_environment(environ: dict[str, str], cwd: str) -> None:
+    """Make this process's environment variables ``environ`` and its working folder ``cwd``
+    (the parent's :func:`environment`, taken when the worker was made)."""
     for key in set(os.environ) - set(environ):
         del os.environ[key]
     os.environ.update(environ)
+    os.chdir(cwd)
 
 
 def in_worker(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
-    """``fn(*args, **kwargs)`` in a worker, with the environment of the parent that pickled
+    """``fn(*args, **kwargs)`` in a worker, in the environment of the parent that pickled
     this call (``functools.partial(in_worker, ...)`` is made with :func:`worker_call`)."""
-    environ = kwargs.pop("_environ")
-    adopt_environment(environ)
+    adopt_environment(*kwargs.pop("_environment"))
     return fn(*args, **kwargs)
 
 
 def worker_call(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Callable[[], Any]:
-    """A picklable call of ``fn`` that first takes on this process's environment variables."""
+    """A picklable call of ``fn`` that first takes on this process's :func:`environment`."""
     from functools import partial
 
-    return partial(in_worker, fn, *args, _environ=dict(os.environ), **kwargs)
+    return partial(in_worker, fn, *args, _environment=environment(), **kwargs)
 
 
-def pool_initializer(environ: dict[str, str]) -> None:
-    """A process pool's worker: the parent's environment variables, and Ctrl-C left to the
-    parent (which shuts the pool down)."""
-    adopt_environment(environ)
+def pool_initializer(environ: dict[str, str], cwd: str) -> None:
+    """A process pool's worker: the parent's environment variables and working folder, and
+    Ctrl-C left to the parent (which shuts the pool down)."""
+    adopt_environment(environ, cwd)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
