@@ -21,7 +21,8 @@ import pytest
 from benchmarks.common import RESULTS, is_committed, parse_args, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHMARKS = ("env_overhead", "reset", "parallel", "train_iteration", "worker_faults", "error_latency", "ppo_trust_region")
+BENCHMARKS = ("env_overhead", "reset", "parallel", "train_iteration", "worker_faults", "error_latency", "worker_start",
+              "ppo_trust_region")
 #: Where make reproduce keeps its training runs (committed, archived once finished).
 TRAINING = Path("benchmarks/results/reproduction/training")
 RUNS = [f"{e}_seed{s}" for e in ("rg", "ppo") for s in (0, 1, 2)]
@@ -87,7 +88,7 @@ def test_make_learning_stops_before_report_and_evaluate_without_its_runs(sandbox
 def test_make_bench_regenerates_the_records_explicitly(sandbox):
     proc, calls = make(sandbox, "bench")
     assert proc.returncode == 0, proc.stderr
-    assert [c.split()[1] for c in calls] == [f"benchmarks.{b}" for b in BENCHMARKS[:6]]
+    assert [c.split()[1] for c in calls] == [f"benchmarks.{b}" for b in BENCHMARKS[:7]]
     assert all(c.split()[2:] == ["--force"] for c in calls)
 
 
