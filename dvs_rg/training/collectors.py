@@ -88,10 +88,10 @@ class WorkerCollectors:
         #: DVS-Rule, MTFC and no control hold no weights: there is nothing to send.
         self.learns = isinstance(policy, torch.nn.Module) and any(True for _ in policy.parameters())
         n = env_cfg.num_workers
-        factories = [partial(worker_env, env_cfg, seeds.seed + w) for w in range(n)]
+        # local processes take on this one's environment variables (not so a Ray node's)
+        call = worker_call if kind == "processes" else partial
+        factories = [call(worker_env, env_cfg, seeds.seed + w) for w in range(n)]
         if kind == "processes":
-            # local processes take on this one's environment variables (not so a Ray node's)
-            factories = [worker_call(worker_env, env_cfg, seeds.seed + w) for w in range(n)]
             # torchrl's collector takes the global start method, and sets ``spawn`` if none is set
             if multiprocessing.get_start_method(allow_none=True) is None:
                 worker_context()  # the forkserver's preload
