@@ -96,6 +96,7 @@ def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = C
     ``folder``, going on from a checkpoint there; the model and ``progress.json``'s record
     (episodes, training wall s over every session, the episodes it resumed at)."""
     from stable_baselines3 import PPO, TD3
+    from stable_baselines3.common.logger import Logger
 
     if chunk < 2 or chunk % 2:
         raise ValueError(f"chunk={chunk} is not allowed: an even number of episodes (PPO collects two a rollout)")
@@ -117,6 +118,8 @@ def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = C
               file=sys.stderr, flush=True)  # fmt: skip
     else:
         model = build(algo, env, seed, steps)
+    # SB3's default logger makes an empty SB3-<time> folder in the temp dir on every learn
+    model.set_logger(Logger(folder=None, output_formats=[]))
     while progress["episodes"] < episodes:
         n = min(chunk, episodes - progress["episodes"])
         start = time.perf_counter()

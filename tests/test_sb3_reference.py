@@ -4,12 +4,17 @@ and system reward, and its rows pair with No-VSL on the same demand seeds."""
 from __future__ import annotations
 
 import json
+import tempfile
 
 from benchmarks import sb3_reference
 
 
-def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path):
+def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path, monkeypatch):
     out = tmp_path / "sb3"
+    scratch = tmp_path / "tempdir"  # SB3's default logger would leave an SB3-<time> folder here per learn
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
     argv = ["--algos", "ppo", "td3", "--seeds", "0", "--episodes", "2", "--window-end", "3120",
             "--test-seeds", "20001", "20002", "--out", str(out)]  # fmt: skip
     sb3_reference.main(argv)
@@ -18,6 +23,7 @@ def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path):
     lines = (out / "episodes.csv").read_text().splitlines()
     assert len(lines) == 1 + 3 * 2  # No-VSL and two runs on two seeds
     assert "| sb3_ppo |" in (out / "paired.md").read_text()
+    assert not list(scratch.glob("SB3-*")), "training left SB3's log folders in the temp dir"
     # an evaluation episode depends on its demand seed only, not on what ran before
     env = sb3_reference.make_env(0, window_end=3120)
     try:
