@@ -96,14 +96,23 @@ def state_value_markdown(state: dict[str, dict]) -> str:
 
 
 def ship_policies(runs: list[Path], dest: Path) -> list[str]:
-    """Each run's selected ``policy.pt`` as ``dest/<method>_seed<k>.pt``."""
+    """Each run's selected ``policy.pt`` as ``dest/<method>_seed<k>.pt``; the shipped files,
+    relative to the repository where they lie in it (a record names no checkout's folder)."""
     dest.mkdir(parents=True, exist_ok=True)
     shipped = []
     for policy in sorted(r / "policy.pt" for r in runs if (r / "policy.pt").is_file()):
-        name = policy.parent.name.replace("_congested", "")
-        shutil.copyfile(policy, dest / f"{name}.pt")
-        shipped.append(str(dest / f"{name}.pt"))
+        target = dest / f"{policy.parent.name.replace('_congested', '')}.pt"
+        shutil.copyfile(policy, target)
+        shipped.append(str(_in_repo(target)))
     return shipped
+
+
+def _in_repo(path: Path) -> Path:
+    """``path`` relative to the repository, or as given where it lies outside."""
+    try:
+        return path.resolve().relative_to(ROOT)
+    except ValueError:
+        return path
 
 
 def run_times(runs: Path) -> dict[str, float]:

@@ -69,3 +69,22 @@ def test_time_to_solution_is_the_first_validation_at_the_constant_plans_level(tm
     history[3]["selected"] = False
     (tmp_path / "history.json").write_text(json.dumps(history))
     assert feedback.time_to_beat_start(tmp_path) is None
+
+
+def test_shipped_policies_are_named_relative_to_the_repository(tmp_path, monkeypatch):
+    """A record lists the shipped files as repository paths, not as one checkout's folders;
+    a destination outside the repository is named as given."""
+    from benchmarks import congested
+
+    repo = tmp_path / "repo"
+    runs = [tmp_path / "runs" / "rg_feedback_seed0", tmp_path / "runs" / "ppo_congested_seed1"]
+    for run in runs:
+        run.mkdir(parents=True)
+        (run / "policy.pt").write_bytes(run.name.encode())
+    (tmp_path / "runs" / "unfinished_seed2").mkdir()  # no policy.pt: nothing to ship
+    monkeypatch.setattr(congested, "ROOT", repo.resolve())
+    inside = congested.ship_policies([*runs, tmp_path / "runs" / "unfinished_seed2"], repo / "policies" / "p")
+    assert inside == ["policies/p/ppo_seed1.pt", "policies/p/rg_feedback_seed0.pt"]
+    assert (repo / "policies" / "p" / "ppo_seed1.pt").read_bytes() == b"ppo_congested_seed1"
+    outside = congested.ship_policies(runs[:1], tmp_path / "elsewhere")
+    assert outside == [str(tmp_path / "elsewhere" / "rg_feedback_seed0.pt")]
