@@ -42,6 +42,7 @@ SHORT = SimConfig(window_begin=3000, window_end=3120)
 #: The test modules that start SUMO (marked ``sumo``). ``make test-fast`` runs the others with
 #: SUMO's entry points replaced by :func:`_no_sumo`, so a module missing here fails there.
 SUMO_MODULES = frozenset({
+    "test_base_controller",
     "test_collectors",
     "test_env",
     "test_errors",
