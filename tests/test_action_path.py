@@ -27,13 +27,13 @@ ACTIONS = """
 import sys
 from pathlib import Path
 from tests.test_action_path import first_actions
-print(first_actions(Path(sys.argv[1]), sys.argv[2] == "exact").tolist())
+print([a.tolist() for a in first_actions(Path(sys.argv[1]))])
 """
 
 
-def first_actions(run: Path, exact: bool) -> torch.Tensor:
+def first_actions(run: Path) -> tuple[torch.Tensor, torch.Tensor]:
     """The limits a run's policy posts on the first observations of demand seed 20007
-    (float64, every bit kept), raw or through the exact path."""
+    (float64, every bit kept): raw, and through the exact path."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from dvs_rg.evaluation.methods import spec_window
@@ -42,7 +42,6 @@ def first_actions(run: Path, exact: bool) -> torch.Tensor:
     method = load_run(run)
     env = episode_env(spec_window(method.env_cfg), [20007])
     try:
-        policy = exact_actor(method.policy, env) if exact else method.policy
         td = env.reset()
         with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
             # the observations of the first interval, and slightly moved ones: many actions
@@ -50,13 +49,15 @@ def first_actions(run: Path, exact: bool) -> torch.Tensor:
             batch = torch.stack([obs * (1 + 0.01 * k) for k in range(64)])
             td = td.expand(64).clone()
             td["lane_nodes"] = batch
-            return policy(td)["action"].double()
+            raw = method.policy(td.clone())["action"].double()
+            return raw, exact_actor(method.policy, env)(td.clone())["action"].double()
     finally:
         env.close()
 
 
-def _in_subprocess(exact: bool, env: dict) -> list:
-    out = subprocess.run([sys.executable, "-c", ACTIONS, str(RUN), "exact" if exact else "raw"],
+def _in_subprocess(env: dict) -> list:
+    """``[raw, exact]`` limits, computed in a process with the environment variables ``env``."""
+    out = subprocess.run([sys.executable, "-c", ACTIONS, str(RUN)],
                          cwd=ROOT, env={**os.environ, **env}, capture_output=True, text=True, timeout=300)  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -66,11 +67,10 @@ def _in_subprocess(exact: bool, env: dict) -> list:
 def test_the_exact_path_posts_the_same_limits_with_other_cpu_kernels_and_the_raw_one_does_not():
     # the planted difference: the raw float32 actor's limits move in their last bits with
     # the kernels, which is what made the committed Table II rows differ between machines
-    raw = _in_subprocess(False, {}), _in_subprocess(False, PORTABLE)
-    assert raw[0] != raw[1]
-    exact = _in_subprocess(True, {}), _in_subprocess(True, PORTABLE)
-    assert exact[0] == exact[1]
-    limits = torch.tensor(exact[0])
+    (raw, exact), (raw_portable, exact_portable) = _in_subprocess({}), _in_subprocess(PORTABLE)
+    assert raw != raw_portable
+    assert exact == exact_portable
+    limits = torch.tensor(exact)
     assert torch.allclose(limits / LIMIT_RESOLUTION, (limits / LIMIT_RESOLUTION).round(), atol=1e-3)
 
 

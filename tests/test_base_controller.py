@@ -128,26 +128,34 @@ def test_an_actor_that_reads_its_base_learns_a_branch_the_state_cannot_tell(read
         assert float((learnt - best).abs().max()) > 2.5
 
 
-@pytest.mark.parametrize("actor_base", [False, True])
-def test_an_untrained_residual_posts_the_switch_on_a_real_episode(actor_base):
-    """On the feedback preset (40 min, the peak 5 min in), the zero residual's episode is the
-    switch's (whether or not the actor reads the base): the same limits at every decision and
-    the same tts_system."""
+@pytest.fixture(scope="module")
+def switch_episode():
+    """The switch's episode on the feedback preset (20 min, the peak 5 min in: it switches on
+    at decision 14 of 40), run once for both of the test's parameters."""
     _, sim, _ = scenario_preset("lanedrop_eidm_peak_wide")
-    sim = replace(sim, window_end=sim.window_begin + 2400, peak_onset=[300, 300])
-    with_base = EnvConfig(sim=sim, base=BaseConfig("switch", dict(SWITCH)))
-    env = episode_env(with_base, [20001])
+    sim = replace(sim, window_end=sim.window_begin + 1200, peak_onset=[300, 300])
     plain = episode_env(EnvConfig(sim=sim), [20001])
+    try:
+        switch = make_controller("switch", plain, scenario_layout(sim), SwitchConfig(**SWITCH))
+        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+            return sim, plain.rollout(sim.steps_per_episode, policy=switch)
+    finally:
+        plain.close()
+
+
+@pytest.mark.parametrize("actor_base", [False, True])
+def test_an_untrained_residual_posts_the_switch_on_a_real_episode(actor_base, switch_episode):
+    """On the feedback preset, the zero residual's episode is the switch's (whether or not the
+    actor reads the base): the same limits at every decision and the same tts_system."""
+    sim, theirs = switch_episode
+    env = episode_env(EnvConfig(sim=sim, base=BaseConfig("switch", dict(SWITCH))), [20001])
     try:
         model = ModelConfig(squash="clip", init_std=0.4, state_independent_scale=True, actor_base=actor_base)
         actor, _ = build_actor_critic(model, env, lane_adjacency(sim))
-        switch = make_controller("switch", plain, scenario_layout(sim), SwitchConfig(**SWITCH))
         with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
             ours = env.rollout(sim.steps_per_episode, policy=exact_actor(actor, env))
-            theirs = plain.rollout(sim.steps_per_episode, policy=switch)
     finally:
         env.close()
-        plain.close()
     assert torch.equal(ours["action"], theirs["action"])
     assert torch.equal(ours[BASE_KEY], theirs["action"])
     lane1 = theirs["action"][:, 1]
