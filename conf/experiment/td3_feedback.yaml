@@ -10,4 +10,8 @@ defaults:
 algo:
   iterations: 100
   episodes_per_iteration: 2
+  # the exploration noise anneals over the whole run, as td3_congested's does (its default
+  # 8000 frames are 100 episodes of 80 steps): 400 episodes of 360 steps here. With 8000,
+  # it reached its end (0.02) at iteration 6 of 100.
+  exploration_anneal_frames: 144000
 experiment: td3_feedback
