@@ -97,6 +97,15 @@ def test_every_experiment_composes(experiment):
         assert cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers == budget
 
 
+@pytest.mark.parametrize("experiment", ["td3_congested", "td3_feedback"])
+def test_a_td3_study_runs_exploration_noise_over_its_whole_run(experiment):
+    """The noise anneals over the run's collected frames: with the 8000-frame default (100
+    episodes of 80 steps), td3_feedback's 360-step episodes had it at its end by iteration 6."""
+    cfg = to_dataclass(_compose([f"+experiment={experiment}"]))
+    frames = cfg.algo.iterations * cfg.algo.episodes_per_iteration * cfg.env.num_workers * cfg.env.sim.steps_per_episode
+    assert cfg.algo.exploration_anneal_frames == frames
+
+
 def test_the_baselines_carry_their_papers_settings():
     ddpg = to_dataclass(_compose(["+experiment=ddpg"]))
     assert (ddpg.model.hidden, ddpg.model.critic_hidden, ddpg.model.activation, ddpg.model.squash) == (
