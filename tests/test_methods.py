@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from dvs_rg.training.checkpoint import load_checkpoint
+from tests.inprocess import train_here
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("td3", "ddpg", "td3lvsl", "no_vsl", "rule")
@@ -93,8 +94,9 @@ def test_an_unknown_fault_profile_names_the_known_ones(capsys):
 
 def test_td3_resume_gives_the_same_result_as_an_uninterrupted_run(sweep, tmp_path):
     full, half = sweep / "td3_seed0", tmp_path / "half"  # the sweep's job is a plain smoke run
-    _train("+experiment=td3", "algo.iterations=1", f"hydra.run.dir={half}")
-    _train("+experiment=td3", f"resume={half}", f"hydra.run.dir={tmp_path / 'unused'}")
+    common = ("+experiment=td3", "smoke=true", "logger.progress=false", "env.num_workers=1")  # as _train's
+    train_here(half, *common, "algo.iterations=1")  # in this process: the sweep ran the command
+    train_here(tmp_path / "unused", *common, f"resume={half}")
     a, b = load_checkpoint(full), load_checkpoint(half)
     assert a["iteration"] == b["iteration"] == 2
     for name, tensor in a["learner"]["loss"].items():

@@ -54,3 +54,27 @@ def test_a_worker_call_takes_on_the_environment_it_was_made_in(monkeypatch, tmp_
     monkeypatch.setenv("DVS_RG_OTHER", "gone")
     monkeypatch.chdir(tmp_path)
     assert call()[::2] == ("made", made_in) and "DVS_RG_OTHER" not in os.environ
+
+
+def test_the_server_started_early_is_the_one_workers_fork_from_and_leaves_the_global_method_unset():
+    """``start_server`` (``python -m dvs_rg.train`` calls it before torch loads) starts the
+    forkserver that later workers come from, and leaves Python's global start method unset:
+    CPython fixes it at ``fork`` as a side effect, and a processes collector, which takes the
+    global method, then forked its workers from the training process."""
+    import subprocess
+
+    script = (
+        "import multiprocessing as mp, os\n"
+        "from concurrent.futures import ProcessPoolExecutor\n"
+        "from multiprocessing import forkserver\n"
+        "from dvs_rg.core.processes import start_server, worker_context\n"
+        "start_server()\n"
+        "unset = mp.get_start_method(allow_none=True) is None\n"
+        "with ProcessPoolExecutor(1, mp_context=worker_context()) as pool:\n"
+        "    parent = pool.submit(os.getppid).result()\n"
+        "print(unset, parent == forkserver._forkserver._forkserver_pid)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "DVS_RG_START_METHOD"}
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split() == ["True", "True"]

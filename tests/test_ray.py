@@ -101,14 +101,15 @@ def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
     pytest.importorskip("ray", reason="the [ray] extra is not installed (CI installs it)")
     import json
 
+    from tests.inprocess import train_here
     from tests.test_train import _train
 
     def learning(folder):
         history = json.loads((folder / "history.json").read_text())
         return [{k: v for k, v in r.items() if k != "timing"} for r in history]
 
-    on_ray = _train(tmp_path, "ray", "env.collector=ray")
-    on_processes = _train(tmp_path, "processes", "env.collector=processes")
+    on_ray = _train(tmp_path, "ray", "env.collector=ray")  # the command, as a user runs it
+    on_processes = train_here(tmp_path / "processes", "+experiment=rg", "smoke=true", "env.collector=processes")
     assert learning(on_ray) == learning(on_processes)
     assert "eval" in learning(on_ray)[-1]
     # the workers get the weights before the first batch: no RayCollector UserWarning

@@ -14,6 +14,7 @@ from pathlib import Path
 import torch
 
 from dvs_rg.training.checkpoint import load_checkpoint
+from tests.inprocess import train_here
 
 ROOT = Path(__file__).resolve().parents[1]
 #: 3 iterations of 20 decisions (a fault after the first checkpoint leaves two to run), one
@@ -76,9 +77,7 @@ def _same_run(a: dict, b: dict) -> None:
 
 
 def test_a_hung_worker_is_restarted_and_the_run_ends_as_an_uninterrupted_one(tmp_path):
-    reference = subprocess.run(_command(tmp_path / "reference"), cwd=ROOT, capture_output=True, text=True,
-                               timeout=600)  # fmt: skip
-    assert reference.returncode == 0, reference.stderr[-3000:]
+    train_here(tmp_path / "reference", *SHORT_RUN)  # the uninterrupted run, in this process
     out = tmp_path / "hung"
     proc = subprocess.Popen(_command(out, "env.pipe_timeout=10"), cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)  # fmt: skip
@@ -125,9 +124,7 @@ def test_a_killed_worker_process_of_the_processes_collector_is_replaced_and_the_
     mid-run is replaced with the learner's current weights, its iteration repeats with the
     same seeds, and the run ends as an uninterrupted one."""
     run = ["env.collector=processes", "env.num_workers=3", "algo.iterations=3", "env.sim.window_end=3360"]
-    reference = subprocess.run(_command(tmp_path / "reference", *run), cwd=ROOT, capture_output=True,
-                               text=True, timeout=600)  # fmt: skip
-    assert reference.returncode == 0, reference.stderr[-3000:]
+    train_here(tmp_path / "reference", *SHORT_RUN, *run)
     out = tmp_path / "killed"
     proc = subprocess.Popen(_command(out, *run), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)  # fmt: skip

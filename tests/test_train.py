@@ -15,6 +15,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 from dvs_rg.core.errors import ConfigError
 from dvs_rg.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from tests.inprocess import train_here
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -66,9 +67,9 @@ def test_training_writes_tensorboard_events_checkpoint_and_history(full_run):
 
 
 def test_resume_gives_the_same_result_as_an_uninterrupted_run(full_run, tmp_path):
-    half = _train(tmp_path, "half", "algo.iterations=1")
+    half = train_here(tmp_path / "half", "+experiment=rg", "smoke=true", "algo.iterations=1")  # the CLI ran full_run
     assert load_checkpoint(half)["iteration"] == 1
-    _train(tmp_path, "resumed", "algo.iterations=2", f"resume={half}")
+    train_here(tmp_path / "resumed", "+experiment=rg", "smoke=true", "algo.iterations=2", f"resume={half}")
     resumed, full = load_checkpoint(half), load_checkpoint(full_run)
     assert resumed["iteration"] == 2
     _assert_same_tensors(resumed["actor"], full["actor"])
@@ -180,7 +181,7 @@ def test_best_pt_holds_the_policy_of_the_best_validation_return(tmp_path):
     common = ("logger.eval_every=1", "env.eval_demand_seeds=[10001,10002]", "seed=3", "env.sim.window_end=3240",
               "algo.iterations=2", "algo.epochs=2", "algo.minibatch_size=8", "env.demand_pool=2",
               "logger.progress=false", "logger.eval_jobs=2")  # fmt: skip
-    run = _train(tmp_path, "jobs2", *common, smoke=False)
+    run = train_here(tmp_path / "jobs2", "+experiment=rg", *common)
     history = json.loads((run / "history.json").read_text())
     validated = [r for r in history if "eval" in r]
     assert [r["iteration"] for r in validated] == [0, 1, 2]

@@ -3,9 +3,12 @@
 A ``spawn``ed worker starts a fresh interpreter and imports torch and torchrl again: about
 6 s of CPU per worker here, so a two-worker ParallelEnv took 13 s to start and reset, and
 every restart paid it again (``python -m benchmarks.worker_start``). A ``forkserver`` imports
-them once, in its server, and forks each worker from it: the first ParallelEnv of a process
-then starts in about half the time, and every later one (a restart, a validation pool) in
-about a second. Python 3.14 made it the default start method on Linux.
+them once, in its server, and forks each worker from it: every ParallelEnv after a process's
+first (a restart, a validation pool) starts in about a second. The server is started
+(:func:`start_server`) before the process imports torch itself, so that both import at once:
+from a process's first line to its first two-worker environment, reset, 8.6 s here against
+19.8 s with the server started when the first workers are asked for, and 17.5 s with
+``spawn``. Python 3.14 made it the default start method on Linux.
 
 A forked worker inherits the server's environment variables and working folder, not the
 parent's at the time the worker starts; :func:`adopt_environment` (called first in every
@@ -47,6 +50,20 @@ def worker_context() -> multiprocessing.context.BaseContext:
     if method == "forkserver":
         multiprocessing.set_forkserver_preload(list(PRELOAD))  # read when the server starts
     return multiprocessing.get_context(method)
+
+
+def start_server() -> None:
+    """Start the forkserver now, if it is the start method: it imports torch and torchrl
+    (:data:`PRELOAD`) while this process imports them for itself, instead of after, when
+    the first workers are asked for (``python -m benchmarks.worker_start --early``)."""
+    if start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        worker_context()
+        unset = multiprocessing.get_start_method(allow_none=True) is None
+        forkserver.ensure_running()
+        if unset:  # CPython's preparation data fixed the global method at ``fork``: a processes
+            multiprocessing.set_start_method(None, force=True)  # collector sets its own (collectors.py)
 
 
 def environment() -> tuple[dict[str, str], str]:

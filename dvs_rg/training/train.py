@@ -38,6 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 from dvs_rg.config.schemas import TrainConfig, apply_smoke, register_configs, to_dataclass
 from dvs_rg.core.distributed import ray_module
 from dvs_rg.core.errors import CheckpointError, ConfigError, WorkerFailure, check_out_dir
+from dvs_rg.core.processes import start_server
 from dvs_rg.core.stopping import stops_cleanly
 from dvs_rg.training.resume_rules import check_resume
 from dvs_rg.training.run_folders import adopt_hydra_output, hydra_output_dir, iterations, remove_if_empty, say
@@ -70,6 +71,8 @@ def run(cfg: DictConfig) -> dict:
             say(f"run folder: {typed.out_dir} is complete ({iterations(resumed['iteration'])}): nothing to do")
             return resumed["history"][-1]
     check_out_dir(Path(typed.out_dir), "out_dir")
+    if typed.env.collector != "ray":  # Ray's actors are not forked from it
+        start_server()  # the workers' forkserver imports torch beside this process
     from dvs_rg.training.run import train  # torchrl and SUMO load for a run that passed every check
 
     return train(typed, resumed, changed)
