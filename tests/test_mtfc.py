@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 import pickle
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -166,12 +164,10 @@ def test_mtfc_runs_a_short_sumo_episode_with_finite_metrics_and_limits_in_range(
 def test_smoke_training_of_mtfc_writes_its_run_and_evaluation_rebuilds_the_controller(tmp_path):
     from dvs_rg.evaluation.methods import load_policy_method, load_run
     from dvs_rg.training.checkpoint import load_checkpoint
+    from tests.inprocess import train_here
 
     out = tmp_path / "mtfc"
-    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=mtfc", "smoke=true", "logger.progress=false",
-           "algo.k_p=1.5", f"hydra.run.dir={out}"]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    train_here(out, "+experiment=mtfc", "smoke=true", "logger.progress=false", "algo.k_p=1.5")
     state = load_checkpoint(out)
     assert state["config"]["experiment"] == "mtfc" and state["config"]["algo"]["k_p"] == 1.5
     assert "eval" in state["history"][-1]

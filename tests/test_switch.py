@@ -112,19 +112,11 @@ def test_the_switch_runs_in_sumo_through_the_registry(short_config):
 
 
 def test_a_smoke_run_of_the_switch_keeps_its_settings_for_evaluation_and_replay(tmp_path):
-    import subprocess
-    import sys
-    from pathlib import Path
-
     from dvs_rg.evaluation.methods import load_policy_method, load_run
+    from tests.inprocess import train_here
 
-    root = Path(__file__).resolve().parents[1]
-    out = tmp_path / "switch"
-    cmd = [sys.executable, "-m", "dvs_rg.train", "+experiment=switch", "smoke=true", "logger.progress=false",
-           "algo.on=0.08", "algo.off=0.05", f"algo.plan=[{','.join(str(v) for v in PLAN)}]",
-           f"hydra.run.dir={out}"]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = train_here(tmp_path / "switch", "+experiment=switch", "smoke=true", "logger.progress=false",
+                     "algo.on=0.08", "algo.off=0.05", f"algo.plan=[{','.join(str(v) for v in PLAN)}]")  # fmt: skip
     expected = ("switch", SwitchConfig(on=0.08, off=0.05, plan=PLAN))
     assert load_run(out).policy.args == expected
     assert load_policy_method(out / "policy.pt").policy.args == expected
