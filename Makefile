@@ -28,7 +28,8 @@ train: $(STAMP)
 # waits on SUMO and imports as much as on a core, so two overlap well on two cores. The files
 # go out in the order tests/conftest.py gives them, the slowest first (xdist's default order,
 # by number of tests, left the few-test, minutes-long files to the end). The 25 slowest tests
-# are listed at the end, so that a CI log says where its minutes went.
+# are listed at the end, so that a CI log says where its minutes went. Three workers on two cores
+# took longer (22.4 min against 20.5) and starved the Ray tests' local cluster past their timeouts.
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
