@@ -1,10 +1,10 @@
 """Training runs in the test's own process, for tests of what a run computes.
 
-A ``python -m dvs_rg.train`` subprocess spends about 30 s before its first step: it imports
-torch, torchrl and tensordict (about 9 s of CPU here), and its forkserver imports them again
-before it forks the SUMO workers. The pytest worker has imported them once and keeps its
-forkserver, so a smoke run here takes about 5 s. Tests of the command itself (its exit
-codes, its messages, Hydra's folders and sweeps, signals and killed workers) run it as a
+A ``python -m dvs_rg.train`` subprocess imports torch, torchrl and tensordict (about 9 s of
+CPU here), and so does its forkserver before it forks the SUMO workers: a smoke run took
+17-19 s as a command on an idle machine, and about 5 s here, where the pytest worker has
+imported them once and keeps its forkserver. Tests of the command itself (its exit codes,
+its messages, Hydra's folders and sweeps, signals and killed workers) run it as a
 subprocess, as a user does.
 """
 

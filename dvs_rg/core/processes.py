@@ -55,7 +55,7 @@ def worker_context() -> multiprocessing.context.BaseContext:
 def start_server() -> None:
     """Start the forkserver now, if it is the start method: it imports torch and torchrl
     (:data:`PRELOAD`) while this process imports them for itself, instead of after, when
-    the first workers are asked for (``python -m benchmarks.worker_start --early``)."""
+    the first workers are asked for (``python -m benchmarks.worker_start``: ``forkserver_early``)."""
     if start_method() == "forkserver":
         from multiprocessing import forkserver
 
