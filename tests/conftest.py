@@ -78,12 +78,13 @@ SUMO_MODULES = frozenset({
 })
 
 
-#: The slowest modules (minutes each, summed from a full run's ``--durations``), run first:
-#: the two workers take whole modules (``--dist loadfile``), so a long module started last
-#: ran alone at the end (about a minute of the suite's wall time).
-SLOWEST_FIRST = ("test_ray", "test_recovery", "test_resume_safety", "test_config_snapshot", "test_train",
-                 "test_journal", "test_methods", "test_base_controller", "test_ppo_update", "test_tune",
-                 "test_cli_errors", "test_env")  # fmt: skip
+#: The slowest modules (minutes each, measured alone with ``--durations``), run first: the
+#: two workers take whole modules (``--dist loadfile``), so a long module started last ran
+#: alone at the end (about a minute of the suite's wall time). test_ray goes beside
+#: test_train: in one full run that started it beside test_recovery's drills, the Ray sweep's
+#: local cluster went short of CPU and took 311 s instead of 124 (the suite 1416 s, not 1230).
+SLOWEST_FIRST = ("test_train", "test_ray", "test_resume_safety", "test_recovery", "test_methods", "test_tune",
+                 "test_cli_errors", "test_journal", "test_env")  # fmt: skip
 
 
 def pytest_collection_modifyitems(config, items):
