@@ -121,6 +121,12 @@ def load_record(path: Path) -> dict:
     return record
 
 
+def add_wall(walls: dict, name: str, seconds: float) -> None:
+    """Add ``seconds`` to ``walls[name]``: a stage run in several calls (a resumed training, an
+    evaluation that reuses kept episodes) records the seconds spent in all of them, not the last's."""
+    walls[name] = walls.get(name, 0.0) + seconds
+
+
 def state_values(runs: Sequence[Path], jobs: int, test_seeds: Sequence[int], journal: Path | None,
                  walls: dict) -> dict[str, dict]:
     """Each run's state's value (``python -m dvs_rg.state_value RUN``, kept in
@@ -135,8 +141,8 @@ def state_values(runs: Sequence[Path], jobs: int, test_seeds: Sequence[int], jou
             extra = ["--sampled"] if ppo else []  # what training optimised, beside the mean
             if journal is not None:
                 extra += ["--episodes", str(journal)]
-            walls[f"state_value_{run.name}"] = run_command(
+            add_wall(walls, f"state_value_{run.name}", run_command(
                 [sys.executable, "-m", "dvs_rg.state_value", str(run), "--jobs", str(jobs),
-                 "--test-seeds", *map(str, test_seeds), *extra])  # fmt: skip
+                 "--test-seeds", *map(str, test_seeds), *extra]))  # fmt: skip
         out[run.name] = {k: v for k, v in json.loads(path.read_text()).items() if k != "rows"}
     return out

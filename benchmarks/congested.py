@@ -25,7 +25,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from benchmarks.common import load_record, run_command, state_values
+from benchmarks.common import add_wall, load_record, run_command, state_values
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -324,7 +324,7 @@ def main(argv: list[str] | None = None) -> None:
     py = sys.executable
     if args.stage in ("all", "train"):
         for name, wall in train(args.runs, args.experiments, args.seeds, args.overrides).items():
-            record["wall_s"][name] = record["wall_s"].get(name, 0.0) + wall
+            add_wall(record["wall_s"], name, wall)
     if args.stage in ("all", "evaluate"):
         # the chosen experiments' and seeds' finished runs only (a run still training is left out)
         folders = [args.runs / f"{exp}_seed{s}" for s in args.seeds for exp in args.experiments]
@@ -348,7 +348,7 @@ def main(argv: list[str] | None = None) -> None:
         if runs:
             record["wall_s"]["report"] = run_command([py, "-m", "dvs_rg.report", *runs, "--out", str(args.out),
                                                "--metric", "tts_system"])  # fmt: skip
-        record["wall_s"]["evaluate"] = run_command(evaluate)
+        add_wall(record["wall_s"], "evaluate", run_command(evaluate))
         record["evaluate_command"] = " ".join(evaluate[1:])
         record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments))
         if runs:

@@ -34,7 +34,7 @@ import json
 import sys
 from pathlib import Path
 
-from benchmarks.common import load_record, run_command, state_values
+from benchmarks.common import add_wall, load_record, run_command, state_values
 from benchmarks.congested import finished, method_entry, run_times, ship_policies, train
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -231,7 +231,7 @@ def main(argv: list[str] | None = None) -> None:
         return retable(args.out)
     if args.stage in ("all", "train"):
         for name, wall in train(args.runs, args.experiments, args.seeds, args.overrides).items():
-            record["wall_s"][name] = record["wall_s"].get(name, 0.0) + wall
+            add_wall(record["wall_s"], name, wall)
     if args.stage in ("all", "evaluate"):
         runs = [args.runs / f"{e}_seed{s}" for s in args.seeds for e in args.experiments]
         runs = [r for r in runs if finished(r)]
@@ -242,7 +242,7 @@ def main(argv: list[str] | None = None) -> None:
                     "--jobs", str(args.jobs), "--seeds", *map(str, args.test_seeds)]  # fmt: skip
         if args.keep_episodes:
             evaluate.append("--keep-episodes")
-        record["wall_s"]["evaluate"] = run_command(evaluate)
+        add_wall(record["wall_s"], "evaluate", run_command(evaluate))
         from dvs_rg.evaluation.paired import read_episodes
 
         references, study = study_rows()

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.common import RESULTS, is_committed, parse_args, write_result
+from benchmarks.common import RESULTS, add_wall, is_committed, load_record, parse_args, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCHMARKS = ("env_overhead", "reset", "parallel", "train_iteration", "worker_faults", "error_latency", "worker_start",
@@ -162,3 +162,15 @@ def test_congested_refuses_a_policy_that_is_not_a_file_before_training(tmp_path,
         assert exc.value.code == 2
         assert said in capsys.readouterr().err
     assert not (tmp_path / "runs").exists() and not (tmp_path / "out").exists()
+
+
+def test_a_stage_run_in_two_calls_records_the_seconds_of_both(tmp_path):
+    """An evaluation that reuses kept episodes runs in several calls; its record keeps their sum."""
+    path = tmp_path / "study.json"
+    record = load_record(path)
+    add_wall(record["wall_s"], "evaluate", 873.5)
+    path.write_text(json.dumps(record))
+    again = load_record(path)
+    add_wall(again["wall_s"], "evaluate", 126.5)
+    add_wall(again["wall_s"], "state_value_run", 10.0)
+    assert again["wall_s"] == {"evaluate": 1000.0, "state_value_run": 10.0}
