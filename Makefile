@@ -35,8 +35,10 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder --durations=25
 
-# The tests that start no SUMO (272 of 516 now; under 5 min here with two studies beside): SUMO's entry points
-# raise there, so a test that needs SUMO and is not marked `sumo` fails rather than passes slowly.
+# The tests that start no SUMO in their own process (454 of 799 now; the same set took 10 min in one
+# pytest process beside a training): SUMO's entry points raise there, as `make test` makes them raise
+# for a module not listed in tests/conftest.py SUMO_MODULES, so a test that needs SUMO and is not
+# marked `sumo` fails in both rather than passes slowly. Trainings they run as commands may start SUMO.
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check .
 	DVS_RG_NO_SUMO=1 $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder -m "not sumo"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -26,10 +27,30 @@ def _no_sumo(*args, **kwargs):
     raise StartsSumo("this test starts SUMO: list its module in tests/conftest.py SUMO_MODULES")
 
 
-if os.environ.get("DVS_RG_NO_SUMO"):  # make test-fast: SUMO is off limits, before anything binds it
-    import dvs_rg.core.binaries as _binaries
+#: The module of the test running now in this pytest process (``pytest_runtest_protocol``).
+_RUNNING: list[str] = []
 
+
+def _listed(entry):
+    """``entry`` (a SUMO entry point), refused to a test whose module is not in SUMO_MODULES:
+    ``make test`` fails on the test that ``make test-fast`` would, where it starts SUMO here."""
+
+    @functools.wraps(entry)
+    def guarded(*args, **kwargs):
+        if _RUNNING and _RUNNING[-1] not in SUMO_MODULES:
+            raise StartsSumo(f"{_RUNNING[-1]} starts SUMO: list it in tests/conftest.py SUMO_MODULES")
+        return entry(*args, **kwargs)
+
+    return guarded
+
+
+import dvs_rg.core.binaries as _binaries  # noqa: E402  (SUMO's entry points, before anything binds them)
+
+if os.environ.get("DVS_RG_NO_SUMO"):  # make test-fast: SUMO is off limits
     _binaries.sumo_binary = _binaries.import_libsumo = _binaries.import_traci = _no_sumo
+else:
+    for _name in ("sumo_binary", "import_libsumo", "import_traci"):
+        setattr(_binaries, _name, _listed(getattr(_binaries, _name)))
 
 from dvs_rg.scenario.network import build_network  # noqa: E402
 from dvs_rg.scenario.road import get_scenario  # noqa: E402
@@ -40,7 +61,9 @@ SHORT = SimConfig(window_begin=3000, window_end=3120)
 
 
 #: The test modules that start SUMO (marked ``sumo``). ``make test-fast`` runs the others with
-#: SUMO's entry points replaced by :func:`_no_sumo`, so a module missing here fails there.
+#: SUMO's entry points replaced by :func:`_no_sumo`, and ``make test`` refuses the entry points
+#: to the others' tests (:func:`_listed`), so a module missing here fails in both. (A SUMO
+#: started in a subprocess or a worker process is out of either's reach.)
 SUMO_MODULES = frozenset({
     "test_base_controller",
     "test_collectors",
@@ -85,6 +108,15 @@ SUMO_MODULES = frozenset({
 #: local cluster went short of CPU and took 311 s instead of 124 (the suite 1416 s, not 1230).
 SLOWEST_FIRST = ("test_train", "test_ray", "test_resume_safety", "test_recovery", "test_methods", "test_tune",
                  "test_cli_errors", "test_journal", "test_env")  # fmt: skip
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    _RUNNING.append(item.module.__name__.rpartition(".")[2])
+    try:
+        return (yield)
+    finally:
+        _RUNNING.pop()
 
 
 def pytest_collection_modifyitems(config, items):
