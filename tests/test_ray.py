@@ -62,12 +62,17 @@ def test_without_ray_the_error_names_the_extra(monkeypatch, tmp_path):
     assert not (tmp_path / "run").exists()  # refused before anything is written
 
 
-def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_path):
-    """``-m hydra/launcher=ray_jobs``: two smoke jobs on a local Ray instance, each a
-    complete run folder. One job's process dies after its first checkpoint (the
-    ``tests.drills.CrashOnce`` callback, as on a lost node): Ray retries it and ``resume=auto``
-    goes on from that checkpoint (a finished run's ``resume=auto`` does nothing:
-    ``test_resume_safety``)."""
+def _address(ray) -> str:
+    """The running Ray instance's address, as a cluster's is typed (``HOST:PORT``)."""
+    return ray.get_runtime_context().gcs_address
+
+
+def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(ray_local, tmp_path):
+    """``-m hydra/launcher=ray_jobs`` with ``hydra.launcher.ray.init.address``: two smoke jobs
+    on a running Ray instance (this module's, as a user joins a cluster), each a complete run
+    folder. One job's process dies after its first checkpoint (the ``tests.drills.CrashOnce``
+    callback, as on a lost node): Ray retries it and ``resume=auto`` goes on from that
+    checkpoint (a finished run's ``resume=auto`` does nothing: ``test_resume_safety``)."""
     pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="the [ray] extra is not installed")
     import json
     import os
@@ -79,7 +84,7 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_pa
     sweep = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "dvs_rg.train", "-m", "hydra/launcher=ray_jobs", "+experiment=no_vsl",
            "seed=0,1", "smoke=true", "algo.iterations=2", "resume=auto", f"hydra.sweep.dir={sweep}", "env.num_workers=1",
-           "logger.eval_jobs=1", "env.sim.window_end=3120",
+           "logger.eval_jobs=1", "env.sim.window_end=3120", f"hydra.launcher.ray.init.address={_address(ray_local)}",
            "+hydra.callbacks.crash_once._target_=tests.drills.CrashOnce", f"+hydra.callbacks.crash_once.marker={marker}"]  # fmt: skip
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=os.environ.copy())
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -95,10 +100,10 @@ def test_a_sweep_runs_its_jobs_on_the_ray_launcher_and_a_lost_job_resumes(tmp_pa
     assert "resuming at iteration 1 of 2" in crashed[0]
 
 
-def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
-    """``env.collector=ray``: the workers as Ray actors (torchrl's RayCollector) give the
-    run that worker processes give, record for record."""
-    pytest.importorskip("ray", reason="the [ray] extra is not installed (CI installs it)")
+def test_a_run_on_ray_workers_equals_one_on_worker_processes(ray_local, tmp_path):
+    """``env.collector=ray``: the workers as Ray actors (torchrl's RayCollector) on a running
+    Ray instance (``env.ray_address``, this module's) give the run that worker processes
+    give, record for record."""
     import json
 
     from tests.inprocess import train_here
@@ -108,7 +113,7 @@ def test_a_run_on_ray_workers_equals_one_on_worker_processes(tmp_path):
         history = json.loads((folder / "history.json").read_text())
         return [{k: v for k, v in r.items() if k != "timing"} for r in history]
 
-    on_ray = _train(tmp_path, "ray", "env.collector=ray")  # the command, as a user runs it
+    on_ray = _train(tmp_path, "ray", "env.collector=ray", f"env.ray_address={_address(ray_local)}")  # the command
     on_processes = train_here(tmp_path / "processes", "+experiment=rg", "smoke=true", "env.collector=processes")
     assert learning(on_ray) == learning(on_processes)
     assert "eval" in learning(on_ray)[-1]

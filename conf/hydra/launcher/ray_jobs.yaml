@@ -8,6 +8,9 @@ defaults:
 ray:
   init:
     address: null
+    # set, so that the launcher's own default (75 MB, for a local instance) is not: ray.init
+    # refuses any object_store_memory when it joins a running cluster (ValueError)
+    object_store_memory: null
   remote:
     num_cpus: ${env.num_workers}
     max_retries: 2
