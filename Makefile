@@ -37,8 +37,9 @@ test: $(STAMP)
 
 # The tests that start no SUMO in their own process (454 of 799 now; the same set took 10 min in one
 # pytest process beside a training): SUMO's entry points raise there, as `make test` makes them raise
-# for a module not listed in tests/conftest.py SUMO_MODULES, so a test that needs SUMO and is not
-# marked `sumo` fails in both rather than passes slowly. Trainings they run as commands may start SUMO.
+# for a test not marked `sumo` (by tests/conftest.py SUMO_MODULES or its own mark), so a test that
+# needs SUMO and is not marked fails in both rather than passes slowly. Trainings they run as
+# commands may start SUMO.
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check .
 	DVS_RG_NO_SUMO=1 $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder -m "not sumo"

@@ -27,18 +27,20 @@ def _no_sumo(*args, **kwargs):
     raise StartsSumo("this test starts SUMO: list its module in tests/conftest.py SUMO_MODULES")
 
 
-#: The module of the test running now in this pytest process (``pytest_runtest_protocol``).
-_RUNNING: list[str] = []
+#: The test running now in this pytest process, unless it is marked ``sumo`` (``pytest_runtest_protocol``).
+_RUNNING: list[str | None] = []
 
 
 def _listed(entry):
-    """``entry`` (a SUMO entry point), refused to a test whose module is not in SUMO_MODULES:
-    ``make test`` fails on the test that ``make test-fast`` would, where it starts SUMO here."""
+    """``entry`` (a SUMO entry point), refused to a test not marked ``sumo`` (by its module in
+    SUMO_MODULES or by its own mark): ``make test`` fails on the test that ``make test-fast``
+    would, where it starts SUMO in this process."""
 
     @functools.wraps(entry)
     def guarded(*args, **kwargs):
-        if _RUNNING and _RUNNING[-1] not in SUMO_MODULES:
-            raise StartsSumo(f"{_RUNNING[-1]} starts SUMO: list it in tests/conftest.py SUMO_MODULES")
+        if _RUNNING and _RUNNING[-1] is not None:
+            raise StartsSumo(f"{_RUNNING[-1]} starts SUMO: mark it sumo, or list its module in "
+                             "tests/conftest.py SUMO_MODULES")  # fmt: skip
         return entry(*args, **kwargs)
 
     return guarded
@@ -62,8 +64,9 @@ SHORT = SimConfig(window_begin=3000, window_end=3120)
 
 #: The test modules that start SUMO (marked ``sumo``). ``make test-fast`` runs the others with
 #: SUMO's entry points replaced by :func:`_no_sumo`, and ``make test`` refuses the entry points
-#: to the others' tests (:func:`_listed`), so a module missing here fails in both. (A SUMO
-#: started in a subprocess or a worker process is out of either's reach.)
+#: to the others' tests (:func:`_listed`; a test may also carry the mark itself), so a module
+#: missing here fails in both. (A SUMO started in a subprocess or a worker process is out of
+#: either's reach.)
 SUMO_MODULES = frozenset({
     "test_base_controller",
     "test_collectors",
@@ -112,7 +115,7 @@ SLOWEST_FIRST = ("test_train", "test_ray", "test_resume_safety", "test_recovery"
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_protocol(item, nextitem):
-    _RUNNING.append(item.module.__name__.rpartition(".")[2])
+    _RUNNING.append(None if item.get_closest_marker("sumo") else item.nodeid)
     try:
         return (yield)
     finally:
