@@ -19,16 +19,21 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 
 class StartsSumo(BaseException):
-    """A test outside the ``sumo`` marker reached SUMO (``make test-fast``); a BaseException,
-    so no ``except Exception`` in the code under test hides it."""
-
-
-def _no_sumo(*args, **kwargs):
-    raise StartsSumo("this test starts SUMO: list its module in tests/conftest.py SUMO_MODULES")
+    """A test outside the ``sumo`` marker reached SUMO in the pytest process (``make test-fast``
+    and ``make test``); a BaseException, so no ``except Exception`` in the code under test hides it."""
 
 
 #: The test running now in this pytest process, unless it is marked ``sumo`` (``pytest_runtest_protocol``).
 _RUNNING: list[str | None] = []
+
+
+def _starts_sumo() -> StartsSumo:
+    test = _RUNNING[-1] if _RUNNING and _RUNNING[-1] else "this test"
+    return StartsSumo(f"{test} starts SUMO: mark it sumo, or list its module in tests/conftest.py SUMO_MODULES")
+
+
+def _no_sumo(*args, **kwargs):
+    raise _starts_sumo()
 
 
 def _listed(entry):
@@ -39,8 +44,7 @@ def _listed(entry):
     @functools.wraps(entry)
     def guarded(*args, **kwargs):
         if _RUNNING and _RUNNING[-1] is not None:
-            raise StartsSumo(f"{_RUNNING[-1]} starts SUMO: mark it sumo, or list its module in "
-                             "tests/conftest.py SUMO_MODULES")  # fmt: skip
+            raise _starts_sumo()
         return entry(*args, **kwargs)
 
     return guarded
