@@ -29,7 +29,8 @@ train: $(STAMP)
 # go out in the order tests/conftest.py gives them, the slowest first (xdist's default order,
 # by number of tests, left the few-test, minutes-long files to the end). The 25 slowest tests
 # are listed at the end, so that a CI log says where its minutes went. Three workers on two cores
-# took longer (22.4 min against 20.5) and starved the Ray tests' local cluster past their timeouts.
+# took longer: 22.4 min against 20.5 with two trainings beside (the Ray tests' local cluster
+# starved past their timeouts), and 17.1 against 15.8 with one (both passed, 800 tests).
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
