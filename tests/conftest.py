@@ -32,18 +32,18 @@ def _starts_sumo() -> StartsSumo:
     return StartsSumo(f"{test} starts SUMO: mark it sumo, or list its module in tests/conftest.py SUMO_MODULES")
 
 
-def _no_sumo(*args, **kwargs):
-    raise _starts_sumo()
+#: make test-fast: SUMO is off limits to every test, marked or not.
+_NO_SUMO = bool(os.environ.get("DVS_RG_NO_SUMO"))
 
 
 def _listed(entry):
-    """``entry`` (a SUMO entry point), refused to a test not marked ``sumo`` (by its module in
-    SUMO_MODULES or by its own mark): ``make test`` fails on the test that ``make test-fast``
-    would, where it starts SUMO in this process."""
+    """``entry`` (a SUMO entry point), refused under ``make test-fast`` and, under ``make test``,
+    to a test not marked ``sumo`` (by its module in SUMO_MODULES or by its own mark): both fail
+    on the test that starts SUMO in this process without the mark."""
 
     @functools.wraps(entry)
     def guarded(*args, **kwargs):
-        if _RUNNING and _RUNNING[-1] is not None:
+        if _NO_SUMO or (_RUNNING and _RUNNING[-1] is not None):
             raise _starts_sumo()
         return entry(*args, **kwargs)
 
@@ -52,11 +52,8 @@ def _listed(entry):
 
 import dvs_rg.core.binaries as _binaries  # noqa: E402  (SUMO's entry points, before anything binds them)
 
-if os.environ.get("DVS_RG_NO_SUMO"):  # make test-fast: SUMO is off limits
-    _binaries.sumo_binary = _binaries.import_libsumo = _binaries.import_traci = _no_sumo
-else:
-    for _name in ("sumo_binary", "import_libsumo", "import_traci"):
-        setattr(_binaries, _name, _listed(getattr(_binaries, _name)))
+for _name in ("sumo_binary", "import_libsumo", "import_traci"):
+    setattr(_binaries, _name, _listed(getattr(_binaries, _name)))
 
 from dvs_rg.scenario.network import build_network  # noqa: E402
 from dvs_rg.scenario.road import get_scenario  # noqa: E402
@@ -67,8 +64,8 @@ SHORT = SimConfig(window_begin=3000, window_end=3120)
 
 
 #: The test modules that start SUMO (marked ``sumo``). ``make test-fast`` runs the others with
-#: SUMO's entry points replaced by :func:`_no_sumo`, and ``make test`` refuses the entry points
-#: to the others' tests (:func:`_listed`; a test may also carry the mark itself), so a module
+#: SUMO's entry points refused to every test, and ``make test`` refuses them to the others'
+#: tests (both :func:`_listed`; a test may also carry the mark itself), so a module
 #: missing here fails in both. (A SUMO started in a subprocess or a worker process is out of
 #: either's reach.)
 SUMO_MODULES = frozenset({
