@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -99,7 +99,7 @@ def write_result(name: str, figures: dict, args: argparse.Namespace | None = Non
         "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         **figures,
     }
-    atomic_write_text(path, json.dumps(record, indent=2) + "\n")
+    atomic_write_text(path, json_text(record, indent=2) + "\n")
     for key, value in figures.items():
         print(f"{key}: {value}")
     print(f"written: {path}")

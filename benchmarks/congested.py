@@ -29,7 +29,8 @@ from benchmarks.common import add_wall, load_record, run_command, state_values
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "lanedrop_eidm"
@@ -82,7 +83,7 @@ def state_value_markdown(state: dict[str, dict]) -> str:
     policy minus the evaluated one (``tts_system``, veh·h, paired per test seed), and the
     std of each lane's limit within an episode."""
     def gap(e: dict | None) -> str:
-        return "-" if not e else f"{e['tts_system_diff']:+.2f} [{e['tts_system_lo']:+.2f}, {e['tts_system_hi']:+.2f}]"
+        return "-" if not e else f"{signed(e['tts_system_diff'])} [{signed(e['tts_system_lo'])}, {signed(e['tts_system_hi'])}]"
 
     lines = ["| run | constant projection (m/s) | state's value: policy − projection (veh·h) | "
              "limit std within an episode (m/s) | sampled with its training noise − policy (veh·h) |",
@@ -137,7 +138,7 @@ def method_entry(entries: list[dict], method: str) -> dict | None:
 def _cell(e: dict | None, m: str) -> str:
     if e is None:
         return "-"
-    return f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] ({e[f'{m}_diff_%']:+.1f} %)"
+    return f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
 
 
 def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
@@ -284,7 +285,7 @@ def _over_seeds(across: dict | None) -> str:
     """``diff [95 % CI over training seeds] (seeds …)``, or ``-`` where no run pairs."""
     if across is None:
         return "-"
-    return f"{across['diff']:+.2f} [{across['lo']:+.2f}, {across['hi']:+.2f}] (seeds {','.join(across['training_seeds'])})"
+    return f"{signed(across['diff'])} [{signed(across['lo'])}, {signed(across['hi'])}] (seeds {','.join(across['training_seeds'])})"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -372,7 +373,7 @@ def main(argv: list[str] | None = None) -> None:
         record["training_minutes"] = run_times(args.runs)
         record["runs"] = {p.parent.name: json.loads(p.read_text()) for p in sorted(args.runs.glob("*/config.json"))
                           if finished(p.parent)}  # fmt: skip
-    atomic_write_text(record_file, json.dumps(record, indent=1, default=str))
+    atomic_write_text(record_file, json_text(record, indent=1, default=str))
     provenance.write(args.out, seeds=args.test_seeds, training_seeds=args.seeds)
     print(f"written: {args.out}")
 

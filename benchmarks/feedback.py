@@ -38,7 +38,8 @@ from benchmarks.common import add_wall, load_record, run_command, state_values
 from benchmarks.congested import finished, method_entry, run_times, ship_policies, train
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import MISSING, signed
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm_peak_wide"
@@ -130,8 +131,8 @@ def constant_on_validation(record: dict, seeds: list[int], jobs: int) -> float:
 def _cell(e: dict | None) -> str:
     if not e:
         return "-"
-    return (f"{e['tts_system_diff']:+.2f} [{e['tts_system_lo']:+.2f}, {e['tts_system_hi']:+.2f}] "
-            f"({e['tts_system_diff_%']:+.1f} %, {e['tts_system_better']}/{e['seeds']})")  # fmt: skip
+    return (f"{signed(e['tts_system_diff'])} [{signed(e['tts_system_lo'])}, {signed(e['tts_system_hi'])}] "
+            f"({signed(e['tts_system_diff_%'], 1)} %, {e['tts_system_better']}/{e['seeds']})")  # fmt: skip
 
 
 def _when(t: dict | None) -> str:
@@ -139,15 +140,16 @@ def _when(t: dict | None) -> str:
 
 
 def _gap(g: dict | None, metric: str = "tts_system") -> str:
-    return "-" if not g else f"{g[metric + '_diff']:+.2f} [{g[metric + '_lo']:+.2f}, {g[metric + '_hi']:+.2f}]"
+    return "-" if not g else f"{signed(g[metric + '_diff'])} [{signed(g[metric + '_lo'])}, {signed(g[metric + '_hi'])}]"
 
 
 def _over(a: dict | None) -> str:
     """An ``across_runs`` cell: the mean over training seeds and its CI (none for one run)."""
     if not a:
         return "-"
-    ci = "" if a["lo"] != a["lo"] else f" [{a['lo']:+.2f}, {a['hi']:+.2f}]"  # NaN: one run
-    return f"{a['diff']:+.2f}{ci}"
+    lo = signed(a["lo"])  # none for one run
+    ci = "" if lo == MISSING else f" [{lo}, {signed(a['hi'])}]"
+    return f"{signed(a['diff'])}{ci}"
 
 
 def markdown(summary: dict) -> str:
@@ -196,7 +198,7 @@ def retable(out: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     rows = joined(read_episodes(out / "eval" / "episodes.csv"), study_rows()[0])
     summary["comparison"] = compare(rows, summary["experiments"])
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(out / "summary.json", json_text(summary, indent=1))
     atomic_write_text(out / "table.md", markdown(summary))
     print(markdown(summary))
 
@@ -261,12 +263,12 @@ def main(argv: list[str] | None = None) -> None:
             "training_minutes": run_times(args.runs),
             "policies": [] if args.no_ship else ship_policies(runs, args.policies),
         }  # fmt: skip
-        atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
+        atomic_write_text(args.out / "summary.json", json_text(summary, indent=1))
         text = markdown(summary)
         atomic_write_text(args.out / "table.md", text)
         print(text)
         provenance.write(args.out, seeds=args.test_seeds, training_seeds=args.seeds)
-    atomic_write_text(args.out / "feedback.json", json.dumps(record, indent=1, default=str))
+    atomic_write_text(args.out / "feedback.json", json_text(record, indent=1, default=str))
 
 
 if __name__ == "__main__":

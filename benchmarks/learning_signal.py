@@ -28,7 +28,6 @@ Writes ``--out/learning_signal.json`` and ``.md``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -38,7 +37,8 @@ from dvs_rg.algorithms.mtfc import MtfcConfig
 from dvs_rg.config.presets import scenario_preset
 from dvs_rg.config.schemas import EnvConfig, RewardConfig
 from dvs_rg.config.seeds import first_validation
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 from dvs_rg.evaluation.methods import mtfc_policy
 from dvs_rg.rollout.episode_cache import Episodes
 from dvs_rg.sim.config import SimConfig
@@ -86,7 +86,7 @@ def markdown(rows: list[dict], seeds: list[int]) -> str:
     ]
     for r in rows:
         lines.append(
-            f"| {r['reward']} | {r['demand']} | {r['effect']:+.3f} | {r['noise']:.3f} | {r['snr_N1']:.2f} | "
+            f"| {r['reward']} | {r['demand']} | {signed(r['effect'], 3)} | {r['noise']:.3f} | {r['snr_N1']:.2f} | "
             f"{r['snr_N2']:.2f} | {r['snr_N4']:.2f} | {r['snr_N8']:.2f} | {r['pairs_for_snr_2']:.1f} |"
         )
     return "\n".join(lines) + "\n"
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
     text = markdown(rows, args.seeds)
     record = {"command": "python -m benchmarks.learning_signal", "preset": PRESET, "seeds": args.seeds,
               "computed_episodes": episodes.computed, "rows": rows}  # fmt: skip
-    atomic_write_text(args.out / "learning_signal.json", json.dumps(record, indent=1))
+    atomic_write_text(args.out / "learning_signal.json", json_text(record, indent=1))
     atomic_write_text(args.out / "learning_signal.md", text)
     print(text)
 

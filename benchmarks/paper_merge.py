@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import subprocess
 import sys
 import time
@@ -27,7 +26,8 @@ from benchmarks.congested import finished, run_times, train
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 from dvs_rg.evaluation.paired import paired_differences
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,7 +56,7 @@ def summarise(rows: list[dict]) -> dict:
 
 def markdown(summary: dict, record: dict) -> str:
     def cell(e: dict, m: str) -> str:
-        return f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] ({e[f'{m}_diff_%']:+.1f} %)"
+        return f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
 
     lines = ["# DVS-RG with the congested settings on the paper's merge (`rg_signal`)", "",
              f"Paired against No-VSL on {len(record['test_seeds'])} test seeds (95 % CI); "
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> None:
               "commit": commit, "date": time.strftime("%Y-%m-%d"), "seeds": [int(r.name.rsplit("seed", 1)[1]) for r in done],
               "test_seeds": args.test_seeds, "train_walls_s": walls, "train_minutes": run_times(args.runs),
               "evaluate_wall_s": round(time.perf_counter() - started, 1), **summary}  # fmt: skip
-    atomic_write_text(args.out / "summary.json", json.dumps(record, indent=1))
+    atomic_write_text(args.out / "summary.json", json_text(record, indent=1))
     text = markdown(summary, record)
     atomic_write_text(args.out / "summary.md", text)
     provenance.write(args.out, command=record["command"].split(), seeds=args.test_seeds)

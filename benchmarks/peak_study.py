@@ -36,6 +36,7 @@ import numpy as np
 from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
 from dvs_rg.config.controller_settings import SwitchConfig
 from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.core.numbers import signed
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.studies.search import box_search
@@ -265,7 +266,7 @@ SHOWN = ("tts_system", "trips", "tst", "awt")
 
 
 def _cell(e: dict, m: str) -> str:
-    return f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] ({e[f'{m}_diff_%']:+.1f} %)"
+    return f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
 
 
 def markdown(name: str, record: dict, title: bool = True) -> str:
@@ -283,7 +284,7 @@ def markdown(name: str, record: dict, title: bool = True) -> str:
                "switch": f"on at occupancy ≥ {f.get('on')}, off at ≤ {f.get('off')} (hold {record['min_hold']})",
                "oracle": f"on from {f.get('lead_s')} s after its ramp up begins to {f.get('lag_s')} s after its "
                          "ramp down ends"}[fam]  # fmt: skip
-        lines.append(f"| {fam} | {how} | {plan} | {f['validation_change_pct']:+.1f} % | {f['evaluations']} |")
+        lines.append(f"| {fam} | {how} | {plan} | {signed(f['validation_change_pct'], 1)} % | {f['evaluations']} |")
     lines += ["", "Against No-VSL, 95 % CI:", "",
               "| method | " + " | ".join(f"{m} change [CI]" for m in SHOWN) + " | seeds better (tts) |",
               "|---|" + "---|" * (len(SHOWN) + 1)]  # fmt: skip

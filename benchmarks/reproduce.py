@@ -34,7 +34,8 @@ from benchmarks.common import load_record, run_command
 from benchmarks.congested import run_times
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 from dvs_rg.training.archive import archive_all
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,7 +89,7 @@ def comparison(folder: Path) -> str:
         cells = []
         for i, (p, m) in enumerate(ours):
             mine = "-" if row is None else _change(row, m, float(base[m]))
-            cells.append(mine if p is None else f"{'-' if theirs is None else f'{theirs[i]:+.1f} %'} / {mine}")
+            cells.append(mine if p is None else f"{'-' if theirs is None else f'{signed(theirs[i], 1)} %'} / {mine}")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     if (folder / "episodes.csv").is_file():
         lines += ["", *per_run(folder, rows, base)]
@@ -130,7 +131,7 @@ def per_run(folder: Path, rows: list[tuple], base: dict) -> list[str]:
 def _change(row: dict, metric: str, base: float) -> str:
     """A paired change in percent of No-VSL's mean, with its 95 % CI."""
     pct = [100.0 * float(row[f"{metric}_{k}"]) / base for k in ("diff", "lo", "hi")]
-    return f"{pct[0]:+.1f} % [{pct[1]:+.1f}, {pct[2]:+.1f}]"
+    return f"{signed(pct[0], 1)} % [{signed(pct[1], 1)}, {signed(pct[2], 1)}]"
 
 
 def _commit() -> str:
@@ -187,7 +188,7 @@ def main(argv: list[str] | None = None) -> None:
         }
     )
     record["wall_s"]["total"] = sum(v for k, v in record["wall_s"].items() if k != "total")
-    atomic_write_text(record_file, json.dumps(record, indent=1, default=str))
+    atomic_write_text(record_file, json_text(record, indent=1, default=str))
     evaluation = args.out / "evaluation.json"  # the test seeds of its evaluate stage
     seeds = json.loads(evaluation.read_text())["seeds"] if evaluation.is_file() else ()
     provenance.write(args.out, seeds=seeds, training_seeds=args.seeds)

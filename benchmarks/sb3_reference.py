@@ -36,7 +36,7 @@ import numpy as np
 
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
@@ -88,7 +88,7 @@ def _save(model, folder: Path, progress: dict) -> None:
         tmp = folder / "replay_buffer.tmp.pkl"
         model.save_replay_buffer(tmp)
         os.replace(tmp, folder / "replay_buffer.pkl")
-    atomic_write_text(folder / "progress.json", json.dumps(progress, indent=1))
+    atomic_write_text(folder / "progress.json", json_text(progress, indent=1))
 
 
 def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = CHUNK):
@@ -171,7 +171,7 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
     finally:
         test_env.close()
     saved = {"rows": rows, "train_wall_s": wall, "episodes": episodes, "resumed_at": progress["resumed_at"]}
-    atomic_write_text(rows_file, json.dumps(saved, indent=1))
+    atomic_write_text(rows_file, json_text(saved, indent=1))
     return rows, wall
 
 
@@ -186,7 +186,7 @@ def no_vsl(out: Path, test_seeds, overrides: dict) -> list[dict]:
         rows = [{"method": "no_vsl", "run": "no_vsl", "seed": s, **episode(env, None, s)} for s in test_seeds]
     finally:
         env.close()
-    atomic_write_text(cache, json.dumps(rows, indent=1))
+    atomic_write_text(cache, json_text(rows, indent=1))
     return rows
 
 
@@ -236,7 +236,7 @@ def main(argv: list[str] | None = None) -> None:
     record = {"preset": args.preset, "reward": "system", "episodes": budget, "seeds": args.seeds,
               "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
               "window_end": args.window_end, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
-    atomic_write_text(args.out / "sb3.json", json.dumps(record, indent=1))
+    atomic_write_text(args.out / "sb3.json", json_text(record, indent=1))
     provenance.write(args.out, command=record["command"].split(), seeds=args.test_seeds, training_seeds=args.seeds)
     print(text)
 

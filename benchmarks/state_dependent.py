@@ -31,7 +31,6 @@ twice and is safe to stop. Writes ``--out/PRESET/summary.json`` and ``summary.md
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import time
@@ -44,7 +43,8 @@ from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST, first_validation
 from dvs_rg.core import provenance
 from dvs_rg.core.errors import ConfigError, WorkerFailure
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.studies.search import box_search
@@ -171,19 +171,19 @@ def markdown(name: str, record: dict) -> str:
     fits += [(f"oracle: {c}", f"{c} seeds", f) for c, f in record["per_condition"].items()]
     for label, on, f in fits:
         plan = ", ".join(f"{v:.2f}" for v in f["plan"])
-        lines.append(f"| {label} | {on} | {plan} | {f['validation_change_pct']:+.1f} % | {f['evaluations']} |")
+        lines.append(f"| {label} | {on} | {plan} | {signed(f['validation_change_pct'], 1)} % | {f['evaluations']} |")
     lines += ["", f"Paired against No-VSL on {len(record['test_seeds'])} test seeds ({counts}), 95 % CI:", ""]
     lines.append("| method | " + " | ".join(f"{m} change [CI]" for m in SHOWN) + " | seeds better (tts) |")
     lines.append("|---|" + "---|" * (len(SHOWN) + 1))
     for e in record["paired"]:
-        cells = [f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] ({e[f'{m}_diff_%']:+.1f} %)"
+        cells = [f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
                  for m in SHOWN if f"{m}_diff" in e]  # fmt: skip
         lines.append(f"| {e['method']} | " + " | ".join(cells) + f" | {e['tts_system_better']}/{e['seeds']} |")
     gap = record["oracle_minus_constant"]
     if gap:
         lines += ["", f"**Oracle − constant** (what knowing the traffic is worth to a plan): tts_system "
-                  f"{gap['tts_system_diff']:+.2f} veh·h [{gap['tts_system_lo']:+.2f}, {gap['tts_system_hi']:+.2f}] "
-                  f"({gap['tts_system_diff_%']:+.1f} % of the constant plan's), better on "
+                  f"{signed(gap['tts_system_diff'])} veh·h [{signed(gap['tts_system_lo'])}, {signed(gap['tts_system_hi'])}] "
+                  f"({signed(gap['tts_system_diff_%'], 1)} % of the constant plan's), better on "
                   f"{gap['tts_system_better']}/{gap['seeds']} seeds."]  # fmt: skip
     lines += ["", "By condition (tts_system change against No-VSL, 95 % CI):", ""]
     lines += ["| condition | seeds | " + " | ".join(e["method"] for e in record["paired"]) + " |",
@@ -191,8 +191,8 @@ def markdown(name: str, record: dict) -> str:
     for c, entries in record["by_condition"].items():
         base = [r["tts_system"] for r in record["rows"] if r["method"] == "no_vsl" and r["condition"] == c]
         scale = 100.0 / abs(float(np.mean(base)))  # the CI in percent of No-VSL's mean, as the change
-        cells = {e["method"]: f"{e['tts_system_diff_%']:+.1f} % [{scale * e['tts_system_lo']:+.1f}, "
-                              f"{scale * e['tts_system_hi']:+.1f}]" for e in entries}  # fmt: skip
+        cells = {e["method"]: f"{signed(e['tts_system_diff_%'], 1)} % [{signed(scale * e['tts_system_lo'], 1)}, "
+                              f"{signed(scale * e['tts_system_hi'], 1)}]" for e in entries}  # fmt: skip
         n = entries[0]["seeds"] if entries else 0
         lines.append(f"| {c} | {n} | " + " | ".join(cells.get(e["method"], "") for e in record["paired"]) + " |")
     return "\n".join(lines) + "\n"
@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> None:
     record = {**_head(args, started, episodes), **record}
     folder = args.out / args.preset
     folder.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(folder / "summary.json", json.dumps(record, indent=1))
+    atomic_write_text(folder / "summary.json", json_text(record, indent=1))
     text = markdown(args.preset, record)
     atomic_write_text(folder / "summary.md", text)
     validation = record["validation_seeds"]  # by condition
@@ -325,7 +325,7 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
     peak_study.figure(traces, sim, seed, base, folder / f"limits_seed{seed}.png")
     record["figure"] = {"seed": seed, "file": f"limits_seed{seed}.png",
                         "tts_system": {n: tr["metrics"]["tts_system"] for n, tr in traces.items()}}  # fmt: skip
-    atomic_write_text(folder / "summary.json", json.dumps(record, indent=1))
+    atomic_write_text(folder / "summary.json", json_text(record, indent=1))
     text = peak_study.markdown(args.preset, record)
     atomic_write_text(folder / "summary.md", text)
     atomic_write_text(folder / "table.md", peak_study.markdown(args.preset, record, title=False))

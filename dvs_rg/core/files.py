@@ -1,13 +1,16 @@
-"""File helpers: the cache folder, content hashes and crash-safe writes."""
+"""File helpers: the cache folder, content hashes, crash-safe writes and strict JSON."""
 
 from __future__ import annotations
 
 import hashlib
+import json
+import math
 import os
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 
 def cache_dir(create: bool = True) -> Path:
@@ -74,3 +77,25 @@ def atomic_write_text(target: Path, text: str) -> None:
     """Write ``text`` to ``target`` atomically."""
     with atomic_path(target) as tmp:
         tmp.write_text(text)
+
+
+def finite_or_none(value: Any) -> Any:
+    """``value`` with every NaN or ±inf float, at any depth of its dicts, lists and tuples, as
+    ``None``: a number that does not exist (the interval of one seed, a change against a mean
+    of zero)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(v) for v in value]
+    return value
+
+
+def json_text(value: Any, indent: int | None = 1, default: Callable[[Any], Any] | None = None,
+              sort_keys: bool = False) -> str:  # fmt: skip
+    """``value`` as strict JSON, which every reader takes: ``json.dumps`` with a number that
+    does not exist written as ``null`` (:func:`finite_or_none`), where Python would write
+    ``NaN``, which jq, JavaScript and most other readers refuse."""
+    return json.dumps(finite_or_none(value), indent=indent, default=default, sort_keys=sort_keys,
+                      allow_nan=False)  # fmt: skip

@@ -16,7 +16,7 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
-from dvs_rg.core.files import atomic_write_text, content_hash
+from dvs_rg.core.files import atomic_write_text, content_hash, json_text
 
 #: 1: the PPO log-prob fix and the KL early stop, the ``tts_system``, ``trips`` and
 #: ``tst_paper`` metrics, the compiled readings (issue 24's line between old and current).
@@ -79,7 +79,7 @@ def write(folder: Path, command: list[str] | None = None, seeds: Iterable[int] =
         old = json.loads(path.read_text())
         if {k: old.get(k) for k in ("digest", "results_version")} == {k: new[k] for k in ("digest", "results_version")}:
             return path
-    atomic_write_text(path, json.dumps(new, indent=1) + "\n")
+    atomic_write_text(path, json_text(new, indent=1) + "\n")
     return path
 
 

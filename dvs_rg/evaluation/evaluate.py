@@ -16,7 +16,6 @@ difference against No-VSL with its 95 % confidence interval (:mod:`dvs_rg.evalua
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -35,7 +34,7 @@ from dvs_rg.config.schemas import FaultConfig
 from dvs_rg.config.seeds import first_test
 from dvs_rg.core import provenance
 from dvs_rg.core.errors import ConfigError, WorkerFailure
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
 from dvs_rg.envs.setup import fault_transform
 from dvs_rg.evaluation.evaluate_cli import ALWAYS, TEST_SEEDS, check_plan, parse
 from dvs_rg.evaluation.figures import box_plots, time_space
@@ -127,7 +126,7 @@ def evaluate(
         "grouped": group,
         "time_to_teleport": time_to_teleport,
     }
-    atomic_write_text(out / "evaluation.json", json.dumps(record, indent=1))
+    atomic_write_text(out / "evaluation.json", json_text(record, indent=1))
     provenance.write(out, seeds=seeds)
     box_plots(rows, out)
     sim = base.sim

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg.config.metric_registry import COLUMNS, HIGHER_IS_BETTER
+from dvs_rg.core.numbers import signed
 from dvs_rg.sim import jams
 
 
@@ -114,8 +115,8 @@ def paired_markdown(entries: list[dict], metrics: tuple[str, ...], baseline: str
     for e in entries:
         n = e["seeds"]
         cells = [
-            f"{e[f'{m}_diff']:+.2f} [{e[f'{m}_lo']:+.2f}, {e[f'{m}_hi']:+.2f}] "
-            f"({e[f'{m}_diff_%']:+.1f} %; {e[f'{m}_better']}/{n})"
+            f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] "
+            f"({signed(e[f'{m}_diff_%'], 1)} %; {e[f'{m}_better']}/{n})"
             for m in metrics
         ]
         lines.append(f"| {e['method']} | {jams.shown(n, e.get('jammed'))} | " + " | ".join(cells) + " |")

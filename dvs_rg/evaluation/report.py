@@ -19,7 +19,7 @@ import numpy as np
 from dvs_rg.config.metric_registry import REPORT
 from dvs_rg.core import provenance
 from dvs_rg.core.errors import ConfigError, check_out_dir
-from dvs_rg.core.files import atomic_path, atomic_write_text
+from dvs_rg.core.files import atomic_path, atomic_write_text, json_text
 
 #: How the third panel and the summary name a metric.
 LABELS = {"tts_system": "held-out tts_system (veh·h)", "awt": "held-out AWT (s)", "trips": "held-out trips",
@@ -85,6 +85,11 @@ def _final_eval(run: dict) -> dict:
     raise ConfigError(f"{run['path']} has no held-out evaluation yet (history.json holds none)")
 
 
+def _number(value: float | None) -> float:
+    """A value of a record, NaN where it holds none (``null``, or a key from before it existed)."""
+    return np.nan if value is None else value
+
+
 def summarise(runs: dict[str, list[dict]]) -> dict:
     """Final held-out evaluation per experiment (mean, std over seeds) and no control."""
     summary: dict = {}
@@ -96,8 +101,8 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
             **{
                 # runs from before tts_system and trips were measured read as nan
                 k: [
-                    float(np.mean([f.get(k, np.nan) for f in finals])),
-                    float(np.std([f.get(k, np.nan) for f in finals])),
+                    float(np.mean([_number(f.get(k)) for f in finals])),
+                    float(np.std([_number(f.get(k)) for f in finals])),
                 ]  # fmt: skip
                 for k in REPORT
             },
@@ -107,7 +112,7 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
         ]
     if baseline:
         summary["no_control"] = {
-            k: [float(np.mean([b.get(k, np.nan) for b in baseline])), 0.0] for k in REPORT
+            k: [float(np.mean([_number(b.get(k)) for b in baseline])), 0.0] for k in REPORT
         }
     return summary
 
@@ -171,7 +176,7 @@ def main(argv: list[str] | None = None) -> None:
     except ConfigError as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(args.out / "summary.json", json_text(summary, indent=1))
     atomic_write_text(args.out / "summary.md", summary_markdown(summary))
     provenance.write(args.out, runs=[str(folder) for folder in args.folders])
     print(summary_markdown(summary))

@@ -35,7 +35,8 @@ from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST, first_validation
 from dvs_rg.core.distributed import TaskRunner
 from dvs_rg.core.errors import ConfigError
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.rollout.action_path import LIMIT_RESOLUTION
 from dvs_rg.rollout.journal import EpisodeJournal
@@ -156,17 +157,17 @@ def main(argv: list[str] | None = None) -> dict:
     record = state_value(method, args.validation, args.test_seeds, args.jobs, sampled, journal)
     path = Path(args.target)
     out = args.out or ((path if path.is_dir() else path.parent) / "state_value.json")
-    atomic_write_text(out, json.dumps(record, indent=1))
+    atomic_write_text(out, json_text(record, indent=1))
     g = record["policy_minus_projection"]
     print(f"{record['policy']}: projection {record['projection']} m/s; limit std within an episode "
           f"{[round(v, 3) for v in record['limit_std_within_episode']]} m/s")  # fmt: skip
     if g:
-        print(f"policy - projection on {len(args.test_seeds)} test seeds: tts_system {g['tts_system_diff']:+.2f} "
-              f"veh·h [{g['tts_system_lo']:+.2f}, {g['tts_system_hi']:+.2f}]; wrote {out}")  # fmt: skip
+        print(f"policy - projection on {len(args.test_seeds)} test seeds: tts_system {signed(g['tts_system_diff'])} "
+              f"veh·h [{signed(g['tts_system_lo'])}, {signed(g['tts_system_hi'])}]; wrote {out}")  # fmt: skip
     n = record.get("sampled_minus_policy")
     if n:
         print(f"sampled with its training noise ({record['sampled']['mode']}) - policy: tts_system "
-              f"{n['tts_system_diff']:+.2f} veh·h [{n['tts_system_lo']:+.2f}, {n['tts_system_hi']:+.2f}]")  # fmt: skip
+              f"{signed(n['tts_system_diff'])} veh·h [{signed(n['tts_system_lo'])}, {signed(n['tts_system_hi'])}]")  # fmt: skip
     return record
 
 

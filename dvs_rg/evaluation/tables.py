@@ -10,6 +10,7 @@ from collections import defaultdict
 import numpy as np
 
 from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.core.numbers import signed
 from dvs_rg.sim import jams
 
 
@@ -41,7 +42,7 @@ def markdown(entries: list[dict]) -> str:
         cells = []
         for k in COLUMNS:
             change = e.get(f"{k}_change_%")
-            suffix = f" ({change:+.1f} %)" if change is not None and e["method"] != "no_vsl" else ""
+            suffix = f" ({signed(change, 1)} %)" if change is not None and e["method"] != "no_vsl" else ""
             cells.append(f"{e[k]:.2f} ± {e[f'{k}_std']:.2f}{suffix}")
         lines.append(f"| {e['method']} | {jams.shown(e['episodes'], e.get('jammed'))} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -97,6 +98,6 @@ def gain_kept(paired: dict[str, list[dict]], metric: str = "tts_system", referen
                 continue
             diff = e[f"{metric}_diff"]
             kept = f"{100.0 * diff / base[method]:.0f} %" if base.get(method) else "–"
-            lines.append(f"| {method} | {profile} | {diff:+.2f} [{e[f'{metric}_lo']:+.2f}, {e[f'{metric}_hi']:+.2f}] "
+            lines.append(f"| {method} | {profile} | {signed(diff)} [{signed(e[f'{metric}_lo'])}, {signed(e[f'{metric}_hi'])}] "
                          f"| {kept} |")  # fmt: skip
     return "\n".join(lines) + "\n"

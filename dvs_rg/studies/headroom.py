@@ -51,7 +51,7 @@ from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.presets import scenario_preset
 from dvs_rg.config.schemas import EnvConfig
 from dvs_rg.core.errors import ConfigError, WorkerFailure
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
 from dvs_rg.evaluation.paired import ci_half_width
 from dvs_rg.rollout.episode_cache import Episodes, describe
 from dvs_rg.studies.headroom_cli import KINDS, OBJECTIVES, TEST_SEEDS, VAL_SEEDS, Budget, corner_groups, parse
@@ -311,7 +311,7 @@ class Study:
         for k in COLUMNS:
             values = np.array([r[k] for r in rows])
             record[k], record[f"{k}_std"] = float(values.mean()), float(values.std(ddof=1))
-        atomic_write_text(self.folder / "baseline.json", json.dumps(record, indent=1))
+        atomic_write_text(self.folder / "baseline.json", json_text(record, indent=1))
         return record
 
     def run(self) -> list[dict]:
@@ -327,7 +327,7 @@ class Study:
                 r["wall_s"] = round(r["wall_s"] + before.get(row_id(r), {}).get("wall_s", 0.0), 1)
             ids = {row_id(r) for r in new}
             rows[:] = sorted([r for r in rows if row_id(r) not in ids] + new, key=row_order)  # a rerun: the same order
-            atomic_write_text(rows_file, json.dumps(rows, indent=1))
+            atomic_write_text(rows_file, json_text(rows, indent=1))
 
         self.baseline()
         self._bar = tqdm(

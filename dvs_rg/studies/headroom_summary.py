@@ -10,7 +10,8 @@ from pathlib import Path
 from dvs_rg.config.controllers import headroom_rows
 from dvs_rg.config.metric_registry import METRICS
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.numbers import signed
 from dvs_rg.studies.headroom_cli import KINDS, OBJECTIVES
 
 
@@ -34,8 +35,8 @@ def write_summary(out: Path, seeds: Sequence[int] = ()) -> list[dict]:
     for path in sorted(out.glob("*/rows.json")):
         rows += json.loads(path.read_text())
     baselines = [json.loads(p.read_text()) for p in sorted(out.glob("*/baseline.json"))]
-    atomic_write_text(out / "summary.json", json.dumps(rows, indent=1))
-    atomic_write_text(out / "baselines.json", json.dumps(baselines, indent=1))
+    atomic_write_text(out / "summary.json", json_text(rows, indent=1))
+    atomic_write_text(out / "baselines.json", json_text(baselines, indent=1))
     text = summary_markdown(rows)
     if baselines:
         text += "\nNo-VSL on the test seeds (mean ± std):\n\n" + baseline_markdown(baselines)
@@ -51,7 +52,7 @@ def write_summary(out: Path, seeds: Sequence[int] = ()) -> list[dict]:
 
 
 def _ci(low: float | None, high: float | None) -> str:
-    return "[-]" if low is None else f"[{low:+.1f}, {high:+.1f}]"
+    return "[-]" if low is None else f"[{signed(low, 1)}, {signed(high, 1)}]"
 
 
 def summary_markdown(rows: list[dict]) -> str:
@@ -60,11 +61,11 @@ def summary_markdown(rows: list[dict]) -> str:
     lines = [head, "|" + "---|" * 10]
     for r in rows:
         who = r.get("method", "plan" if r["kind"] != "per_seed" else "plan per seed")
-        trips = f"{r['trips_change_pct']:+.1f} %" if "trips_change_pct" in r else "-"
+        trips = f"{signed(r['trips_change_pct'], 1)} %" if "trips_change_pct" in r else "-"
         lines.append(
             f"| {r['scenario']} | {r['kind']} | {who} | {r['objective']} | {r['seeds']} | "
-            f"{r['tts_system_change_pct']:+.1f} % {_ci(r['ci_low_pct'], r['ci_high_pct'])} | "
-            f"{r['npc_change_pct']:+.1f} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])} | "
+            f"{signed(r['tts_system_change_pct'], 1)} % {_ci(r['ci_low_pct'], r['ci_high_pct'])} | "
+            f"{signed(r['npc_change_pct'], 1)} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])} | "
             f"{trips} | {r['evaluations']} | {r['wall_s'] / 60:.1f} |"
         )
     return "\n".join(lines) + "\n"
@@ -112,8 +113,8 @@ def headline_table(rows: list[dict], baselines: list[dict]) -> str:
         if not group:
             return "-"
         r = min(group, key=lambda r: r["tts_system_change_pct"])
-        return (f"{r['tts_system_change_pct']:+.1f} % {_ci(r['ci_low_pct'], r['ci_high_pct'])}; "
-                f"NPC {r['npc_change_pct']:+.1f} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])}")  # fmt: skip
+        return (f"{signed(r['tts_system_change_pct'], 1)} % {_ci(r['ci_low_pct'], r['ci_high_pct'])}; "
+                f"NPC {signed(r['npc_change_pct'], 1)} % {_ci(r['npc_ci_low_pct'], r['npc_ci_high_pct'])}")  # fmt: skip
 
     base = {b["scenario"]: b for b in baselines}
     columns = headline_columns(rows)

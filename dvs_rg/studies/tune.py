@@ -42,7 +42,7 @@ from omegaconf import OmegaConf
 
 from dvs_rg.core import provenance
 from dvs_rg.core.errors import ConfigError
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
 from dvs_rg.core.stopping import stops_cleanly
 from dvs_rg.training.archive import archive_run
 from dvs_rg.training.checkpoint import CheckpointError
@@ -233,7 +233,7 @@ def write_summary(study, out: Path, space_file: Path, overrides: list[str], epis
               "best_is_defaults": bool(best.user_attrs.get("defaults")),
               "defaults_value": defaults[0].value if defaults else None,
               "defaults": defaults[0].params if defaults else None}  # fmt: skip
-    atomic_write_text(out / "best.json", json.dumps(result, indent=1))
+    atomic_write_text(out / "best.json", json_text(result, indent=1))
     atomic_write_text(out / "trials.csv", _table(finished, list(load_space(space_file))))
     provenance.write(out, seeds=validation, trials=len(finished), trials_planned=trials)
     return result
@@ -290,7 +290,7 @@ def main(argv: list[str] | None = None) -> None:
     except (ConfigError, CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
-    print(json.dumps(result, indent=1))
+    print(json_text(result, indent=1))
 
 
 if __name__ == "__main__":

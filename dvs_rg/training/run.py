@@ -7,7 +7,6 @@ with it torchrl and SUMO, loads.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from dvs_rg.config.metric_registry import EPISODE
 from dvs_rg.config.schemas import TrainConfig
 from dvs_rg.core.distributed import WorkerPoolLost
 from dvs_rg.core.errors import CheckpointError, WorkerFailure
-from dvs_rg.core.files import atomic_write_text
+from dvs_rg.core.files import atomic_write_text, json_text
 from dvs_rg.envs.merge_env import lane_adjacency
 from dvs_rg.sim.layouts import scenario_layout
 from dvs_rg.training.checkpoint import BEST, save_checkpoint
@@ -108,7 +107,7 @@ class Run:
                 "config": self.raw,
             },
         )
-        atomic_write_text(self.out / "history.json", json.dumps(self.history, indent=1))
+        atomic_write_text(self.out / "history.json", json_text(self.history, indent=1))
 
     def _score(self, scores: dict) -> float:
         return validation_score(scores, self.cfg.logger.select)
@@ -276,7 +275,7 @@ def train(typed: TrainConfig, resumed: dict | None = None, changed: list[str] = 
         )
         if changed:
             say(f"resuming with changed settings (resume_with_changes=true): {', '.join(changed)}")
-        atomic_write_text(out / "config.json", json.dumps(raw, indent=1, default=str))
+        atomic_write_text(out / "config.json", json_text(raw, indent=1, default=str))
         last = trainer.train()
     finally:
         trainer.close()
