@@ -360,6 +360,7 @@ def main(argv: list[str] | None = None) -> None:
             atomic_write_text(args.out / "eval" / "state_value.md", state_value_markdown(record["state_value"]))
             record["policies"] = ship_policies([Path(r) for r in runs], args.policies)
         record["evaluated_runs"] = runs or [str(p) for p in args.policy]
+        provenance.amend(args.out / "eval")  # its targets and state values: this command's
     record.update(
         {
             "scenario": SCENARIO,

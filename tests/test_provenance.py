@@ -90,3 +90,39 @@ def test_a_record_keeps_its_date_while_the_results_stay_the_same(tmp_path):
 def test_a_folder_without_a_record_is_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="no provenance.json"):
         provenance.read(tmp_path)
+
+
+def test_a_command_that_adds_results_to_a_folder_amends_its_record(tmp_path):
+    (tmp_path / "table.csv").write_text("method,tts_system\nno_vsl,1.0\n")
+    provenance.write(tmp_path, ["python", "-m", "dvs_rg.evaluate"], [1])
+    (tmp_path / "targets.md").write_text("| a |\n")
+    provenance.amend(tmp_path, ["python", "-m", "benchmarks.congested"])
+    record = json.loads((tmp_path / "provenance.json").read_text())
+    assert record["command"] == "python -m dvs_rg.evaluate" and record["seeds"] == [1]
+    assert [s["command"] for s in record["then"]] == ["python -m benchmarks.congested"]
+    assert record["digest"] == provenance.digest(tmp_path)
+    provenance.amend(tmp_path, ["python", "-m", "benchmarks.congested"])  # nothing new: unchanged
+    assert json.loads((tmp_path / "provenance.json").read_text()) == record
+
+
+def test_a_paired_table_against_another_baseline_is_covered_by_the_folders_record(tmp_path):
+    from dvs_rg.evaluation import paired
+
+    rows = [("no_vsl", 1, 10.0), ("no_vsl", 2, 12.0), ("rule", 1, 9.0), ("rule", 2, 11.5), ("fixed", 1, 9.5),
+            ("fixed", 2, 11.0)]  # fmt: skip
+    columns = ["method", "run", "seed", *paired.COLUMNS]
+    lines = [",".join(columns)] + [",".join([m, m, str(s), *[str(v)] * len(paired.COLUMNS)]) for m, s, v in rows]
+    (tmp_path / "episodes.csv").write_text("\n".join(lines) + "\n")
+    provenance.write(tmp_path, ["python", "-m", "dvs_rg.evaluate"], [1, 2])
+    paired.main([str(tmp_path), "--baseline", "fixed"])
+    record = json.loads((tmp_path / "provenance.json").read_text())
+    assert (tmp_path / "paired_vs_fixed.md").is_file() and record["digest"] == provenance.digest(tmp_path)
+    assert record["command"] == "python -m dvs_rg.evaluate" and len(record["then"]) == 1
+
+
+@pytest.mark.parametrize("record", sorted(RESULTS.rglob(provenance.RECORD)), ids=lambda p: str(p.parent.relative_to(RESULTS)))
+def test_a_committed_record_covers_its_folder_as_it_is(record):
+    """A table edited by hand, or written after the record by a command that did not amend it,
+    fails here: the record's digest is of other files."""
+    assert json.loads(record.read_text()).get("digest") == provenance.digest(record.parent), (
+        f"{record} covers other files than its folder holds: rerun the command that made them")

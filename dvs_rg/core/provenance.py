@@ -83,6 +83,24 @@ def write(folder: Path, command: list[str] | None = None, seeds: Iterable[int] =
     return path
 
 
+def amend(folder: Path, command: list[str] | None = None) -> Path:
+    """After ``command`` (default: this process's) wrote more results into ``folder``, which
+    another command made: its record keeps the first command and lists this one under
+    ``then`` (commit, command, date), with the digest of the folder as it is now. Unchanged
+    where the folder is as the record covers it; a folder without a record gets one."""
+    path = Path(folder) / RECORD
+    if not path.is_file():
+        return write(folder, command)
+    old = json.loads(path.read_text())
+    now = digest(folder)
+    if old.get("digest") == now:
+        return path
+    step = {k: v for k, v in record(command).items() if k in ("commit", "date", "command")}
+    new = {**old, "then": [*old.get("then", []), step], "digest": now}
+    atomic_write_text(path, json_text(new, indent=1) + "\n")
+    return path
+
+
 def read(folder: Path) -> dict:
     """The record of ``folder``, or of the nearest folder above it that has one."""
     folder = Path(folder).resolve()

@@ -140,6 +140,7 @@ def read_episodes(path: Path) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> None:
     """``python -m dvs_rg.paired EVAL_DIR``: (re)write ``paired.md``/``.csv`` from its ``episodes.csv``."""
+    from dvs_rg.core import provenance
     from dvs_rg.core.files import atomic_write_text
     from dvs_rg.evaluation.tables import csv_text
 
@@ -175,6 +176,7 @@ def main(argv: list[str] | None = None) -> None:
     atomic_write_text(args.folder / f"{stem}.csv", csv_text(entries))
     text = paired_markdown(entries, COLUMNS, baseline=args.baseline)
     atomic_write_text(args.folder / f"{stem}.md", text)
+    provenance.amend(args.folder)
     print(text)
 
 
