@@ -200,6 +200,7 @@ def retable(out: Path) -> None:
     summary["comparison"] = compare(rows, summary["experiments"])
     atomic_write_text(out / "summary.json", json_text(summary, indent=1))
     atomic_write_text(out / "table.md", markdown(summary))
+    provenance.amend(out)
     print(markdown(summary))
 
 
@@ -267,8 +268,11 @@ def main(argv: list[str] | None = None) -> None:
         text = markdown(summary)
         atomic_write_text(args.out / "table.md", text)
         print(text)
-        provenance.write(args.out, seeds=args.test_seeds, training_seeds=args.seeds)
     atomic_write_text(args.out / "feedback.json", json_text(record, indent=1, default=str))
+    if args.stage in ("all", "evaluate"):  # after every file it covers
+        provenance.write(args.out, seeds=args.test_seeds, training_seeds=args.seeds)
+    else:  # the training's wall seconds in feedback.json
+        provenance.amend(args.out)
 
 
 if __name__ == "__main__":

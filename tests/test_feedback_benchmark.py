@@ -88,3 +88,23 @@ def test_shipped_policies_are_named_relative_to_the_repository(tmp_path, monkeyp
     assert (repo / "policies" / "p" / "ppo_seed1.pt").read_bytes() == b"ppo_congested_seed1"
     outside = congested.ship_policies(runs[:1], tmp_path / "elsewhere")
     assert outside == [str(tmp_path / "elsewhere" / "rg_feedback_seed0.pt")]
+
+
+def test_the_table_stage_rewrites_the_committed_tables_and_the_record_covers_them(tmp_path, capsys):
+    """``--stage table`` on a copy of the committed study gives its table.md back unchanged,
+    and the folder's record still covers every file in it."""
+    import shutil
+
+    from dvs_rg.core import provenance
+
+    committed = feedback.ROOT / "benchmarks" / "results" / "feedback"
+    out = tmp_path / "feedback"
+    (out / "eval").mkdir(parents=True)
+    for name in ("summary.json", "table.md", "feedback.json", "provenance.json"):
+        shutil.copy(committed / name, out / name)
+    shutil.copy(committed / "eval" / "episodes.csv", out / "eval" / "episodes.csv")
+    (out / "table.md").write_text("edited by hand\n")
+    feedback.main(["--stage", "table", "--out", str(out)])
+    assert (out / "table.md").read_text() == (committed / "table.md").read_text()
+    record = json.loads((out / "provenance.json").read_text())
+    assert record["digest"] == provenance.digest(out) and record["command"].startswith("python -m benchmarks.feedback")
