@@ -263,6 +263,19 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
                   for name, e in runs_vs_mtfc.items()]  # fmt: skip
         lines += [f"{name} − constant plan per test seed: tts_system {_cell(e, 'tts_system')}"
                   for name, e in runs_vs_plan.items()]  # fmt: skip
+        if g is not None:  # DVS-PPO against the same plan, and the graph's value per training seed
+            by_run = [{**r, "method": r["run"]} for r in rows]
+            ppo_vs_plan = _pair(rows, ppo_name, plan_name)
+            lines.append(f"DVS-PPO − constant plan per test seed: tts_system {_cell(ppo_vs_plan, 'tts_system')}")
+            lines.append("DVS-PPO − constant plan over training seeds: "
+                         + _over_seeds(across_runs(rows, ppo_name, plan_name)))  # fmt: skip
+            for name in runs_vs_plan:
+                twin = name.replace(rg_name, ppo_name, 1)
+                lines.append(f"{twin} − constant plan per test seed: tts_system "
+                             f"{_cell(_pair(by_run, twin, plan_name), 'tts_system')}")  # fmt: skip
+            for name in runs_vs_plan:
+                twin = name.replace(rg_name, ppo_name, 1)
+                lines.append(f"{name} − {twin} per test seed: tts_system {_cell(_pair(by_run, name, twin), 'tts_system')}")
     lines += [
         "", "| target | holds |", "|---|---|",
     ]  # fmt: skip
