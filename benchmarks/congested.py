@@ -30,7 +30,7 @@ from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
 from dvs_rg.core.files import atomic_write_text, json_text
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval, signed
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "lanedrop_eidm"
@@ -83,7 +83,7 @@ def state_value_markdown(state: dict[str, dict]) -> str:
     policy minus the evaluated one (``tts_system``, veh·h, paired per test seed), and the
     std of each lane's limit within an episode."""
     def gap(e: dict | None) -> str:
-        return "-" if not e else f"{signed(e['tts_system_diff'])} [{signed(e['tts_system_lo'])}, {signed(e['tts_system_hi'])}]"
+        return "-" if not e else f"{interval(e['tts_system_diff'], e['tts_system_lo'], e['tts_system_hi'])}"
 
     lines = ["| run | constant projection (m/s) | state's value: policy − projection (veh·h) | "
              "limit std within an episode (m/s) | sampled with its training noise − policy (veh·h) |",
@@ -138,7 +138,7 @@ def method_entry(entries: list[dict], method: str) -> dict | None:
 def _cell(e: dict | None, m: str) -> str:
     if e is None:
         return "-"
-    return f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
+    return f"{interval(e[f'{m}_diff'], e[f'{m}_lo'], e[f'{m}_hi'])} ({signed(e[f'{m}_diff_%'], 1)} %)"
 
 
 def _pair(rows: list[dict], method: str, baseline: str) -> dict | None:
@@ -269,13 +269,11 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
             lines.append(f"DVS-PPO − constant plan per test seed: tts_system {_cell(ppo_vs_plan, 'tts_system')}")
             lines.append("DVS-PPO − constant plan over training seeds: "
                          + _over_seeds(across_runs(rows, ppo_name, plan_name)))  # fmt: skip
-            for name in runs_vs_plan:
-                twin = name.replace(rg_name, ppo_name, 1)
-                lines.append(f"{twin} − constant plan per test seed: tts_system "
-                             f"{_cell(_pair(by_run, twin, plan_name), 'tts_system')}")  # fmt: skip
-            for name in runs_vs_plan:
-                twin = name.replace(rg_name, ppo_name, 1)
-                lines.append(f"{name} − {twin} per test seed: tts_system {_cell(_pair(by_run, name, twin), 'tts_system')}")
+            twins = {name: name.replace(rg_name, ppo_name, 1) for name in runs_vs_plan}
+            lines += [f"{twin} − constant plan per test seed: tts_system "
+                      f"{_cell(_pair(by_run, twin, plan_name), 'tts_system')}" for twin in twins.values()]  # fmt: skip
+            lines += [f"{name} − {twin} per test seed: tts_system {_cell(_pair(by_run, name, twin), 'tts_system')}"
+                      for name, twin in twins.items()]  # fmt: skip
     lines += [
         "", "| target | holds |", "|---|---|",
     ]  # fmt: skip
@@ -298,7 +296,7 @@ def _over_seeds(across: dict | None) -> str:
     """``diff [95 % CI over training seeds] (seeds …)``, or ``-`` where no run pairs."""
     if across is None:
         return "-"
-    return f"{signed(across['diff'])} [{signed(across['lo'])}, {signed(across['hi'])}] (seeds {','.join(across['training_seeds'])})"
+    return f"{interval(across['diff'], across['lo'], across['hi'])} (seeds {','.join(across['training_seeds'])})"
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -39,7 +39,7 @@ from benchmarks.congested import finished, method_entry, run_times, ship_policie
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
 from dvs_rg.core.files import atomic_write_text, json_text
-from dvs_rg.core.numbers import MISSING, signed
+from dvs_rg.core.numbers import MISSING, interval, signed
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm_peak_wide"
@@ -131,7 +131,7 @@ def constant_on_validation(record: dict, seeds: list[int], jobs: int) -> float:
 def _cell(e: dict | None) -> str:
     if not e:
         return "-"
-    return (f"{signed(e['tts_system_diff'])} [{signed(e['tts_system_lo'])}, {signed(e['tts_system_hi'])}] "
+    return (f"{interval(e['tts_system_diff'], e['tts_system_lo'], e['tts_system_hi'])} "
             f"({signed(e['tts_system_diff_%'], 1)} %, {e['tts_system_better']}/{e['seeds']})")  # fmt: skip
 
 
@@ -140,7 +140,7 @@ def _when(t: dict | None) -> str:
 
 
 def _gap(g: dict | None, metric: str = "tts_system") -> str:
-    return "-" if not g else f"{signed(g[metric + '_diff'])} [{signed(g[metric + '_lo'])}, {signed(g[metric + '_hi'])}]"
+    return "-" if not g else f"{interval(g[metric + '_diff'], g[metric + '_lo'], g[metric + '_hi'])}"
 
 
 def _over(a: dict | None) -> str:

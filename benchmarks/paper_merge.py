@@ -27,7 +27,7 @@ from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
 from dvs_rg.core.files import atomic_write_text, json_text
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval, signed
 from dvs_rg.evaluation.paired import paired_differences
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,7 +56,7 @@ def summarise(rows: list[dict]) -> dict:
 
 def markdown(summary: dict, record: dict) -> str:
     def cell(e: dict, m: str) -> str:
-        return f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
+        return f"{interval(e[f'{m}_diff'], e[f'{m}_lo'], e[f'{m}_hi'])} ({signed(e[f'{m}_diff_%'], 1)} %)"
 
     lines = ["# DVS-RG with the congested settings on the paper's merge (`rg_signal`)", "",
              f"Paired against No-VSL on {len(record['test_seeds'])} test seeds (95 % CI); "

@@ -36,7 +36,7 @@ import numpy as np
 from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
 from dvs_rg.config.controller_settings import SwitchConfig
 from dvs_rg.config.metric_registry import COLUMNS
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval, signed
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.studies.search import box_search
@@ -266,7 +266,7 @@ SHOWN = ("tts_system", "trips", "tst", "awt")
 
 
 def _cell(e: dict, m: str) -> str:
-    return f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
+    return f"{interval(e[f'{m}_diff'], e[f'{m}_lo'], e[f'{m}_hi'])} ({signed(e[f'{m}_diff_%'], 1)} %)"
 
 
 def markdown(name: str, record: dict, title: bool = True) -> str:

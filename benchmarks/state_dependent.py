@@ -44,7 +44,7 @@ from dvs_rg.config.seeds import STUDY_TEST, first_validation
 from dvs_rg.core import provenance
 from dvs_rg.core.errors import ConfigError, WorkerFailure
 from dvs_rg.core.files import atomic_write_text, json_text
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval, signed
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
 from dvs_rg.studies.search import box_search
@@ -176,7 +176,7 @@ def markdown(name: str, record: dict) -> str:
     lines.append("| method | " + " | ".join(f"{m} change [CI]" for m in SHOWN) + " | seeds better (tts) |")
     lines.append("|---|" + "---|" * (len(SHOWN) + 1))
     for e in record["paired"]:
-        cells = [f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] ({signed(e[f'{m}_diff_%'], 1)} %)"
+        cells = [f"{interval(e[f'{m}_diff'], e[f'{m}_lo'], e[f'{m}_hi'])} ({signed(e[f'{m}_diff_%'], 1)} %)"
                  for m in SHOWN if f"{m}_diff" in e]  # fmt: skip
         lines.append(f"| {e['method']} | " + " | ".join(cells) + f" | {e['tts_system_better']}/{e['seeds']} |")
     gap = record["oracle_minus_constant"]

@@ -33,7 +33,7 @@ from benchmarks.congested import fitted_plan
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
 from dvs_rg.core.files import atomic_write_text
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval
 from dvs_rg.evaluation.paired import ci_half_width, read_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,7 +89,7 @@ def compare(out: Path) -> str:
             jam_on = int(sum(p[1].get("jammed", 0) for p in pairs))
             teleports = float(np.mean([p[1].get("teleports", 0.0) for p in pairs]))
             lines.append(f"| {name} | {method} | {len(pairs)} | {a.mean():.2f} | {b.mean():.2f} | "
-                         f"{signed(diff.mean())} [{signed(diff.mean() - half)}, {signed(diff.mean() + half)}] | "
+                         f"{interval(diff.mean(), diff.mean() - half, diff.mean() + half)} | "
                          f"{jam_off} / {jam_on} | {teleports:.1f} |")  # fmt: skip
     text = "\n".join(lines) + "\n"
     atomic_write_text(out / "comparison.md", text)

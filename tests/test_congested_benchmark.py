@@ -11,16 +11,10 @@ import pytest
 
 from benchmarks import congested
 from dvs_rg.core import provenance
+from tests.test_strict_json import strict_loads
 
 pytestmark = pytest.mark.sumo
 RUNS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "congested_plan" / "training"
-
-
-def _strict(text: str):
-    def refuse(token: str):
-        raise ValueError(f"not strict JSON: {token}")
-
-    return json.loads(text, parse_constant=refuse)
 
 
 def test_the_evaluate_stage_writes_strict_records_that_cover_its_folders(tmp_path, monkeypatch):
@@ -32,7 +26,7 @@ def test_the_evaluate_stage_writes_strict_records_that_cover_its_folders(tmp_pat
                     str(tmp_path / "policies"), "--experiments", "rg_congested_plan", "--seeds", "0",
                     "--test-seeds", "20001", "--jobs", "1"])  # fmt: skip
     for record in [*out.glob("*.json"), *(out / "eval").glob("*.json")]:
-        _strict(record.read_text())
+        strict_loads(record.read_text())
     assert "n/a" in (out / "eval" / "targets.md").read_text()
     assert "nan" not in (out / "eval" / "targets.md").read_text().lower()
     for folder in (out, out / "eval"):

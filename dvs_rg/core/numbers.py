@@ -15,3 +15,8 @@ def signed(value: float | None, digits: int = 2) -> str:
     if value is None or not math.isfinite(value):
         return MISSING
     return f"{value:+.{digits}f}"
+
+
+def interval(diff: float | None, low: float | None, high: float | None, digits: int = 2) -> str:
+    """A paired difference and its CI as the tables print it: ``-1.25 [-2.00, -0.50]``."""
+    return f"{signed(diff, digits)} [{signed(low, digits)}, {signed(high, digits)}]"

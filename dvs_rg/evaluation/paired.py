@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from dvs_rg.config.metric_registry import COLUMNS, HIGHER_IS_BETTER
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval, signed
 from dvs_rg.sim import jams
 
 
@@ -115,7 +115,7 @@ def paired_markdown(entries: list[dict], metrics: tuple[str, ...], baseline: str
     for e in entries:
         n = e["seeds"]
         cells = [
-            f"{signed(e[f'{m}_diff'])} [{signed(e[f'{m}_lo'])}, {signed(e[f'{m}_hi'])}] "
+            f"{interval(e[f'{m}_diff'], e[f'{m}_lo'], e[f'{m}_hi'])} "
             f"({signed(e[f'{m}_diff_%'], 1)} %; {e[f'{m}_better']}/{n})"
             for m in metrics
         ]

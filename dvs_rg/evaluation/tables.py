@@ -10,7 +10,7 @@ from collections import defaultdict
 import numpy as np
 
 from dvs_rg.config.metric_registry import COLUMNS
-from dvs_rg.core.numbers import signed
+from dvs_rg.core.numbers import interval, signed
 from dvs_rg.sim import jams
 
 
@@ -98,6 +98,6 @@ def gain_kept(paired: dict[str, list[dict]], metric: str = "tts_system", referen
                 continue
             diff = e[f"{metric}_diff"]
             kept = f"{100.0 * diff / base[method]:.0f} %" if base.get(method) else "–"
-            lines.append(f"| {method} | {profile} | {signed(diff)} [{signed(e[f'{metric}_lo'])}, {signed(e[f'{metric}_hi'])}] "
+            lines.append(f"| {method} | {profile} | {interval(diff, e[f'{metric}_lo'], e[f'{metric}_hi'])} "
                          f"| {kept} |")  # fmt: skip
     return "\n".join(lines) + "\n"
