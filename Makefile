@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested congested-plan paper-merge state-dependent state-dependent-peak state-dependent-peak-wide feedback clean
+.PHONY: install train test test-fast verify-results teleport results tune-signal robustness-congested lint bench scaling learning reproduce robustness scenario headroom congested congested-plan paper-merge state-dependent state-dependent-peak state-dependent-peak-wide state-dependent-congested feedback clean
 
 # torch is installed first, alone: a bare `torch` requirement pulls several GB of CUDA wheels
 # from PyPI. This machine has the CPU build on disk, so pip takes it; elsewhere pass PyTorch's
@@ -212,6 +212,12 @@ state-dependent-peak: $(STAMP)
 state-dependent-peak-wide: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak_wide --validation 4 --sobol 4 --cmaes 8
 
+# The same study on the congested preset, whose one demand schedule leaves the oracle nothing
+# to know: the constant plan (the headroom study's search, so its whole-box plan from the
+# cache), the clock and the switch on 6 validation seeds, scored on 24 test seeds
+state-dependent-congested: $(STAMP)
+	$(PY) -m benchmarks.state_dependent lanedrop_eidm --validation 6 --sobol 16 --cmaes 24
+
 # DVS-RG, DVS-PPO and DVS-TD3 on that preset (rg_feedback, ppo_feedback, td3_feedback: 400
 # episodes a run, ~1.3 h a PPO run here; the PPO learners post a residual around the study's
 # switch), 3 training seeds each, then their best.pt on the
@@ -230,7 +236,7 @@ feedback: $(STAMP)
 # ~1 h, state-dependent ~40 min: about 12 h in all. What fans out on Ray: the training sweeps
 # (-m hydra/launcher=ray_jobs: one job per run) and every evaluation and headroom episode
 # (--ray), so on a cluster the wall time is about the longest single run.
-results: reproduce learning robustness robustness-congested congested headroom paper-merge state-dependent state-dependent-peak state-dependent-peak-wide
+results: reproduce learning robustness robustness-congested congested headroom paper-merge state-dependent state-dependent-peak state-dependent-peak-wide state-dependent-congested
 
 scenario: $(STAMP)
 	$(PY) -m dvs_rg.scenario build --seed 0 --out build/merge

@@ -76,7 +76,9 @@ def _interval(sim: SimConfig, minutes: float) -> int:
 
 
 def families(sim: SimConfig, lanes: int, min_hold: int = 4) -> dict[str, Family]:
-    """The four fitted controllers of the study on ``sim`` with ``lanes`` controlled lanes."""
+    """The fitted controllers of the study on ``sim`` with ``lanes`` controlled lanes: the
+    four of :data:`FITTED`, or without the oracle on a preset with no seeded peak (one
+    demand schedule for every seed: there is no peak to know in advance)."""
     lo, hi = (sim.v_min,) * lanes, (sim.v_max,) * lanes
     window = (sim.window_end - sim.window_begin) / 60
 
@@ -103,7 +105,7 @@ def families(sim: SimConfig, lanes: int, min_hold: int = 4) -> dict[str, Family]
     def oracle(x):
         return OnsetPlan(plan(x), _interval(sim, x[lanes]), _interval(sim, x[lanes + 1]), sim)
 
-    return {
+    found = {
         "constant": Family("constant", lo, hi, constant),
         "clock": Family("clock", (*lo, 0.0, 0.0), (*hi, window, window), clock),
         "switch": Family(
@@ -112,10 +114,12 @@ def families(sim: SimConfig, lanes: int, min_hold: int = 4) -> dict[str, Family]
             (*hi, SWITCH_ON[1], SWITCH_OFF_SHARE[1]),
             switch,
         ),  # fmt: skip
-        "oracle": Family(
-            "oracle", (*lo, ORACLE_LEAD[0], ORACLE_LAG[0]), (*hi, ORACLE_LEAD[1], ORACLE_LAG[1]), oracle
-        ),
     }
+    if sim.peak_level is not None:
+        found["oracle"] = Family(
+            "oracle", (*lo, ORACLE_LEAD[0], ORACLE_LAG[0]), (*hi, ORACLE_LEAD[1], ORACLE_LAG[1]), oracle
+        )
+    return found
 
 
 def switch_policy(config: SwitchConfig):
@@ -220,14 +224,14 @@ def peak_study(
     extra: dict[str, object] | None = None,
     fams: dict[str, Family] | None = None,
 ) -> dict:
-    """Fit the four controllers of :data:`FITTED` on ``validation`` (``refine``: with the
-    second stage of :func:`refine_plan`), then score them, No-VSL and ``extra`` (factories by
-    name) on ``test_seeds``, paired. Returns the study's record."""
+    """Fit the controllers of :func:`families` on ``validation`` (``refine``: with the second
+    stage of :func:`refine_plan`), then score them, No-VSL and ``extra`` (factories by name)
+    on ``test_seeds``, paired. Returns the study's record."""
     fams = fams or families(sim, lanes, min_hold)
     base = run(None, validation)
     fitted = {"constant": fit(run, fams["constant"], validation, base, sobol, cmaes)}
     plan = fitted["constant"]["point"][:lanes]
-    for name in FITTED[1:]:
+    for name in [n for n in FITTED[1:] if n in fams]:
         first = fit(run, fams[name], validation, base, sobol, cmaes, starts(fams[name], plan))
         fitted[name] = refine_plan(run, fams[name], validation, base, first, lanes, cmaes) if refine else first
     for name, f in fitted.items():
@@ -235,7 +239,7 @@ def peak_study(
     rows: list[dict] = []
     controllers = {
         "no_vsl": None,
-        **{n: fams[n].build(np.array(fitted[n]["point"])) for n in FITTED},
+        **{n: fams[n].build(np.array(f["point"])) for n, f in fitted.items()},
         **(extra or {}),
     }
     for method, factory in controllers.items():
@@ -247,7 +251,7 @@ def peak_study(
     record = {"validation_seeds": list(validation), "test_seeds": list(test_seeds), "min_hold": min_hold,
               "refine_plans": refine,
               "fitted": fitted, "constant": fitted["constant"], "paired": paired_differences(rows, metrics)}  # fmt: skip
-    for name in (*FITTED[1:], *(extra or {})):
+    for name in (*list(fitted)[1:], *(extra or {})):
         record[f"{name}_minus_constant"] = gap(rows, metrics, name, "constant")
     record["switch_minus_clock"] = gap(rows, metrics, "switch", "clock")
     record["rows"] = rows
@@ -333,14 +337,20 @@ def figure(traces: dict[str, dict], sim: SimConfig, seed: int, base_volume: floa
     t = np.arange(sim.window_begin, sim.window_end, 30) / 60
     peak = sim.peak(seed)
     top = axes[0]
-    top.plot(t, base_volume * peak.scale(t * 60), color="k", label="demand (veh/h)")
+    if peak is None:  # one schedule for every seed: the first origin's hourly volumes
+        hourly = sim.spec().origins[0].hourly_volumes
+        volume = np.array([hourly[min(int(m * 60) // 3600, len(hourly) - 1)] for m in t])
+    else:
+        volume = base_volume * peak.scale(t * 60)
+    top.plot(t, volume, color="k", label="demand (veh/h)")
     top.set_ylabel("demand (veh/h)")
     twin = top.twinx()
     for name, tr in traces.items():
         twin.plot(np.array(tr["start"]) / 60, tr["vehicles"], label=f"{name}: vehicles in system")
     twin.set_ylabel("vehicles")
     twin.legend(loc="upper right", fontsize=7)
-    top.set_title(f"demand seed {seed}: peak ×{peak.level:.2f} from {peak.onset} s for {peak.duration} s")
+    top.set_title(f"demand seed {seed}: the preset's schedule (the same for every seed)" if peak is None
+                  else f"demand seed {seed}: peak ×{peak.level:.2f} from {peak.onset} s for {peak.duration} s")
     for ax, name in zip(axes[1:], shown, strict=True):
         limits = np.array(traces[name]["limits"])
         for j in range(limits.shape[1]):
@@ -348,7 +358,8 @@ def figure(traces: dict[str, dict], sim: SimConfig, seed: int, base_volume: floa
         ax.set_ylabel("limit (m/s)")
         ax.set_ylim(sim.v_min - 1, sim.v_max + 1)
         ax.set_title(f"{name}: tts_system {traces[name]['metrics']['tts_system']:.1f} veh·h", fontsize=9)
-        ax.axvspan((peak.onset - peak.ramp) / 60, (peak.end + peak.ramp) / 60, color="0.9")
+        if peak is not None:
+            ax.axvspan((peak.onset - peak.ramp) / 60, (peak.end + peak.ramp) / 60, color="0.9")
     axes[1].legend(loc="lower right", fontsize=7, ncol=4)
     axes[-1].set_xlabel("simulation time (min)")
     fig.tight_layout()

@@ -21,7 +21,10 @@ Oracle − constant is the headroom that only feedback can reach: what knowing t
 is worth to a plan. On a preset whose peak comes and goes (``peak_level``:
 ``lanedrop_eidm_peak``) the study is :mod:`benchmarks.peak_study` instead: the constant
 plan, a time-of-day plan, a switching feedback reference and an oracle that knows each
-seed's peak, fitted on ``--validation`` seeds, with a figure of one test seed's limits.
+seed's peak, fitted on ``--validation`` seeds, with a figure of one test seed's limits. On
+a preset whose traffic does not vary by seed (``lanedrop_eidm``: one demand schedule, a
+queue that grows) it is the same study without the oracle, on the first ``--validation``
+seeds: does a plan that follows the clock or the occupancy beat one held all day?
 
 Episodes are cached in the headroom study's cache for the preset
 (``benchmarks/results/headroom/PRESET/episodes.jsonl``), so a rerun evaluates nothing
@@ -73,6 +76,12 @@ def condition_of(sim: SimConfig, seed: int) -> str:
         f"scenario {sim.scenario!r} has no varying traffic: a preset with incident_probability > 0 "
         "or a demand_scale_range is needed (e.g. lanedrop_eidm_incident, lanedrop_eidm_levels)"
     )
+
+
+def varying(sim: SimConfig) -> bool:
+    """Whether ``sim``'s traffic differs by demand seed beyond the simulation's own draws: an
+    incident, a demand level or a peak drawn per seed."""
+    return sim.incident_probability > 0 or sim.demand_scale_range is not None or sim.peak_level is not None
 
 
 def split_seeds(condition: Callable[[int], str], pool: tuple[int, ...], per_condition: int) -> dict[str, list[int]]:
@@ -227,7 +236,8 @@ def sumo_runner(name: str, jobs: int, cache_root: Path, overrides: list[str] = (
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.state_dependent", description=__doc__.split("\n\n")[0])
-    parser.add_argument("preset", help="a preset with varying traffic (conf/scenario/), or a road file (docs/guide/roads.md)")
+    parser.add_argument("preset", help="a preset (conf/scenario/) or a road file (docs/guide/roads.md): one whose "
+                        "traffic varies by seed, or (the peak study without its oracle) one whose does not")  # fmt: skip
     parser.add_argument("--per-condition", type=int, default=6, help="validation seeds per condition")
     parser.add_argument("--validation", type=int, default=4,
                         help="a peak preset: validation seeds, half with an onset in the early half of its range")  # fmt: skip
@@ -253,7 +263,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         run, mtfc, sim, lanes, episodes = sumo_runner(args.preset, args.jobs, args.cache, args.overrides)
         started = time.perf_counter()
-        if sim.peak_level is not None:
+        if sim.peak_level is not None or not varying(sim):
             return peak_main(args, sim, lanes, episodes, started)
         record = study(run, lambda s: condition_of(sim, s), low=sim.v_min, high=sim.v_max, lanes=lanes,
                        per_condition=args.per_condition, sobol=args.sobol, cmaes=args.cmaes, corners=bool(args.corners),
@@ -297,7 +307,7 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
     def run(factory, seeds):
         return episodes.run(factory, env_cfg, list(seeds))
 
-    if args.first_validation:
+    if args.first_validation or sim.peak_level is None:  # no peak: no halves to balance
         validation = list(first_validation(args.validation))
     else:  # as many early as late peaks: validation seeds drawn in order are the luck of the draw
         if args.validation % 2:

@@ -93,3 +93,21 @@ def test_the_validation_seeds_hold_early_and_late_peaks_in_equal_numbers(sim):
     assert [sim.peak(s).onset < middle for s in halves["early"]] == [True, True]
     assert [sim.peak(s).onset >= middle for s in halves["late"]] == [True, True]
     assert all(onset_half(sim, s) == "late" for s in (10001, 10003, 10004))  # the first four: three late
+
+
+def test_on_a_preset_with_one_schedule_the_study_has_no_oracle_and_finds_the_switch():
+    """``lanedrop_eidm`` draws no peak: the oracle has nothing to know, so the study fits the
+    constant plan, the clock and the switch, and still finds the planted threshold."""
+    from benchmarks.state_dependent import varying
+
+    fixed = scenario_preset("lanedrop_eidm")[1]
+    assert not varying(fixed) and fixed.peak(20001) is None
+    assert list(families(fixed, 4)) == ["constant", "clock", "switch"]
+    record = peak_study(runner(fixed), fixed, 4, validation=[1, 2, 3, 4], test_seeds=list(range(100, 124)),
+                        sobol=16, cmaes=40)  # fmt: skip
+    assert list(record["fitted"]) == ["constant", "clock", "switch"]
+    assert {e["method"] for e in record["paired"]} == {"constant", "clock", "switch"}
+    assert not any("oracle" in k for k in record)
+    assert abs(record["fitted"]["switch"]["on"] - ON) < 0.03  # beyond its starts (0.02 to 0.15)
+    assert record["switch_minus_clock"]["tts_system_hi"] < 0
+    assert "oracle" not in markdown("planted", record)

@@ -93,3 +93,22 @@ def test_the_study_runs_on_sumo_and_writes_its_tables(tmp_path):
     again = json.loads((folder / "summary.json").read_text())
     assert computed > 0 and again["episodes_computed"] == 0  # a rerun reads every episode back
     assert again["paired"] == record["paired"]
+
+
+def test_on_a_preset_with_one_schedule_the_study_is_the_peak_study_without_its_oracle(tmp_path):
+    """``lanedrop_eidm`` (no seeded traffic) gets the constant plan, the clock and the switch,
+    on the first --validation seeds, with the figure of one test seed's limits."""
+    import json
+
+    from benchmarks.state_dependent import main
+
+    main(["lanedrop_eidm", "--set", "window_end=3600", "--validation", "1", "--sobol", "0", "--cmaes", "1",
+          "--test-seeds", "20001", "20002", "--jobs", "2", "--cache", str(tmp_path / "cache"),
+          "--out", str(tmp_path / "out")])  # fmt: skip
+    folder = next((tmp_path / "out").iterdir())
+    record = json.loads((folder / "summary.json").read_text())
+    assert list(record["fitted"]) == ["constant", "clock", "switch"] and record["validation_seeds"] == [10001]
+    assert {e["method"] for e in record["paired"]} == {"constant", "clock", "switch", "mtfc_lanes"}
+    assert record["switch_minus_clock"]["seeds"] == 2 and "oracle_minus_constant" not in record
+    assert (folder / record["figure"]["file"]).stat().st_size > 10_000
+    assert "oracle" not in (folder / "table.md").read_text()
