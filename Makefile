@@ -213,10 +213,11 @@ state-dependent-peak-wide: $(STAMP)
 	$(PY) -m benchmarks.state_dependent lanedrop_eidm_peak_wide --validation 4 --sobol 4 --cmaes 8
 
 # The same study on the congested preset, whose one demand schedule leaves the oracle nothing
-# to know: the constant plan (the headroom study's search, so its whole-box plan from the
-# cache), the clock and the switch on 6 validation seeds, scored on 24 test seeds
+# to know: the headroom study's whole-box plan as the constant plan (every lanedrop_eidm
+# table's), the clock and the switch fitted around it on its 6 validation seeds, scored on
+# the 24 test seeds
 state-dependent-congested: $(STAMP)
-	$(PY) -m benchmarks.state_dependent lanedrop_eidm --validation 6 --sobol 16 --cmaes 24
+	$(PY) -m benchmarks.state_dependent lanedrop_eidm --constant headroom --validation 6 --sobol 8 --cmaes 16
 
 # DVS-RG, DVS-PPO and DVS-TD3 on that preset (rg_feedback, ppo_feedback, td3_feedback: 400
 # episodes a run, ~1.3 h a PPO run here; the PPO learners post a residual around the study's

@@ -49,6 +49,17 @@ def is_committed(path: Path) -> bool:
     return proc.returncode == 0
 
 
+def headroom_plan(preset: str, summary: Path = RESULTS / "headroom/summary.json") -> list[float] | None:
+    """The headroom study's whole-box plan for ``preset`` (m/s per controlled lane): its fixed
+    plan row for the efficiency objective when the search covered the whole box (the row
+    records its ``search`` stages); None where it has none."""
+    if summary.is_file():
+        for row in json.loads(summary.read_text()):
+            if (row["scenario"], row["kind"], row["objective"]) == (preset, "fixed", "efficiency") and "search" in row:
+                return [round(float(v), 4) for v in row["plan"][0]]
+    return None
+
+
 def result_path(name: str, out: Path = RESULTS, force: bool = False) -> Path:
     """``out/<name>.json``; :class:`FileExistsError` if that is a committed record and not ``force``."""
     path = Path(out) / f"{name}.json"

@@ -25,7 +25,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from benchmarks.common import add_wall, load_record, run_command, state_values
+from benchmarks.common import add_wall, headroom_plan, load_record, run_command, state_values
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -50,11 +50,7 @@ def fitted_plan(summary: Path = ROOT / "benchmarks/results/headroom/summary.json
     """The constant plan DVS-RG is measured against: the headroom study's fixed plan for this
     preset when the whole-box search made it (its row records the ``search`` stages), else
     :data:`CONSTANT_PLAN`."""
-    if summary.is_file():
-        for row in json.loads(summary.read_text()):
-            if (row["scenario"], row["kind"], row["objective"]) == (SCENARIO, "fixed", "efficiency") and "search" in row:
-                return [round(float(v), 4) for v in row["plan"][0]]
-    return list(CONSTANT_PLAN)
+    return headroom_plan(SCENARIO, summary) or list(CONSTANT_PLAN)
 
 
 def train(runs: Path, experiments: list[str], seeds: list[int], overrides: list[str]) -> dict[str, float]:

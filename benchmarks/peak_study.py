@@ -36,6 +36,7 @@ import numpy as np
 from dvs_rg.algorithms.baselines import ClockPlan, OnsetPlan, PiecewisePlan
 from dvs_rg.config.controller_settings import SwitchConfig
 from dvs_rg.config.metric_registry import COLUMNS
+from dvs_rg.core.errors import check
 from dvs_rg.core.numbers import interval, signed
 from dvs_rg.evaluation.paired import paired_differences
 from dvs_rg.sim.config import SimConfig
@@ -223,13 +224,22 @@ def peak_study(
     refine: bool = False,
     extra: dict[str, object] | None = None,
     fams: dict[str, Family] | None = None,
+    constant_plan: list[float] | None = None,
 ) -> dict:
     """Fit the controllers of :func:`families` on ``validation`` (``refine``: with the second
     stage of :func:`refine_plan`), then score them, No-VSL and ``extra`` (factories by name)
-    on ``test_seeds``, paired. Returns the study's record."""
+    on ``test_seeds``, paired. ``constant_plan``: the constant plan as given (a plan fitted
+    elsewhere, scored on ``validation`` only), not searched again. Returns the study's record."""
     fams = fams or families(sim, lanes, min_hold)
     base = run(None, validation)
-    fitted = {"constant": fit(run, fams["constant"], validation, base, sobol, cmaes)}
+    if constant_plan is None:
+        fitted = {"constant": fit(run, fams["constant"], validation, base, sobol, cmaes)}
+    else:
+        point = [round(float(v), 4) for v in constant_plan]
+        check(len(point) == lanes, "constant_plan", constant_plan, f"{lanes} limits (m/s), one per controlled lane")
+        score = _objective(run(fams["constant"].build(np.array(point)), validation), base)
+        fitted = {"constant": {"point": point, "validation_change_pct": 100 * score, "evaluations": 1,
+                               "search": {"given": 1}}}  # fmt: skip
     plan = fitted["constant"]["point"][:lanes]
     for name in [n for n in FITTED[1:] if n in fams]:
         first = fit(run, fams[name], validation, base, sobol, cmaes, starts(fams[name], plan))
@@ -283,7 +293,7 @@ def markdown(name: str, record: dict, title: bool = True) -> str:
              "| controller | fitted | plan (m/s) | validation tts_system | evaluations |", "|---|---|---|---|---|"]  # fmt: skip
     for fam, f in record["fitted"].items():
         plan = ", ".join(f"{v:.2f}" for v in f["plan"])
-        how = {"constant": "held all episode",
+        how = {"constant": "held all episode" + (" (given, not searched)" if "given" in f["search"] else ""),
                "clock": f"on over {f.get('on_s')}-{f.get('off_s')} s",
                "switch": f"on at occupancy ≥ {f.get('on')}, off at ≤ {f.get('off')} (hold {record['min_hold']})",
                "oracle": f"on from {f.get('lead_s')} s after its ramp up begins to {f.get('lag_s')} s after its "

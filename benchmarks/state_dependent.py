@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.common import headroom_plan
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST, first_validation
 from dvs_rg.core import provenance
@@ -246,6 +247,10 @@ def main(argv: list[str] | None = None) -> None:
                         help="a peak preset: the first --validation seeds, whatever their peaks (the first run's)")
     parser.add_argument("--refine-plans", action="store_true",
                         help="a peak preset: search the clock's, switch's and oracle's plans again (a second stage)")  # fmt: skip
+    parser.add_argument("--constant", choices=("fit", "headroom"), default="fit",
+                        help="a peak or fixed preset: the constant plan fitted here (fit), or the headroom "
+                             "study's whole-box plan for the preset as given (headroom), which the clock and "
+                             "the switch then start from")  # fmt: skip
     parser.add_argument("--sobol", type=int, default=8)
     parser.add_argument("--cmaes", type=int, default=8)
     parser.add_argument("--corners", type=int, choices=(0, 1), default=1, help="every corner of the box first (1)")
@@ -314,10 +319,17 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
             sys.exit(f"error: --validation {args.validation} is not allowed: an even number (half early, half late)")
         halves = split_seeds(lambda s: peak_study.onset_half(sim, s), first_validation(POOL), args.validation // 2)
         validation = sorted(s for seeds in halves.values() for s in seeds)
+    plan = None
+    if args.constant == "headroom":
+        plan = headroom_plan(args.preset)
+        if plan is None:
+            episodes.close()
+            sys.exit(f"error: --constant headroom: the headroom study has no whole-box plan for {args.preset!r} "
+                     "(benchmarks/results/headroom/summary.json): run it first, or pass --constant fit")  # fmt: skip
     try:
         record = peak_study.peak_study(run, sim, lanes, validation=validation, test_seeds=list(args.test_seeds),
                                        sobol=args.sobol, cmaes=args.cmaes, min_hold=args.min_hold,
-                                       refine=args.refine_plans,
+                                       refine=args.refine_plans, constant_plan=plan,
                                        extra={"mtfc_lanes": mtfc_policy(MtfcConfig(variant="lanes"))})  # fmt: skip
     except WorkerFailure as exc:
         sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")

@@ -111,3 +111,8 @@ def test_on_a_preset_with_one_schedule_the_study_has_no_oracle_and_finds_the_swi
     assert abs(record["fitted"]["switch"]["on"] - ON) < 0.03  # beyond its starts (0.02 to 0.15)
     assert record["switch_minus_clock"]["tts_system_hi"] < 0
     assert "oracle" not in markdown("planted", record)
+    given = peak_study(runner(fixed), fixed, 4, validation=[1, 2, 3, 4], test_seeds=list(range(100, 124)),
+                       sobol=16, cmaes=40, constant_plan=[25.0] * 4)  # fmt: skip
+    assert given["fitted"]["constant"]["point"] == [25.0] * 4 and given["fitted"]["constant"]["evaluations"] == 1
+    assert abs(given["fitted"]["switch"]["on"] - ON) < 0.03  # found from the given plan too
+    assert "(given, not searched)" in markdown("planted", given)

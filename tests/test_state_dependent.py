@@ -102,13 +102,31 @@ def test_on_a_preset_with_one_schedule_the_study_is_the_peak_study_without_its_o
 
     from benchmarks.state_dependent import main
 
+    from benchmarks.common import headroom_plan
+
     main(["lanedrop_eidm", "--set", "window_end=3600", "--validation", "1", "--sobol", "0", "--cmaes", "1",
-          "--test-seeds", "20001", "20002", "--jobs", "2", "--cache", str(tmp_path / "cache"),
-          "--out", str(tmp_path / "out")])  # fmt: skip
+          "--constant", "headroom", "--test-seeds", "20001", "20002", "--jobs", "2",
+          "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")])  # fmt: skip
     folder = next((tmp_path / "out").iterdir())
     record = json.loads((folder / "summary.json").read_text())
     assert list(record["fitted"]) == ["constant", "clock", "switch"] and record["validation_seeds"] == [10001]
+    constant = record["fitted"]["constant"]  # the headroom study's whole-box plan, not searched again
+    assert constant["plan"] == headroom_plan("lanedrop_eidm") and constant["search"] == {"given": 1}
+    assert record["fitted"]["clock"]["search"]["start"] == 5  # the clock starts from it
     assert {e["method"] for e in record["paired"]} == {"constant", "clock", "switch", "mtfc_lanes"}
     assert record["switch_minus_clock"]["seeds"] == 2 and "oracle_minus_constant" not in record
     assert (folder / record["figure"]["file"]).stat().st_size > 10_000
     assert "oracle" not in (folder / "table.md").read_text()
+
+
+def test_a_given_constant_plan_is_checked_and_a_missing_one_named(tmp_path, capsys):
+    from benchmarks.peak_study import peak_study
+    from benchmarks.state_dependent import main
+    from dvs_rg.config.presets import scenario_preset
+
+    fixed = scenario_preset("lanedrop_eidm")[1]
+    with pytest.raises(ConfigError, match=r"constant_plan.*4 limits"):
+        peak_study(lambda f, seeds: [{"tts_system": 1.0}] * len(seeds), fixed, 4, validation=[1], test_seeds=[2],
+                   constant_plan=[20.0, 20.0])  # fmt: skip
+    with pytest.raises(SystemExit, match="no whole-box plan for 'lanedrop_eidm_peak'"):
+        main(["lanedrop_eidm_peak", "--constant", "headroom", "--cache", str(tmp_path / "cache"), "--out", str(tmp_path)])
