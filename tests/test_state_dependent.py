@@ -100,9 +100,8 @@ def test_on_a_preset_with_one_schedule_the_study_is_the_peak_study_without_its_o
     on the first --validation seeds, with the figure of one test seed's limits."""
     import json
 
-    from benchmarks.state_dependent import main
-
     from benchmarks.common import headroom_plan
+    from benchmarks.state_dependent import main
 
     main(["lanedrop_eidm", "--set", "window_end=3600", "--validation", "1", "--sobol", "0", "--cmaes", "1",
           "--constant", "headroom", "--test-seeds", "20001", "20002", "--jobs", "2",
