@@ -14,7 +14,12 @@ only, each with the headroom study's box search (:func:`dvs_rg.studies.search.bo
   a fitted lower one, v_max otherwise (``--min-hold`` intervals between switches);
 - **oracle**: an upper bound: a fitted plan over each seed's own peak, known in advance
   (:class:`~dvs_rg.algorithms.baselines.OnsetPlan`), from a fitted lead before its ramp up
-  to a fitted lag after its ramp down.
+  to a fitted lag after its ramp down. A preset without a seeded peak (``lanedrop_eidm``:
+  one schedule for every seed) has none: there is nothing to know in advance.
+
+The constant plan may also be given rather than fitted (``constant_plan``: ``--constant
+headroom``, the headroom study's whole-box plan), so that the study compares with the plan
+the preset's other tables use.
 
 The clock, switch and oracle searches start from the constant plan (on all episode; for
 the switch, at its lowest threshold), so each is at least as good as it on validation

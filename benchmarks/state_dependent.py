@@ -241,7 +241,8 @@ def main(argv: list[str] | None = None) -> None:
                         "traffic varies by seed, or (the peak study without its oracle) one whose does not")  # fmt: skip
     parser.add_argument("--per-condition", type=int, default=6, help="validation seeds per condition")
     parser.add_argument("--validation", type=int, default=4,
-                        help="a peak preset: validation seeds, half with an onset in the early half of its range")  # fmt: skip
+                        help="a peak preset: validation seeds, half with an onset in the early half of its range; "
+                             "a preset with one schedule: the first this many")  # fmt: skip
     parser.add_argument("--min-hold", type=int, default=4, help="a peak preset: the switch's hold (intervals)")
     parser.add_argument("--first-validation", action="store_true",
                         help="a peak preset: the first --validation seeds, whatever their peaks (the first run's)")
