@@ -266,6 +266,10 @@ def main(argv: list[str] | None = None) -> None:
     for flag in ("per_condition", "jobs", "validation", "min_hold"):
         if getattr(args, flag) < 1:
             parser.error(f"--{flag.replace('_', '-')} {getattr(args, flag)} is not allowed: a number >= 1")
+    args.constant_plan = headroom_plan(args.preset) if args.constant == "headroom" else None
+    if args.constant == "headroom" and args.constant_plan is None:  # before any episode runs
+        sys.exit(f"error: --constant headroom: the headroom study has no whole-box plan for {args.preset!r} "
+                 "(benchmarks/results/headroom/summary.json): run it first, or pass --constant fit")  # fmt: skip
     try:
         run, mtfc, sim, lanes, episodes = sumo_runner(args.preset, args.jobs, args.cache, args.overrides)
         started = time.perf_counter()
@@ -320,17 +324,10 @@ def peak_main(args, sim: SimConfig, lanes: int, episodes, started: float) -> Non
             sys.exit(f"error: --validation {args.validation} is not allowed: an even number (half early, half late)")
         halves = split_seeds(lambda s: peak_study.onset_half(sim, s), first_validation(POOL), args.validation // 2)
         validation = sorted(s for seeds in halves.values() for s in seeds)
-    plan = None
-    if args.constant == "headroom":
-        plan = headroom_plan(args.preset)
-        if plan is None:
-            episodes.close()
-            sys.exit(f"error: --constant headroom: the headroom study has no whole-box plan for {args.preset!r} "
-                     "(benchmarks/results/headroom/summary.json): run it first, or pass --constant fit")  # fmt: skip
     try:
         record = peak_study.peak_study(run, sim, lanes, validation=validation, test_seeds=list(args.test_seeds),
                                        sobol=args.sobol, cmaes=args.cmaes, min_hold=args.min_hold,
-                                       refine=args.refine_plans, constant_plan=plan,
+                                       refine=args.refine_plans, constant_plan=args.constant_plan,
                                        extra={"mtfc_lanes": mtfc_policy(MtfcConfig(variant="lanes"))})  # fmt: skip
     except WorkerFailure as exc:
         sys.exit(f"error: {exc}; the finished episodes are kept in {args.cache}: run the same command again")

@@ -118,7 +118,7 @@ def test_on_a_preset_with_one_schedule_the_study_is_the_peak_study_without_its_o
     assert "oracle" not in (folder / "table.md").read_text()
 
 
-def test_a_given_constant_plan_is_checked_and_a_missing_one_named(tmp_path, capsys):
+def test_a_given_constant_plan_is_checked_and_a_missing_one_named(tmp_path):
     from benchmarks.peak_study import peak_study
     from benchmarks.state_dependent import main
     from dvs_rg.config.presets import scenario_preset
