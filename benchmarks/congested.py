@@ -14,6 +14,10 @@ The congested preset is ``lanedrop_eidm``, the headroom study's pick (lane MTFC 
    (``python -m dvs_rg.state_value``: its policy minus its constant projection).
 3. ``policies``: each run's selected policy copied to ``policies/lanedrop_eidm/<method>_seed<k>.pt``.
 
+The targets also pair the learners with ``make state-dependent-congested``'s switching
+reference (:data:`SWITCH_STUDY`) where its No-VSL episodes are this evaluation's own;
+``--stage targets`` rewrites them from the committed ``episodes.csv`` without SUMO.
+
 ``--out/congested.json`` records the commands, seeds, configs, wall times and the targets.
 """
 
@@ -44,6 +48,9 @@ TEST_SEEDS = STUDY_TEST
 #: the same limits on all 80 intervals (-13 % tts_system on 12 fresh seeds, issue 20).
 #: The old headroom search's fitted plan was no control itself (all lanes at v_max).
 CONSTANT_PLAN = (30.76, 12.88, 12.88, 12.88)
+#: ``make state-dependent-congested``'s record: its switching reference's test rows are paired
+#: with the learners here, once its No-VSL episodes are checked to be this evaluation's own.
+SWITCH_STUDY = ROOT / "benchmarks/results/state_dependent" / SCENARIO / "summary.json"
 
 
 def fitted_plan(summary: Path = ROOT / "benchmarks/results/headroom/summary.json") -> list[float]:
@@ -171,6 +178,24 @@ def time_to_solution(runs: list[Path], share: float = 0.05) -> dict[str, dict]:
     return out
 
 
+def switch_rows(rows: list[dict], study: Path | None) -> tuple[list[dict], str]:
+    """The state-dependent study's switch rows, as ``episodes.csv`` rows of method and run
+    ``switch``, with why they are or are not paired: they are only where the study's
+    No-VSL episodes are this evaluation's, seed for seed (the same ``tts_system``)."""
+    if study is None or not Path(study).is_file():
+        return [], f"no switching reference ({study} absent)"
+    record = json.loads(Path(study).read_text())
+    ours = {r["seed"]: r["tts_system"] for r in rows if r["method"] == "no_vsl"}
+    theirs = {r["seed"]: r["tts_system"] for r in record["rows"] if r["method"] == "no_vsl"}
+    differ = sorted(s for s in ours if s not in theirs or abs(theirs[s] - ours[s]) > 1e-6)
+    if not ours or differ:
+        return [], (f"switching reference not paired: {study}'s No-VSL episodes differ from this "
+                    f"evaluation's on test seeds {differ[:6]}{' ...' if len(differ) > 6 else ''}")  # fmt: skip
+    switch = [{**r, "method": "switch", "run": "switch"} for r in record["rows"]
+              if r["method"] == "switch" and r["seed"] in ours]  # fmt: skip
+    return switch, f"switching reference: {_in_repo(Path(study))} at {str(record.get('commit', '?'))[:7]}"
+
+
 def learners(experiments: list[str]) -> tuple[str, str]:
     """The DVS-RG and DVS-PPO experiments the targets name: issue 35's plan-started pair when
     they were asked for, else issue 20's."""
@@ -179,11 +204,14 @@ def learners(experiments: list[str]) -> tuple[str, str]:
     return EXPERIMENTS[0], EXPERIMENTS[1]
 
 
-def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_congested", "ppo_congested")) -> dict:
+def write_targets(
+    folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_congested", "ppo_congested"),
+    study: Path | None = None,
+) -> dict:
     """From ``folder/episodes.csv``: the paired table per training run, the graph's value
     (DVS-RG − DVS-PPO per test seed and over training seeds, ``pair`` naming the two),
-    DVS-RG against lane MTFC and the constant plan, and whether each target of issues 20
-    and 35 holds."""
+    DVS-RG against lane MTFC, the constant plan and the switching reference of ``study``
+    (:func:`switch_rows`), and whether each target of issues 20 and 35 holds."""
     from dvs_rg.evaluation.paired import (
         across_runs,
         paired_differences,
@@ -194,6 +222,8 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     from dvs_rg.evaluation.tables import csv_text
 
     rows = read_episodes(folder / "episodes.csv")
+    switch, switch_note = switch_rows(rows, study)
+    rows += switch
     entries = paired_differences(rows, COLUMNS)
     per_run = per_run_differences(rows, COLUMNS)
     atomic_write_text(folder / "paired_per_run.csv", csv_text(per_run))
@@ -219,6 +249,8 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
                 for e in rg_runs}  # fmt: skip
 
     runs_vs_mtfc, runs_vs_plan = each_run_against("mtfc_lanes"), each_run_against(plan_name)
+    vs_switch = _pair(rows, rg_name, "switch") if switch else None
+    runs_vs_switch = each_run_against("switch") if switch else {}
     targets: dict = {}
     if rg is not None:
         targets = {
@@ -236,6 +268,8 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
             targets["DVS-RG training seeds worse than lane MTFC (mean difference > 0)"] = sum(
                 e is not None and e["tts_system_diff"] > 0 for e in runs_vs_mtfc.values()
             )
+        if switch:
+            targets["DVS-RG − switch CI below 0 (stretch)"] = vs_switch["tts_system_hi"] < 0
     lines = ["| method − No-VSL | tts_system (veh·h) | trips | NPC |", "|---|---|---|---|"]
     methods = {e["method"] for e in entries}
     for e in entries + [e for e in per_run if e["method"] not in methods]:  # then each training run
@@ -270,6 +304,18 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
                       f"{_cell(_pair(by_run, twin, plan_name), 'tts_system')}" for twin in twins.values()]  # fmt: skip
             lines += [f"{name} − {twin} per test seed: tts_system {_cell(_pair(by_run, name, twin), 'tts_system')}"
                       for name, twin in twins.items()]  # fmt: skip
+    switch_across = None
+    if switch:  # the switching reference of make state-dependent-congested, the same No-VSL episodes
+        switch_across = across_runs(rows, rg_name, "switch")
+        lines += ["", switch_note + ":",
+                  f"DVS-RG − switch per test seed: tts_system {_cell(vs_switch, 'tts_system')}",
+                  "DVS-RG − switch over training seeds: " + _over_seeds(switch_across)]  # fmt: skip
+        lines += [f"{name} − switch per test seed: tts_system {_cell(e, 'tts_system')}"
+                  for name, e in runs_vs_switch.items()]  # fmt: skip
+        if g is not None:
+            lines.append(f"DVS-PPO − switch per test seed: tts_system {_cell(_pair(rows, ppo_name, 'switch'), 'tts_system')}")
+    elif study is not None:
+        lines += ["", switch_note]
     lines += [
         "", "| target | holds |", "|---|---|",
     ]  # fmt: skip
@@ -285,6 +331,10 @@ def write_targets(folder: Path, plan: list[float], pair: tuple[str, str] = ("rg_
     targets["runs_minus_mtfc"] = runs_vs_mtfc
     targets["runs_minus_constant_plan"] = runs_vs_plan
     targets["rg_minus_constant_plan_over_training_seeds"] = plan_across
+    targets["switching_reference"] = switch_note
+    targets["rg_minus_switch"] = vs_switch
+    targets["runs_minus_switch"] = runs_vs_switch
+    targets["rg_minus_switch_over_training_seeds"] = switch_across
     return targets
 
 
@@ -297,7 +347,8 @@ def _over_seeds(across: dict | None) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.congested", description=__doc__)
-    parser.add_argument("--stage", choices=("all", "train", "evaluate"), default="all")
+    parser.add_argument("--stage", choices=("all", "train", "evaluate", "targets"), default="all",
+                        help="targets: rewrite the targets from --out/eval/episodes.csv as committed (no SUMO)")
     parser.add_argument("--runs", type=Path, default=Path("runs/congested"))
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/congested")
     parser.add_argument("--policies", type=Path, default=ROOT / "policies" / SCENARIO)
@@ -330,6 +381,14 @@ def main(argv: list[str] | None = None) -> None:
     record_file = args.out / "congested.json"
     record = load_record(record_file)
     py = sys.executable
+    if args.stage == "targets":
+        if not (args.out / "eval" / "episodes.csv").is_file():
+            sys.exit(f"error: --stage targets: no {args.out / 'eval' / 'episodes.csv'}: run the evaluate stage first")
+        record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments), SWITCH_STUDY)
+        provenance.amend(args.out / "eval")
+        atomic_write_text(record_file, json_text(record, indent=1, default=str))
+        print(f"written: {args.out / 'eval' / 'targets.md'}")
+        return
     if args.stage in ("all", "train"):
         for name, wall in train(args.runs, args.experiments, args.seeds, args.overrides).items():
             add_wall(record["wall_s"], name, wall)
@@ -358,7 +417,7 @@ def main(argv: list[str] | None = None) -> None:
                                                "--metric", "tts_system"])  # fmt: skip
         add_wall(record["wall_s"], "evaluate", run_command(evaluate))
         record["evaluate_command"] = " ".join(evaluate[1:])
-        record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments))
+        record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments), SWITCH_STUDY)
         if runs:
             record["time_to_solution"] = time_to_solution([Path(r) for r in runs])
             journal = args.out / "eval" / "episodes.partial.jsonl" if args.keep_episodes else None

@@ -82,3 +82,48 @@ def test_the_plan_started_runs_are_held_to_issue_35s_targets(tmp_path):
     text = (tmp_path / "targets.md").read_text()
     assert "DVS-RG is rg_congested_plan" in text and "rg_congested_plan_seed2 − lane MTFC" in text
     assert f"DVS-RG − constant plan over training seeds: +1.05 [{1.05 - half:+.2f}, {1.05 + half:+.2f}] (seeds 0,1,2)" in text
+
+
+def test_the_switching_reference_pairs_only_on_the_same_no_vsl_episodes(tmp_path):
+    """The state-dependent study's switch rows join the targets where its No-VSL episodes are
+    the evaluation's own (a planted switch 1 veh·h worse than the plan), and are left out,
+    with the seeds named, where one No-VSL episode differs."""
+    import csv
+    import json
+
+    from benchmarks.congested import switch_rows, write_targets
+
+    plan = [24.0941, 14.8441, 13.625, 15.7186]
+    rows, study_rows = [], []
+    for s in range(20001, 20009):
+        wobble = (s % 3) * 0.1
+        rows.append(_row("no_vsl", "no_vsl", s, 130.0 + wobble))
+        rows.append(_row("mtfc_lanes", "mtfc_lanes", s, 122.0 + wobble))
+        rows.append(_row("fixed[24.0941,14.8441,13.625,15.7186]", "fixed", s, 120.0 + wobble))
+        for k, offset in enumerate((-0.5, +0.5, +3.0)):
+            rows.append(_row("rg_congested_plan", f"rg_congested_plan_seed{k}", s, 120.0 + offset + wobble))
+        study_rows += [{**_row("no_vsl", "no_vsl", s, 130.0 + wobble)}, {**_row("switch", "switch", s, 121.0 + wobble)}]
+    with (tmp_path / "episodes.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    study = tmp_path / "summary.json"
+    study.write_text(json.dumps({"commit": "abcdef0123", "rows": [{k: v for k, v in r.items() if k != "run"}
+                                                                  for r in study_rows]}))  # fmt: skip
+    targets = write_targets(tmp_path, plan, ("rg_congested_plan", "ppo_congested_plan"), study)
+    assert targets["rg_minus_switch"]["tts_system_diff"] == pytest.approx(0.0)  # runs' mean +1 on the plan
+    assert targets["runs_minus_switch"]["rg_congested_plan_seed0"]["tts_system_diff"] == pytest.approx(-1.5)
+    assert targets["rg_minus_switch_over_training_seeds"]["diff"] == pytest.approx(0.0)
+    assert targets["DVS-RG − switch CI below 0 (stretch)"] is False
+    text = (tmp_path / "targets.md").read_text()
+    assert "rg_congested_plan_seed2 − switch per test seed: tts_system +2.00" in text
+    assert "| switch | -9.00 [-9.00, -9.00]" in text  # the study's switch against the same No-VSL
+
+    study_rows[4]["tts_system"] += 0.5  # seed 20003's No-VSL episode is not this evaluation's
+    study.write_text(json.dumps({"rows": study_rows}))
+    switch, note = switch_rows(rows, study)
+    assert switch == [] and "differ" in note and "[20003]" in note
+    targets = write_targets(tmp_path, plan, ("rg_congested_plan", "ppo_congested_plan"), study)
+    assert targets["rg_minus_switch"] is None and "DVS-RG − switch CI below 0 (stretch)" not in targets
+    assert "not paired" in (tmp_path / "targets.md").read_text()
+    assert switch_rows(rows, tmp_path / "absent.json")[0] == []
