@@ -387,6 +387,7 @@ def main(argv: list[str] | None = None) -> None:
         record["targets"] = write_targets(args.out / "eval", plan, learners(args.experiments), SWITCH_STUDY)
         provenance.amend(args.out / "eval")
         atomic_write_text(record_file, json_text(record, indent=1, default=str))
+        provenance.amend(args.out)  # congested.json's targets
         print(f"written: {args.out / 'eval' / 'targets.md'}")
         return
     if args.stage in ("all", "train"):
