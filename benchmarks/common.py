@@ -60,6 +60,15 @@ def headroom_plan(preset: str, summary: Path = RESULTS / "headroom/summary.json"
     return None
 
 
+def other_no_vsl_seeds(rows: list[dict], references: list[dict]) -> list[int]:
+    """The seeds of ``rows``' No-VSL episodes that ``references`` lacks or scored otherwise
+    (``tts_system`` apart by more than 1e-6): empty where both ran the same episodes, so that
+    a study's committed rows can be paired with an evaluation's."""
+    theirs = {r["seed"]: r["tts_system"] for r in references if r["method"] == "no_vsl"}
+    return sorted(r["seed"] for r in rows if r["method"] == "no_vsl"
+                  and not abs(r["tts_system"] - theirs.get(r["seed"], float("nan"))) <= 1e-6)  # fmt: skip
+
+
 def result_path(name: str, out: Path = RESULTS, force: bool = False) -> Path:
     """``out/<name>.json``; :class:`FileExistsError` if that is a committed record and not ``force``."""
     path = Path(out) / f"{name}.json"

@@ -29,7 +29,14 @@ import shutil
 import sys
 from pathlib import Path
 
-from benchmarks.common import add_wall, headroom_plan, load_record, run_command, state_values
+from benchmarks.common import (
+    add_wall,
+    headroom_plan,
+    load_record,
+    other_no_vsl_seeds,
+    run_command,
+    state_values,
+)
 from dvs_rg.config.metric_registry import COLUMNS
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -185,9 +192,8 @@ def switch_rows(rows: list[dict], study: Path | None) -> tuple[list[dict], str]:
     if study is None or not Path(study).is_file():
         return [], f"no switching reference ({study} absent)"
     record = json.loads(Path(study).read_text())
-    ours = {r["seed"]: r["tts_system"] for r in rows if r["method"] == "no_vsl"}
-    theirs = {r["seed"]: r["tts_system"] for r in record["rows"] if r["method"] == "no_vsl"}
-    differ = sorted(s for s in ours if s not in theirs or abs(theirs[s] - ours[s]) > 1e-6)
+    ours = {r["seed"] for r in rows if r["method"] == "no_vsl"}
+    differ = other_no_vsl_seeds(rows, record["rows"])
     if not ours or differ:
         return [], (f"switching reference not paired: {study}'s No-VSL episodes differ from this "
                     f"evaluation's on test seeds {differ[:6]}{' ...' if len(differ) > 6 else ''}")  # fmt: skip

@@ -34,7 +34,7 @@ import json
 import sys
 from pathlib import Path
 
-from benchmarks.common import add_wall, load_record, run_command, state_values
+from benchmarks.common import add_wall, load_record, other_no_vsl_seeds, run_command, state_values
 from benchmarks.congested import finished, method_entry, run_times, ship_policies, train
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
@@ -59,9 +59,7 @@ def study_rows(preset: str = PRESET) -> tuple[list[dict], dict]:
 def joined(learned: list[dict], references: list[dict]) -> list[dict]:
     """The evaluation's learner rows beside the study's references, after checking that both
     ran the same No-VSL episodes (equal ``tts_system`` per seed)."""
-    mine = {r["seed"]: r["tts_system"] for r in learned if r["method"] == "no_vsl"}
-    theirs = {r["seed"]: r["tts_system"] for r in references if r["method"] == "no_vsl"}
-    if mine and any(abs(mine[s] - theirs.get(s, float("nan"))) > 1e-6 for s in mine):
+    if other_no_vsl_seeds(learned, references):
         raise SystemExit("error: this evaluation's No-VSL episodes differ from the feedback study's: "
                          "not the same scenario, seeds or simulation, so the two cannot be paired")  # fmt: skip
     learners = [r for r in learned if r["method"] not in REFERENCES]
