@@ -21,6 +21,12 @@ from its last checkpoint when the same command runs again. Trained in one go, th
 give the weights of one uninterrupted ``learn``; a resumed run starts SB3's random streams
 afresh, so it is a different draw of the same run: ``progress.json`` and the run's
 ``rows.json`` list the episodes at which it resumed.
+
+PPO acts on the box rescaled to [-1, 1] (Gymnasium's ``RescaleAction``, SB3's advice): its
+Gaussian starts at mean 0 with σ 1, which on the box in m/s ([12.88, 30.76]) clipped every
+action to v_min (the rows before this change). TD3 rescales its tanh output to the box
+itself and acts on the box unchanged. A run's ``rows.json`` names its action space
+(:data:`ACTION_SPACE`); rows of another space are refused, not reused.
 """
 
 from __future__ import annotations
@@ -48,15 +54,20 @@ BUDGET = {"ppo": 300, "td3": 100}
 OTHER_BUDGET = 400
 #: Training episodes between two checkpoints (a multiple of PPO's two-episode rollout).
 CHUNK = 20
+#: The action space each algorithm acts on (named in its rows; rows without one: "box").
+ACTION_SPACE = {"ppo": "[-1, 1]", "td3": "box"}
 
 
-def make_env(seed: int, demand_seeds=None, preset: str = PRESET, **overrides):
-    """The congested preset (or ``preset``) with the system reward, as DVS-RG's runs train on it."""
+def make_env(seed: int, demand_seeds=None, preset: str = PRESET, rescaled: bool = False, **overrides):
+    """The congested preset (or ``preset``) with the system reward, as DVS-RG's runs train on
+    it; ``rescaled``: its action box rescaled to [-1, 1] (what PPO acts on)."""
     import gymnasium as gym
 
     import dvs_rg  # registers the env
 
     env = gym.make(dvs_rg.ENV_ID, demand_seeds=demand_seeds, preset=preset, reward="system", **overrides)
+    if rescaled:
+        env = gym.wrappers.RescaleAction(env, np.float32(-1.0), np.float32(1.0))
     env.reset(seed=seed)
     return env
 
@@ -110,7 +121,10 @@ def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = C
         sys.exit(f"error: {folder} holds a checkpoint of {progress['episodes']} episodes, more than the "
                  f"{episodes} asked: use another --out")  # fmt: skip
     if progress["episodes"] > 0:
-        model = (PPO if algo == "ppo" else TD3).load(folder / "checkpoint.zip", env=env, device="cpu")
+        try:
+            model = (PPO if algo == "ppo" else TD3).load(folder / "checkpoint.zip", env=env, device="cpu")
+        except ValueError as error:  # SB3: the checkpoint's spaces are not the env's
+            sys.exit(f"error: {folder}'s checkpoint does not fit this env ({error}): use another --out")
         if algo == "td3":
             model.load_replay_buffer(folder / "replay_buffer.pkl")
         progress["resumed_at"].append(progress["episodes"])
@@ -149,12 +163,16 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
     rows_file = folder / "rows.json"
     if rows_file.is_file():
         saved = json.loads(rows_file.read_text())
+        if saved.get("action_space", "box") != ACTION_SPACE[algo]:
+            sys.exit(f"error: {folder} acted on the action space {saved.get('action_space', 'box')!r}, "
+                     f"not {ACTION_SPACE[algo]!r} as {algo} does now: use another --out")  # fmt: skip
         if saved.get("episodes") != episodes or [r["seed"] for r in saved["rows"]] != list(test_seeds):
             sys.exit(f"error: {folder} was trained for {saved.get('episodes')} episodes and scored on other "
                      f"seeds than asked ({episodes} episodes now): use another --out")  # fmt: skip
         return saved["rows"], saved["train_wall_s"]
     folder.mkdir(parents=True, exist_ok=True)
-    env = make_env(seed, **overrides)
+    rescaled = ACTION_SPACE[algo] == "[-1, 1]"
+    env = make_env(seed, rescaled=rescaled, **overrides)
     try:
         model, progress = train(algo, env, seed, episodes, folder)
     finally:
@@ -164,13 +182,14 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
     model.save(tmp)
     os.replace(tmp, folder / "model.zip")
     model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
-    test_env = make_env(0, **overrides)
+    test_env = make_env(0, rescaled=rescaled, **overrides)
     try:
         rows = [{"method": f"sb3_{algo}", "run": folder.name, "seed": s, **episode(test_env, model, s)}
                 for s in test_seeds]  # fmt: skip
     finally:
         test_env.close()
-    saved = {"rows": rows, "train_wall_s": wall, "episodes": episodes, "resumed_at": progress["resumed_at"]}
+    saved = {"rows": rows, "train_wall_s": wall, "episodes": episodes, "resumed_at": progress["resumed_at"],
+             "action_space": ACTION_SPACE[algo]}  # fmt: skip
     atomic_write_text(rows_file, json_text(saved, indent=1))
     return rows, wall
 

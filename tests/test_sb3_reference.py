@@ -6,6 +6,9 @@ from __future__ import annotations
 import json
 import tempfile
 
+import numpy as np
+import pytest
+
 from benchmarks import sb3_reference
 
 
@@ -39,6 +42,26 @@ def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path, monkeypatch):
     stamp = model.stat().st_mtime_ns
     sb3_reference.main(argv)
     assert model.stat().st_mtime_ns == stamp
+    # PPO acts on [-1, 1]: its deterministic limits lie inside the box, not all at a bound
+    # (on the box in m/s its Gaussian from mean 0 clipped every action to v_min)
+    from stable_baselines3 import PPO
+
+    policy = PPO.load(model, device="cpu")
+    env = sb3_reference.make_env(0, window_end=3120, rescaled=True)
+    try:
+        obs, _ = env.reset(options={"demand_seed": 20001})
+        limits = env.action(policy.predict(obs, deterministic=True)[0])
+        low, high = env.unwrapped.action_space.low, env.unwrapped.action_space.high
+    finally:
+        env.close()
+    assert np.all(limits > low + 1.0) and np.all(limits < high - 1.0), limits
+    # rows of the earlier action path (no action space named) are refused, not reused
+    rows_file = out / "sb3_ppo_seed0" / "rows.json"
+    saved = json.loads(rows_file.read_text())
+    assert saved["action_space"] == "[-1, 1]"
+    rows_file.write_text(json.dumps({k: v for k, v in saved.items() if k != "action_space"}))
+    with pytest.raises(SystemExit, match="acted on the action space 'box', not '\\[-1, 1\\]'"):
+        sb3_reference.main(argv)
 
 
 def test_chunked_training_gives_one_learns_weights_and_a_stopped_run_goes_on(tmp_path):
