@@ -62,11 +62,12 @@ def headroom_plan(preset: str, summary: Path = RESULTS / "headroom/summary.json"
 
 def other_no_vsl_seeds(rows: list[dict], references: list[dict]) -> list[int]:
     """The seeds of ``rows``' No-VSL episodes that ``references`` lacks or scored otherwise
-    (``tts_system`` apart by more than 1e-6): empty where both ran the same episodes, so that
-    a study's committed rows can be paired with an evaluation's."""
+    (``tts_system`` apart by more than a millionth of itself: an evaluation stores float32, the
+    Gymnasium env float64): empty where both ran the same episodes, so that a study's
+    committed rows can be paired with an evaluation's."""
     theirs = {r["seed"]: r["tts_system"] for r in references if r["method"] == "no_vsl"}
     return sorted(r["seed"] for r in rows if r["method"] == "no_vsl"
-                  and not abs(r["tts_system"] - theirs.get(r["seed"], float("nan"))) <= 1e-6)  # fmt: skip
+                  and not abs(r["tts_system"] - (t := theirs.get(r["seed"], float("nan")))) <= 1e-6 * max(1.0, abs(t)))  # fmt: skip
 
 
 def result_path(name: str, out: Path = RESULTS, force: bool = False) -> Path:

@@ -15,6 +15,12 @@ same env; the rows go to ``--out/episodes.csv`` and the paired table to ``--out/
 A finished run (its ``model.zip`` and rows) is skipped on a rerun; ``--out/sb3.json``
 records the commands, seeds, sizes and wall times.
 
+Beside No-VSL, each run is paired with the state-dependent study's references on the same
+preset (``benchmarks/results/state_dependent/PRESET/summary.json``: the best constant plan,
+the clock plan, the switching reference, lane MTFC and, where it has one, the oracle), in
+``--out/references.md``, but only where the study's No-VSL episodes are this run's, seed for
+seed; otherwise that file says which seeds differ.
+
 A run saves a checkpoint every :data:`CHUNK` episodes (``checkpoint.zip``, TD3's
 ``replay_buffer.pkl`` and ``progress.json``, each replaced whole), so a stopped one goes on
 from its last checkpoint when the same command runs again. Trained in one go, the chunks
@@ -40,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.common import other_no_vsl_seeds
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
 from dvs_rg.core.files import atomic_write_text, json_text
@@ -56,6 +63,10 @@ OTHER_BUDGET = 400
 CHUNK = 20
 #: The action space each algorithm acts on (named in its rows; rows without one: "box").
 ACTION_SPACE = {"ppo": "[-1, 1]", "td3": "box"}
+#: The state-dependent study's references each run is paired with, in this order.
+REFERENCES = ("constant", "clock", "switch", "oracle", "mtfc_lanes")
+STUDIES = ROOT / "benchmarks/results/state_dependent"
+METRICS = ("tts_system", "trips", "tst", "awt", "npc", "delay")
 
 
 def make_env(seed: int, demand_seeds=None, preset: str = PRESET, rescaled: bool = False, **overrides):
@@ -209,6 +220,38 @@ def no_vsl(out: Path, test_seeds, overrides: dict) -> list[dict]:
     return rows
 
 
+def study_references(rows: list[dict], study: Path) -> tuple[list[dict], str]:
+    """The rows of ``study``'s references (:data:`REFERENCES`) on ``rows``' test seeds, and a
+    line that says where they come from; none, and why, unless the study's No-VSL episodes
+    are ``rows``' own, seed for seed."""
+    where = study.relative_to(ROOT) if study.is_relative_to(ROOT) else study
+    if not study.is_file():
+        return [], f"no state-dependent study for this preset ({where} absent): paired with No-VSL only"
+    record = json.loads(study.read_text())
+    differ = other_no_vsl_seeds(rows, record["rows"])
+    if differ:
+        return [], (f"not paired with {where}: its No-VSL episodes differ from these on test seeds "
+                    f"{differ[:6]}{' ...' if len(differ) > 6 else ''}")  # fmt: skip
+    ours = {r["seed"] for r in rows if r["method"] == "no_vsl"}
+    refs = [{**r, "run": r["method"]} for r in record["rows"] if r["method"] in REFERENCES and r["seed"] in ours]
+    return refs, f"References from {where} (at {str(record.get('commit', '?'))[:7]}), on the same No-VSL episodes"
+
+
+def references_markdown(rows: list[dict], refs: list[dict], source: str) -> str:
+    """Each SB3 method (the mean of its runs) and each run minus each reference, paired."""
+    from dvs_rg.evaluation.paired import paired_differences, paired_markdown
+
+    learned = [r for r in rows if r["method"] != "no_vsl"]
+    runs = [{**r, "method": r["run"]} for r in learned]
+    parts = [f"{source}.\n"]
+    for name in [m for m in REFERENCES if any(r["method"] == m for r in refs)]:
+        base = [r for r in refs if r["method"] == name]
+        entries = paired_differences(learned + base, METRICS, baseline=name)
+        entries += paired_differences(runs + base, METRICS, baseline=name)
+        parts.append(paired_markdown(entries, METRICS, baseline=name))
+    return "\n".join(parts)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.sb3_reference", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
@@ -244,7 +287,7 @@ def main(argv: list[str] | None = None) -> None:
         for algo in args.algos:
             got, walls[f"sb3_{algo}_seed{seed}"] = run(algo, seed, budget[algo], args.out, args.test_seeds, overrides)
             rows += got
-    metrics = ("tts_system", "trips", "tst", "awt", "npc", "delay")
+    metrics = METRICS
     header = ["method", "run", "seed", *metrics]
     atomic_write_text(args.out / "episodes.csv", "\n".join(
         [",".join(header)] + [",".join(str(r[k]) for k in header) for r in rows]) + "\n")  # fmt: skip
@@ -252,9 +295,11 @@ def main(argv: list[str] | None = None) -> None:
     per_run = paired_differences([{**r, "method": r["run"]} for r in rows], metrics)
     text = paired_markdown(entries + per_run, metrics)
     atomic_write_text(args.out / "paired.md", text)
+    refs, source = study_references(rows, STUDIES / args.preset / "summary.json")
+    atomic_write_text(args.out / "references.md", references_markdown(rows, refs, source))
     record = {"preset": args.preset, "reward": "system", "episodes": budget, "seeds": args.seeds,
               "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
-              "window_end": args.window_end, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
+              "window_end": args.window_end, "references": source, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip
     atomic_write_text(args.out / "sb3.json", json_text(record, indent=1))
     provenance.write(args.out, command=record["command"].split(), seeds=args.test_seeds, training_seeds=args.seeds)
     print(text)

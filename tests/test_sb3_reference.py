@@ -97,3 +97,33 @@ def test_chunked_training_gives_one_learns_weights_and_a_stopped_run_goes_on(tmp
     assert model.replay_buffer.size() == 4 * steps
     assert json.loads((folder / "progress.json").read_text()) == progress
     assert sorted(p.name for p in folder.iterdir()) == ["checkpoint.zip", "progress.json", "replay_buffer.pkl"]
+
+
+def test_runs_pair_with_the_study_references_only_on_the_same_no_vsl_episodes(tmp_path):
+    """A planted constant plan 2 veh·h behind one run (and 1 ahead of the other) is found
+    exactly against the study's float32 No-VSL rows; a study with one No-VSL episode changed
+    is refused with its seed named, and a missing one is said to be missing."""
+    seeds = [20001, 20002, 20003]
+    ours = [{"method": "no_vsl", "run": "no_vsl", "seed": s, "tts_system": 100.0 + s / 7} for s in seeds]
+    for run, shift in (("sb3_ppo_seed0", -5.0), ("sb3_ppo_seed1", -1.0)):
+        ours += [{"method": "sb3_ppo", "run": run, "seed": s, "tts_system": 100.0 + s / 7 + shift + s % 2}
+                 for s in seeds]  # fmt: skip
+    study = [{**r, "tts_system": float(np.float32(r["tts_system"]))} for r in ours if r["method"] == "no_vsl"]
+    study += [{"method": "constant", "seed": s, "tts_system": 100.0 + s / 7 - 3.0 + s % 2} for s in seeds]
+    study += [{"method": "dvs_rg", "seed": s, "tts_system": 0.0} for s in seeds]  # not a reference
+    others = dict.fromkeys(sb3_reference.METRICS[1:], 0.0)
+    ours, study = [{**others, **r} for r in ours], [{**others, **r} for r in study]
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps({"rows": study, "commit": "abc1234def"}))
+    refs, source = sb3_reference.study_references(ours, path)
+    assert {r["method"] for r in refs} == {"constant"} and "abc1234" in source
+    text = sb3_reference.references_markdown(ours, refs, source)
+    assert "| method − constant |" in text
+    assert "| sb3_ppo_seed0 | 3 | -2.00 [-2.00, -2.00]" in text and "| sb3_ppo_seed1 | 3 | +2.00 [+2.00, +2.00]" in text
+    assert "| sb3_ppo | 3 | +0.00" in text
+    study[1] = {**study[1], "tts_system": study[1]["tts_system"] + 0.01}
+    path.write_text(json.dumps({"rows": study}))
+    refs, source = sb3_reference.study_references(ours, path)
+    assert refs == [] and "differ from these on test seeds [20002]" in source
+    refs, source = sb3_reference.study_references(ours, tmp_path / "absent.json")
+    assert refs == [] and "absent" in source and "No-VSL only" in source
