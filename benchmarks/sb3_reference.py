@@ -19,7 +19,9 @@ Beside No-VSL, each run is paired with the state-dependent study's references on
 preset (``benchmarks/results/state_dependent/PRESET/summary.json``: the best constant plan,
 the clock plan, the switching reference, lane MTFC and, where it has one, the oracle), in
 ``--out/references.md``, but only where the study's No-VSL episodes are this run's, seed for
-seed; otherwise that file says which seeds differ.
+seed; otherwise that file says which seeds differ. ``--out/limits.md`` shows what each final
+policy posts over the first test episode (each lane's mean, its std within the episode and
+the share of intervals at a bound), from the run's ``model.zip``.
 
 A run saves a checkpoint every :data:`CHUNK` episodes (``checkpoint.zip``, TD3's
 ``replay_buffer.pkl`` and ``progress.json``, each replaced whole), so a stopped one goes on
@@ -166,6 +168,50 @@ def episode(env, policy, seed: int) -> dict:
     return {k: float(v) for k, v in info.items() if k in ("tts_system", "trips", "tst", "awt", "npc", "delay")}
 
 
+def posted_limits(env, policy, seed: int) -> np.ndarray:
+    """The limits ``policy`` posts at each interval of one deterministic episode on demand seed
+    ``seed``, as the env posted them (intervals × lanes, m/s)."""
+    obs, _ = env.reset(options={"demand_seed": seed})
+    limits, done = [], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs, deterministic=True)[0])
+        limits.append(info["limits"])
+        done = terminated or truncated
+    return np.array(limits)
+
+
+def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> str:
+    """What each run's final policy posts over one test episode (``seed``): each lane's mean
+    limit, its std within the episode and the share of intervals at v_min or v_max. Read from
+    the run's ``limits.json``, made from its ``model.zip`` once."""
+    from stable_baselines3 import PPO, TD3
+
+    lines = [f"What each run's final policy posts on test seed {seed} (m/s, per lane).\n",
+             "| run | mean limit | std within the episode | intervals at a bound |", "|---|---|---|---|"]  # fmt: skip
+    for name in runs:
+        folder, algo = out / name, name.split("_")[1]
+        cache = folder / "limits.json"
+        saved = json.loads(cache.read_text()) if cache.is_file() else None
+        if saved is None or saved["seed"] != seed:
+            if not (folder / "model.zip").is_file():
+                lines.append(f"| {name} | no model.zip here: not replayed | | |")
+                continue
+            model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
+            env = make_env(0, rescaled=ACTION_SPACE[algo] == "[-1, 1]", **overrides)
+            try:
+                posted = posted_limits(env, model, seed)
+                box = env.unwrapped.config.v_min, env.unwrapped.config.v_max
+            finally:
+                env.close()
+            saved = {"seed": seed, "limits": posted.tolist(), "box": list(box)}
+            atomic_write_text(cache, json_text(saved, indent=1))
+        posted, (low, high) = np.array(saved["limits"]), saved["box"]
+        bound = np.mean((posted <= low + 1e-3) | (posted >= high - 1e-3), axis=0)
+        cells = [", ".join(f"{v:.2f}" for v in values) for values in (posted.mean(0), posted.std(0), bound)]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: dict) -> tuple[list[dict], float]:
     """Train (or load) one run and score it on ``test_seeds``; its rows and training wall s."""
     from stable_baselines3 import PPO, TD3
@@ -297,6 +343,8 @@ def main(argv: list[str] | None = None) -> None:
     atomic_write_text(args.out / "paired.md", text)
     refs, source = study_references(rows, STUDIES / args.preset / "summary.json")
     atomic_write_text(args.out / "references.md", references_markdown(rows, refs, source))
+    runs = [f"sb3_{algo}_seed{seed}" for algo in args.algos for seed in args.seeds]
+    atomic_write_text(args.out / "limits.md", limits_markdown(args.out, runs, args.test_seeds[0], overrides))
     record = {"preset": args.preset, "reward": "system", "episodes": budget, "seeds": args.seeds,
               "algos": args.algos, "test_seeds": args.test_seeds, "train_wall_s": walls,
               "window_end": args.window_end, "references": source, "command": " ".join(["python -m benchmarks.sb3_reference", *(argv or sys.argv[1:])])}  # fmt: skip

@@ -27,6 +27,12 @@ def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path, monkeypatch):
     assert len(lines) == 1 + 3 * 2  # No-VSL and two runs on two seeds
     assert "| sb3_ppo |" in (out / "paired.md").read_text()
     assert not list(scratch.glob("SB3-*")), "training left SB3's log folders in the temp dir"
+    # what each final policy posts, replayed from its model.zip on the first test seed
+    limits = (out / "limits.md").read_text()
+    assert "test seed 20001" in limits and "| sb3_ppo_seed0 | " in limits and "| sb3_td3_seed0 | " in limits
+    posted = json.loads((out / "sb3_ppo_seed0" / "limits.json").read_text())
+    low, high = posted["box"]
+    assert np.array(posted["limits"]).ndim == 2 and low <= np.min(posted["limits"]) <= np.max(posted["limits"]) <= high
     # an evaluation episode depends on its demand seed only, not on what ran before
     env = sb3_reference.make_env(0, window_end=3120)
     try:

@@ -2,7 +2,8 @@
 
 Same simulation, seeds, action checks and features as the TorchRL :class:`MergeEnv`.
 Observation: ``Box(44,)`` (occupancy, speed / road limit per state lane); action:
-``Box(5,)`` of speed limits in m/s. The final step's ``info`` holds the episode's
+``Box(5,)`` of speed limits in m/s. Each step's ``info`` holds the limits posted
+(``limits``, m/s, the action clipped to the box); the final step's holds the episode's
 ``tst``, ``awt``, ``bt``, ``npc`` and ``delay`` (and backlog, teleports, clipped actions).
 
 ``preset="lanedrop_eidm"`` (a file of ``conf/scenario/``) picks a scenario as the Hydra runs
@@ -100,7 +101,8 @@ class MergeGymEnv(gym.Env):
         limits, clipped = clip_limits(action, c.v_min, c.v_max, len(self.session.controlled_lanes))
         self.session.metrics.clipped_actions += clipped
         result = self.session.advance(limits)
-        info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time}
+        info: dict[str, Any] = {"v_ma": result.v_ma, "npc_share": result.npc_share, "time": self.session.time,
+                                "limits": limits}  # fmt: skip
         reward = float(result.reward)
         if self.reward_form != "paper":
             info["paper_reward"] = reward
