@@ -51,7 +51,7 @@ import numpy as np
 from benchmarks.common import other_no_vsl_seeds
 from dvs_rg.config.seeds import STUDY_TEST
 from dvs_rg.core import provenance
-from dvs_rg.core.files import atomic_write_text, json_text
+from dvs_rg.core.files import atomic_write_text, content_hash, json_text
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = "lanedrop_eidm"
@@ -183,7 +183,8 @@ def posted_limits(env, policy, seed: int) -> np.ndarray:
 def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> str:
     """What each run's final policy posts over one test episode (``seed``): each lane's mean
     limit, its std within the episode and the share of intervals at v_min or v_max. Read from
-    the run's ``limits.json``, made from its ``model.zip`` once."""
+    the run's ``limits.json``, made from its ``model.zip`` once and again whenever that file's
+    digest or ``seed`` is not the one ``limits.json`` names."""
     from stable_baselines3 import PPO, TD3
 
     lines = [f"What each run's final policy posts on test seed {seed} (m/s, per lane).\n",
@@ -192,8 +193,9 @@ def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> s
         folder, algo = out / name, name.split("_")[1]
         cache = folder / "limits.json"
         saved = json.loads(cache.read_text()) if cache.is_file() else None
-        if saved is None or saved["seed"] != seed:
-            if not (folder / "model.zip").is_file():
+        digest = content_hash([folder / "model.zip"]) if (folder / "model.zip").is_file() else None
+        if saved is None or saved["seed"] != seed or (digest is not None and saved.get("model") != digest):
+            if digest is None:
                 lines.append(f"| {name} | no model.zip here: not replayed | | |")
                 continue
             model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
@@ -203,7 +205,7 @@ def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> s
                 box = env.unwrapped.config.v_min, env.unwrapped.config.v_max
             finally:
                 env.close()
-            saved = {"seed": seed, "limits": posted.tolist(), "box": list(box)}
+            saved = {"seed": seed, "model": digest, "limits": posted.tolist(), "box": list(box)}
             atomic_write_text(cache, json_text(saved, indent=1))
         posted, (low, high) = np.array(saved["limits"]), saved["box"]
         bound = np.mean((posted <= low + 1e-3) | (posted >= high - 1e-3), axis=0)

@@ -48,6 +48,12 @@ def test_sb3_trains_on_the_preset_and_pairs_with_no_vsl(tmp_path, monkeypatch):
     stamp = model.stat().st_mtime_ns
     sb3_reference.main(argv)
     assert model.stat().st_mtime_ns == stamp
+    # limits.json names the model.zip it was replayed from; one of another model is replayed again
+    cache = out / "sb3_ppo_seed0" / "limits.json"
+    stale = {**posted, "model": "0" * 16, "limits": np.zeros_like(posted["limits"]).tolist()}
+    cache.write_text(json.dumps(stale))
+    sb3_reference.main(argv)
+    assert json.loads(cache.read_text())["limits"] == posted["limits"]
     # PPO acts on [-1, 1]: its deterministic limits lie inside the box, not all at a bound
     # (on the box in m/s its Gaussian from mean 0 clipped every action to v_min)
     from stable_baselines3 import PPO
