@@ -85,6 +85,13 @@ def make_env(seed: int, demand_seeds=None, preset: str = PRESET, rescaled: bool 
     return env
 
 
+def load_model(algo: str, path: Path, **kwargs):
+    """SB3's saved ``algo`` model (PPO or TD3) from ``path``, on the CPU."""
+    from stable_baselines3 import PPO, TD3
+
+    return (PPO if algo == "ppo" else TD3).load(path, device="cpu", **kwargs)
+
+
 def build(algo: str, env, seed: int, steps_per_episode: int):
     """SB3's algorithm with its defaults, sized to the episode: PPO collects two episodes a
     rollout (DVS-PPO's batch) with observation and reward normalisation left to its
@@ -119,7 +126,6 @@ def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = C
     """Train ``algo`` for ``episodes`` on ``env``, checkpointed every ``chunk`` episodes into
     ``folder``, going on from a checkpoint there; the model and ``progress.json``'s record
     (episodes, training wall s over every session, the episodes it resumed at)."""
-    from stable_baselines3 import PPO, TD3
     from stable_baselines3.common.logger import Logger
 
     if chunk < 2 or chunk % 2:
@@ -135,7 +141,7 @@ def train(algo: str, env, seed: int, episodes: int, folder: Path, chunk: int = C
                  f"{episodes} asked: use another --out")  # fmt: skip
     if progress["episodes"] > 0:
         try:
-            model = (PPO if algo == "ppo" else TD3).load(folder / "checkpoint.zip", env=env, device="cpu")
+            model = load_model(algo, folder / "checkpoint.zip", env=env)
         except ValueError as error:  # SB3: the checkpoint's spaces are not the env's
             sys.exit(f"error: {folder}'s checkpoint does not fit this env ({error}): use another --out")
         if algo == "td3":
@@ -165,7 +171,7 @@ def episode(env, policy, seed: int) -> dict:
         action = env.action_space.high if policy is None else policy.predict(obs, deterministic=True)[0]
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
-    return {k: float(v) for k, v in info.items() if k in ("tts_system", "trips", "tst", "awt", "npc", "delay")}
+    return {k: float(v) for k, v in info.items() if k in METRICS}
 
 
 def posted_limits(env, policy, seed: int) -> np.ndarray:
@@ -185,8 +191,6 @@ def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> s
     limit, its std within the episode and the share of intervals at v_min or v_max. Read from
     the run's ``limits.json``, made from its ``model.zip`` once and again whenever that file's
     digest or ``seed`` is not the one ``limits.json`` names."""
-    from stable_baselines3 import PPO, TD3
-
     lines = [f"What each run's final policy posts on test seed {seed} (m/s, per lane).\n",
              "| run | mean limit | std within the episode | intervals at a bound |", "|---|---|---|---|"]  # fmt: skip
     for name in runs:
@@ -198,7 +202,7 @@ def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> s
             if digest is None:
                 lines.append(f"| {name} | no model.zip here: not replayed | | |")
                 continue
-            model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
+            model = load_model(algo, folder / "model.zip")
             env = make_env(0, rescaled=ACTION_SPACE[algo] == "[-1, 1]", **overrides)
             try:
                 posted = posted_limits(env, model, seed)
@@ -216,8 +220,6 @@ def limits_markdown(out: Path, runs: list[str], seed: int, overrides: dict) -> s
 
 def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: dict) -> tuple[list[dict], float]:
     """Train (or load) one run and score it on ``test_seeds``; its rows and training wall s."""
-    from stable_baselines3 import PPO, TD3
-
     folder = out / f"sb3_{algo}_seed{seed}"
     rows_file = folder / "rows.json"
     if rows_file.is_file():
@@ -240,7 +242,7 @@ def run(algo: str, seed: int, episodes: int, out: Path, test_seeds, overrides: d
     tmp = folder / "model.tmp.zip"
     model.save(tmp)
     os.replace(tmp, folder / "model.zip")
-    model = (PPO if algo == "ppo" else TD3).load(folder / "model.zip", device="cpu")
+    model = load_model(algo, folder / "model.zip")
     test_env = make_env(0, rescaled=rescaled, **overrides)
     try:
         rows = [{"method": f"sb3_{algo}", "run": folder.name, "seed": s, **episode(test_env, model, s)}
@@ -335,13 +337,12 @@ def main(argv: list[str] | None = None) -> None:
         for algo in args.algos:
             got, walls[f"sb3_{algo}_seed{seed}"] = run(algo, seed, budget[algo], args.out, args.test_seeds, overrides)
             rows += got
-    metrics = METRICS
-    header = ["method", "run", "seed", *metrics]
+    header = ["method", "run", "seed", *METRICS]
     atomic_write_text(args.out / "episodes.csv", "\n".join(
         [",".join(header)] + [",".join(str(r[k]) for k in header) for r in rows]) + "\n")  # fmt: skip
-    entries = paired_differences(rows, metrics)
-    per_run = paired_differences([{**r, "method": r["run"]} for r in rows], metrics)
-    text = paired_markdown(entries + per_run, metrics)
+    entries = paired_differences(rows, METRICS)
+    per_run = paired_differences([{**r, "method": r["run"]} for r in rows], METRICS)
+    text = paired_markdown(entries + per_run, METRICS)
     atomic_write_text(args.out / "paired.md", text)
     refs, source = study_references(rows, STUDIES / args.preset / "summary.json")
     atomic_write_text(args.out / "references.md", references_markdown(rows, refs, source))
