@@ -1,0 +1,4 @@
+- +experiment=td3_feedback
+- seed=2
+- resume=auto
+- logger.progress=false
